@@ -1,0 +1,1 @@
+"""Gymnasium environments, one module per system, on the engine bases in this package."""

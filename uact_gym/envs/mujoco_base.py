@@ -1,0 +1,98 @@
+"""Base class for spatial systems simulated with MuJoCo.
+
+The system module writes its MJCF from ``self.params`` in :meth:`MujocoSimEnv._model_xml`
+(so every physical parameter is a constructor kwarg; nothing is hand-tuned in an asset
+file) and maps the action to ``data.ctrl`` in :meth:`MujocoSimEnv._set_control`. The base
+compiles the model, steps ``frame_skip = control_period / timestep`` times per action and
+renders with Gymnasium's :class:`~gymnasium.envs.mujoco.mujoco_rendering.MujocoRenderer`
+(headless with ``MUJOCO_GL=egl`` or ``osmesa``).
+
+The integrator defaults to RK4: the systems here are conservative or nearly so, and the
+tests compare MuJoCo against the models' conservation laws, which RK4 keeps far better
+than semi-implicit Euler at the same step.
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import mujoco
+import numpy as np
+
+from uact_gym.envs.base import UActEnv, check_choice
+from uact_gym.models._params import check_value, POSITIVE
+
+
+class MujocoSimEnv(UActEnv):
+    """MuJoCo engine base. Args as :class:`UActEnv`, plus ``timestep`` (physics step, s;
+    ``control_period`` must be a whole multiple of it) and ``integrator`` (MuJoCo's name:
+    ``"RK4"``, ``"implicitfast"``, ``"implicit"``, ``"Euler"``)."""
+
+    default_camera_config: ClassVar[dict[str, Any]] = {"distance": 2.0, "elevation": -20.0, "azimuth": 90.0}
+
+    def __init__(self, *, timestep: float, integrator: str = "RK4", **kwargs: Any):
+        self.timestep = check_value("timestep", timestep, POSITIVE)
+        self.integrator = check_choice("integrator", integrator, ("RK4", "implicitfast", "implicit", "Euler"))
+        self.model: mujoco.MjModel | None = None
+        self.data: mujoco.MjData | None = None
+        self._renderer = None
+        control_period = kwargs["control_period"]
+        ratio = control_period / self.timestep
+        if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-6:
+            raise ValueError(
+                f"control_period ({control_period:g} s) must be a whole multiple of timestep ({self.timestep:g} s)"
+            )
+        self.frame_skip = int(round(ratio))
+        super().__init__(**kwargs)
+
+    # ------------------------------------------------------------------ engine hooks
+    def _sim_built(self) -> bool:
+        return self.model is not None
+
+    def _build_sim(self) -> None:
+        model = mujoco.MjModel.from_xml_string(self._model_xml())
+        model.opt.timestep = self.timestep
+        model.opt.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{self.integrator.upper()}")
+        self.model = model
+        self.data = mujoco.MjData(model)
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+        self._on_model_built()
+
+    def _advance(self, action: np.ndarray) -> None:
+        self._set_control(action)
+        mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
+
+    # ------------------------------------------------------------------ system hooks
+    def _model_xml(self) -> str:
+        """MJCF text of the system, built from ``self.params``."""
+        raise NotImplementedError
+
+    def _on_model_built(self) -> None:
+        """Look up ids (joints, bodies, actuators) after each (re)build."""
+
+    def _set_control(self, action: np.ndarray) -> None:
+        self.data.ctrl[:] = action
+
+    # ------------------------------------------------------------------ rendering
+    def render(self):
+        if self.render_mode is None:
+            return None
+        if self._renderer is None:
+            from gymnasium.envs.mujoco.mujoco_rendering import MujocoRenderer
+
+            width, height = self.render_size
+            self._renderer = MujocoRenderer(
+                self.model, self.data, default_cam_config=dict(self.default_camera_config), width=width, height=height
+            )
+        return self._renderer.render(self.render_mode)
+
+    def close(self):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+        super().close()
+
+
+__all__ = ["MujocoSimEnv"]

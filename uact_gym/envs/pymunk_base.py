@@ -1,0 +1,138 @@
+"""Base class for planar systems simulated with pymunk (Chipmunk2D).
+
+The system module builds its bodies, shapes and joints in :meth:`PymunkEnv._build_space`
+and applies its actuator forces in :meth:`PymunkEnv._apply_forces`. pymunk clears body
+forces and torques after every ``space.step``, so the base re-applies the (zero-order-hold)
+action on every substep. Rendering draws every shape of the space offscreen with Pillow
+(no display needed); ``"human"`` shows the same frames in a matplotlib window.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Mapping
+
+import numpy as np
+import pymunk
+
+from uact_gym.envs.base import UActEnv
+from uact_gym.models._params import check_value, Bound
+
+_BACKGROUND = (250, 250, 247)
+_COLOURS = [(40, 90, 170), (200, 80, 40), (60, 150, 80), (140, 70, 160), (190, 150, 30)]
+
+
+class PymunkEnv(UActEnv):
+    """pymunk engine base. Args as :class:`UActEnv`, plus ``substeps`` (pymunk steps per
+    control period, each ``control_period / substeps`` seconds) and ``solver_iterations``
+    (Chipmunk's constraint-solver iterations per step)."""
+
+    #: world rectangle ``(x_min, x_max, y_min, y_max)`` in metres shown when rendering,
+    #: centred on :meth:`_view_centre`
+    view_extent: tuple[float, float, float, float] = (-2.0, 2.0, -1.5, 1.5)
+
+    def __init__(self, *, substeps: int, solver_iterations: int = 30, **kwargs: Any):
+        self.substeps = int(check_value("substeps", substeps, Bound(low=1, low_open=False)))
+        self.solver_iterations = int(check_value("solver_iterations", solver_iterations, Bound(low=1, low_open=False)))
+        self.space: pymunk.Space | None = None
+        self._figure = None
+        super().__init__(**kwargs)
+        self.physics_dt = self.control_period / self.substeps
+
+    # ------------------------------------------------------------------ engine hooks
+    def _sim_built(self) -> bool:
+        return self.space is not None
+
+    def _build_sim(self) -> None:
+        space = pymunk.Space()
+        space.iterations = self.solver_iterations
+        self.space = space
+        self._build_space(space)
+
+    def _advance(self, action: np.ndarray) -> None:
+        for _ in range(self.substeps):
+            self._apply_forces(action)
+            self.space.step(self.physics_dt)
+
+    # ------------------------------------------------------------------ system hooks
+    def _build_space(self, space: pymunk.Space) -> None:
+        """Add the system's bodies, shapes and constraints built from ``self.params``."""
+        raise NotImplementedError
+
+    def _apply_forces(self, action: np.ndarray) -> None:
+        """Apply actuator (and modelled friction) forces for one substep."""
+        raise NotImplementedError
+
+    def _view_centre(self) -> tuple[float, float]:
+        return (0.0, 0.0)
+
+    def _draw_extras(self, draw, to_pixels) -> None:
+        """Optional overlay (targets, traces); ``to_pixels(x, y) -> (u, v)``."""
+
+    # ------------------------------------------------------------------ rendering
+    def render(self):
+        if self.render_mode is None:
+            return None
+        frame = self._draw_frame()
+        if self.render_mode == "rgb_array":
+            return frame
+        self._show(frame)
+        return None
+
+    def _draw_frame(self) -> np.ndarray:
+        from PIL import Image, ImageDraw
+
+        width, height = self.render_size
+        cx, cy = self._view_centre()
+        x0, x1, y0, y1 = self.view_extent
+        scale = min(width / (x1 - x0), height / (y1 - y0))
+
+        def to_pixels(x: float, y: float) -> tuple[float, float]:
+            return (width / 2 + (x - cx - (x0 + x1) / 2) * scale, height / 2 - (y - cy - (y0 + y1) / 2) * scale)
+
+        image = Image.new("RGB", (width, height), _BACKGROUND)
+        draw = ImageDraw.Draw(image)
+        for index, shape in enumerate(self.space.shapes if self.space is not None else []):
+            colour = getattr(shape, "colour", None) or _COLOURS[index % len(_COLOURS)]
+            body = shape.body
+            if isinstance(shape, pymunk.Segment):
+                a = body.local_to_world(shape.a)
+                b = body.local_to_world(shape.b)
+                w = max(1, int(round(2 * shape.radius * scale)))
+                draw.line([to_pixels(*a), to_pixels(*b)], fill=colour, width=w)
+            elif isinstance(shape, pymunk.Circle):
+                c = body.local_to_world(shape.offset)
+                u, v = to_pixels(*c)
+                rad = shape.radius * scale
+                draw.ellipse([u - rad, v - rad, u + rad, v + rad], outline=colour, width=max(1, int(rad / 6)))
+                # a spoke shows the rotation
+                tip = body.local_to_world(shape.offset + pymunk.Vec2d(shape.radius, 0).rotated(0))
+                draw.line([to_pixels(*c), to_pixels(*tip)], fill=colour, width=max(1, int(rad / 8)))
+            elif isinstance(shape, pymunk.Poly):
+                points = [to_pixels(*body.local_to_world(p)) for p in shape.get_vertices()]
+                draw.polygon(points, fill=colour)
+        self._draw_extras(draw, to_pixels)
+        return np.asarray(image, dtype=np.uint8)
+
+    def _show(self, frame: np.ndarray) -> None:
+        import matplotlib.pyplot as plt
+
+        if self._figure is None:
+            plt.ion()
+            self._figure, ax = plt.subplots()
+            ax.set_axis_off()
+            self._image_artist = ax.imshow(frame)
+        else:
+            self._image_artist.set_data(frame)
+        self._figure.canvas.draw_idle()
+        plt.pause(1e-3)
+
+    def close(self):
+        if self._figure is not None:
+            import matplotlib.pyplot as plt
+
+            plt.close(self._figure)
+            self._figure = None
+        super().close()
+
+
+__all__ = ["PymunkEnv"]
