@@ -78,6 +78,8 @@ class UActEnv(gym.Env, EzPickle):
         self.render_mode = render_mode
         self.render_size = (int(render_size[0]), int(render_size[1]))
         self.metadata = dict(self.metadata, render_fps=max(1, int(round(1.0 / self.control_period))))
+        self.time = 0.0
+        self._steps = 0
         self.nominal_params = self.params_cls().replace(**dict(params or {}))
         self.params = self.nominal_params
         bound = np.asarray(self._action_bound(), dtype=np.float64)
@@ -86,8 +88,6 @@ class UActEnv(gym.Env, EzPickle):
         self.action_space = gym.spaces.Box(-bound.astype(np.float32), bound.astype(np.float32), dtype=np.float32)
         obs_dim = self._observation(np.zeros(len(self.state_names))).shape[0]
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(obs_dim,), dtype=np.float32)
-        self.time = 0.0
-        self._steps = 0
         self._last_obs = np.zeros(obs_dim, dtype=np.float32)
 
     # ------------------------------------------------------------------ Gymnasium API

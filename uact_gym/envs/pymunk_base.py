@@ -105,7 +105,7 @@ class PymunkEnv(UActEnv):
                 rad = shape.radius * scale
                 draw.ellipse([u - rad, v - rad, u + rad, v + rad], outline=colour, width=max(1, int(rad / 6)))
                 # a spoke shows the rotation
-                tip = body.local_to_world(shape.offset + pymunk.Vec2d(shape.radius, 0).rotated(0))
+                tip = body.local_to_world(shape.offset + pymunk.Vec2d(shape.radius, 0))
                 draw.line([to_pixels(*c), to_pixels(*tip)], fill=colour, width=max(1, int(rad / 8)))
             elif isinstance(shape, pymunk.Poly):
                 points = [to_pixels(*body.local_to_world(p)) for p in shape.get_vertices()]

@@ -1,0 +1,263 @@
+"""``UAct/Unicycle-v0``: the electric unicycle of Kuo's slides, in pymunk."""
+
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+import numpy as np
+import pymunk
+
+from uact_gym.envs.base import check_choice, split_params
+from uact_gym.envs.pymunk_base import PymunkEnv
+from uact_gym.models import unicycle as model
+from uact_gym.models._params import Bound, NONNEGATIVE, POSITIVE, check_value
+
+#: the paper's scenarios: commanded wheel speed (rad/s) and whether the reference
+#: controller's model includes the plant's friction
+SCENARIOS = {
+    1: {"wheel_speed_command": 0.0, "controller_knows_friction": True},
+    2: {"wheel_speed_command": 0.0, "controller_knows_friction": False},
+    3: {"wheel_speed_command": 5.0, "controller_knows_friction": False},
+}
+#: the slides' initial lean, 10°
+PAPER_INITIAL_LEAN = np.deg2rad(10.0)
+#: Chipmunk friction coefficient of the tyre/ground pair: high enough that the contact never
+#: slides at the torques allowed here (rolling without slip, as in the model)
+TYRE_FRICTION = 1e3
+_GROUND_HALF_LENGTH = 1e4  # m
+
+
+class UnicycleEnv(PymunkEnv):
+    """
+    ## Description
+
+    An electric unicycle in its pitch plane (T. C. Kuo, *Adaptive hierarchical decoupling
+    sliding-mode control of an electric unicycle*): a wheel of radius ``r`` rolls without
+    slipping on level ground; the rider and frame, one rigid body of mass ``M`` whose centre
+    of mass lies ``l`` above the axle, pivot about the wheel centre. A motor applies a
+    torque ``T`` between body and wheel. The system is underactuated: one torque must both
+    keep the body upright (θ → 0) and make the wheel roll at the commanded speed. The
+    bearing and rolling friction of the slides (viscous plus Coulomb) are applied as
+    torques; by default as in the slides (bearing friction on the body only), with
+    ``bearing_reaction=True`` its reaction acts on the wheel too.
+
+    pymunk simulates the wheel (mass ``m``, inertia ``I_m``) resting on a static ground
+    segment with a high-friction contact, the body (mass ``M``, inertia ``I_M`` about its
+    centre of mass) joined to it by a pivot joint, and gravity; the equations of
+    ``uact_gym.models.unicycle`` are what this simulates, as the tests check.
+
+    ## Action Space
+
+    | Num | Action                      | Min     | Max    | Unit |
+    |-----|-----------------------------|---------|--------|------|
+    | 0   | motor torque T (body/wheel) | -max_torque | max_torque | N·m |
+
+    ## Observation Space
+
+    | Num | Observation                          | Unit  |
+    |-----|--------------------------------------|-------|
+    | 0   | lean θ from the upward vertical (+x) | rad   |
+    | 1   | lean rate θ̇                          | rad/s |
+    | 2   | wheel speed φ̇ (> 0 rolls toward +x)  | rad/s |
+    | 3   | commanded wheel speed φ̇_d            | rad/s |
+
+    ``info["state"]`` is ``[θ, φ, θ̇, φ̇]`` (rad, rad, rad/s, rad/s).
+
+    ## Rewards
+
+    ``0.5 (1 − (θ/fall_angle)²) + 0.5 exp(−((φ̇ − φ̇_d)/speed_scale)²) − 0.1 (T/max_torque)²``
+    per step, in [−0.1, 1]; the three terms are in ``info["reward_terms"]``.
+
+    ## Starting State
+
+    ``scenario`` 1–3: the slides' start, θ = 10°, at rest. Otherwise θ ~ U(±initial_lean),
+    θ̇ ~ U(±initial_rate), φ = φ̇ = 0.
+
+    ## Episode End
+
+    Terminated when |θ| > ``fall_angle`` (``info["failure"] = "fell"``) or the simulation
+    diverges; truncated after ``episode_time`` seconds. ``info["is_success"]``: |θ| < 0.05 rad
+    and |φ̇ − φ̇_d| < 0.2 rad/s at that step.
+
+    ## Arguments
+
+    | Argument | Default | Meaning |
+    |---|---|---|
+    | ``scenario`` | ``None`` | 1, 2 or 3: the slides' scenario (command, start, controller model); ``None``: the RL task |
+    | ``wheel_speed_command`` | 0.0 | φ̇_d, rad/s (overridden by a scenario) |
+    | ``speed_schedule`` | ``None`` | ``[(t, φ̇_d), ...]``: piecewise-constant command from time t (s) |
+    | ``max_torque`` | 150.0 | torque bound, N·m (the reference peaks at ≈ 66 N·m in scenario 1) |
+    | ``fall_angle`` | 0.5 | |θ| beyond which the rider has fallen, rad |
+    | ``initial_lean``, ``initial_rate`` | 0.17453, 0.1 | start spread (RL task), rad, rad/s |
+    | ``speed_scale`` | 1.0 | speed error giving reward e⁻¹, rad/s |
+    | ``control_period`` | 0.01 | s |
+    | ``substeps`` | 10 | pymunk steps per control period |
+    | ``episode_time`` | 10.0 | s |
+    | physical parameters | see ``models.unicycle.Params`` | ``M, m, r, l, I_M, I_m, g, mu_theta, mu_phi, c_theta, c_phi, bearing_reaction`` |
+
+    ``gymnasium.make("UAct/Unicycle-v0", scenario=3, episode_time=20.0, r=0.5)``
+
+    ## Version History
+
+    * v0: initial version.
+    """
+
+    params_cls = model.Params
+    state_names = ("theta", "phi", "theta_dot", "phi_dot")
+    action_names = ("torque",)
+    reference_controller = "unicycle_sliding_mode"
+    metric_reductions = {"abs_lean": "final", "speed_error": "final", "max_abs_lean": "max"}
+    view_extent = (-1.6, 1.6, -0.4, 2.0)
+
+    def __init__(
+        self,
+        *,
+        scenario: int | None = None,
+        wheel_speed_command: float = 0.0,
+        speed_schedule: Sequence[tuple[float, float]] | None = None,
+        max_torque: float = 150.0,
+        fall_angle: float = 0.5,
+        initial_lean: float = float(PAPER_INITIAL_LEAN),
+        initial_rate: float = 0.1,
+        speed_scale: float = 1.0,
+        control_period: float = 0.01,
+        substeps: int = 10,
+        episode_time: float = 10.0,
+        render_mode: str | None = None,
+        render_size: tuple[int, int] = (480, 360),
+        **params: Any,
+    ):
+        self.scenario = None if scenario is None else check_choice("scenario", scenario, tuple(SCENARIOS))
+        preset = SCENARIOS.get(self.scenario, {})
+        self.wheel_speed_command = check_value("wheel_speed_command", preset.get("wheel_speed_command", wheel_speed_command))
+        self.controller_knows_friction = preset.get("controller_knows_friction", True)
+        self.speed_schedule = None if speed_schedule is None else self._check_schedule(speed_schedule)
+        self.max_torque = check_value("max_torque", max_torque, POSITIVE)
+        self.fall_angle = check_value("fall_angle", fall_angle, Bound(0.0, np.pi / 2, high_open=False))
+        self.initial_lean = check_value("initial_lean", initial_lean, Bound(0.0, self.fall_angle, low_open=False))
+        self.initial_rate = check_value("initial_rate", initial_rate, NONNEGATIVE)
+        self.speed_scale = check_value("speed_scale", speed_scale, POSITIVE)
+        super().__init__(
+            substeps=substeps,
+            control_period=control_period,
+            episode_time=episode_time,
+            render_mode=render_mode,
+            render_size=render_size,
+            params=split_params(model.Params, params),
+            ezpickle_kwargs=dict(
+                scenario=scenario, wheel_speed_command=wheel_speed_command, speed_schedule=speed_schedule,
+                max_torque=max_torque, fall_angle=fall_angle, initial_lean=initial_lean,
+                initial_rate=initial_rate, speed_scale=speed_scale, control_period=control_period,
+                substeps=substeps, episode_time=episode_time, render_mode=render_mode,
+                render_size=render_size, **params,
+            ),
+        )
+
+    @staticmethod
+    def _check_schedule(schedule: Sequence[tuple[float, float]]) -> tuple[tuple[float, float], ...]:
+        checked = []
+        for entry in schedule:
+            if len(entry) != 2:
+                raise ValueError(f"speed_schedule entries must be (time, speed) pairs, got {entry!r}")
+            checked.append((check_value("speed_schedule time", entry[0], NONNEGATIVE), check_value("speed_schedule speed", entry[1])))
+        times = [t for t, _ in checked]
+        if times != sorted(times):
+            raise ValueError(f"speed_schedule times must be increasing, got {times}")
+        return tuple(checked)
+
+    # ------------------------------------------------------------------ task
+    def commanded_speed(self, time: float | None = None) -> float:
+        """φ̇_d (rad/s) at ``time`` (default: now)."""
+        time = self.time if time is None else time
+        command = self.wheel_speed_command
+        for start, speed in self.speed_schedule or ():
+            if time >= start - 1e-12:
+                command = speed
+        return command
+
+    def _action_bound(self) -> np.ndarray:
+        return np.array([self.max_torque])
+
+    def _initial_state(self) -> np.ndarray:
+        if self.scenario is not None:
+            return np.array([PAPER_INITIAL_LEAN, 0.0, 0.0, 0.0])
+        theta = self.np_random.uniform(-self.initial_lean, self.initial_lean)
+        theta_dot = self.np_random.uniform(-self.initial_rate, self.initial_rate)
+        return np.array([theta, 0.0, theta_dot, 0.0])
+
+    def _observation(self, state: np.ndarray) -> np.ndarray:
+        theta, _, theta_dot, phi_dot = state
+        return np.array([theta, theta_dot, phi_dot, self.commanded_speed()], dtype=np.float32)
+
+    def _reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
+        theta, _, _, phi_dot = state
+        terms = {
+            "upright": 0.5 * (1.0 - (theta / self.fall_angle) ** 2),
+            "speed": 0.5 * float(np.exp(-(((phi_dot - self.commanded_speed()) / self.speed_scale) ** 2))),
+            "effort": -0.1 * float((action[0] / self.max_torque) ** 2),
+        }
+        return float(sum(terms.values())), terms
+
+    def _metrics(self, state: np.ndarray) -> dict[str, float]:
+        theta, _, _, phi_dot = state
+        return {
+            "lean": theta,
+            "abs_lean": abs(theta),
+            "max_abs_lean": abs(theta),
+            "speed_error": phi_dot - self.commanded_speed(),
+            "wheel_speed": phi_dot,
+        }
+
+    def _failure(self, state: np.ndarray) -> str | None:
+        return "fell" if abs(state[0]) > self.fall_angle else None
+
+    def _is_success(self, state: np.ndarray) -> bool:
+        return abs(state[0]) < 0.05 and abs(state[3] - self.commanded_speed()) < 0.2
+
+    # ------------------------------------------------------------------ pymunk scene
+    def _build_space(self, space: pymunk.Space) -> None:
+        p = self.params
+        space.gravity = (0.0, -p.g)
+        space.collision_slop = 1e-5 * p.r
+        ground = pymunk.Segment(space.static_body, (-_GROUND_HALF_LENGTH, 0.0), (_GROUND_HALF_LENGTH, 0.0), 0.0)
+        ground.friction = TYRE_FRICTION
+        ground.elasticity = 0.0
+        ground.colour = (120, 120, 120)
+        self.wheel = pymunk.Body(p.m, p.I_m)
+        tyre = pymunk.Circle(self.wheel, p.r)
+        tyre.friction = TYRE_FRICTION
+        tyre.elasticity = 0.0
+        self.body = pymunk.Body(p.M, p.I_M)
+        # the body's shapes are drawn but never collide (sensor): only the tyre touches ground
+        frame = pymunk.Segment(self.body, (0.0, -p.l), (0.0, 0.4 * p.l), 0.03 * p.l)
+        head = pymunk.Circle(self.body, 0.12 * p.l, (0.0, 0.55 * p.l))
+        for shape in (frame, head):
+            shape.sensor = True
+        axle = pymunk.PivotJoint(self.wheel, self.body, (0.0, 0.0), (0.0, -p.l))
+        space.add(ground, self.wheel, tyre, self.body, frame, head, axle)
+
+    def get_state(self) -> np.ndarray:
+        # pymunk angles are counter-clockwise; θ and φ are positive clockwise (toward +x)
+        return np.array([-self.body.angle, -self.wheel.angle, -self.body.angular_velocity, -self.wheel.angular_velocity])
+
+    def set_state(self, state: np.ndarray) -> None:
+        theta, phi, theta_dot, phi_dot = (float(v) for v in state)
+        p = self.params
+        self.wheel.position = (p.r * phi, p.r)
+        self.wheel.velocity = (p.r * phi_dot, 0.0)
+        self.wheel.angle, self.wheel.angular_velocity = -phi, -phi_dot
+        self.body.position = (p.r * phi + p.l * np.sin(theta), p.r + p.l * np.cos(theta))
+        self.body.velocity = (p.r * phi_dot + p.l * np.cos(theta) * theta_dot, -p.l * np.sin(theta) * theta_dot)
+        self.body.angle, self.body.angular_velocity = -theta, -theta_dot
+        self.space.reindex_shapes_for_body(self.wheel)
+        self.space.reindex_shapes_for_body(self.body)
+
+    def _apply_forces(self, action: np.ndarray) -> None:
+        torque = float(action[0])
+        d_theta, d_phi = model.friction_torques(self.params, -self.body.angular_velocity, -self.wheel.angular_velocity)
+        # generalized forces on θ: T − D_θ, on φ: −T − D_φ; pymunk torques are their negatives
+        self.body.torque = -(torque - d_theta)
+        self.wheel.torque = -(-torque - d_phi)
+
+    def _view_centre(self) -> tuple[float, float]:
+        return (float(self.wheel.position.x), 0.0) if self.space is not None else (0.0, 0.0)
