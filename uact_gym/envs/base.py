@@ -101,6 +101,8 @@ class UActEnv(gym.Env, EzPickle):
         if params != self.params or not self._sim_built():
             self.params = params
             self._build_sim()
+        else:
+            self._reset_sim()
         self.time = 0.0
         self._steps = 0
         state = options.get("state")
@@ -188,6 +190,11 @@ class UActEnv(gym.Env, EzPickle):
 
     def _build_sim(self) -> None:
         """(Re)build the simulator scene from ``self.params``."""
+        raise NotImplementedError
+
+    def _reset_sim(self) -> None:
+        """Clear every simulator-internal memory (solver warm starts, caches) so that the
+        same seed gives a bit-identical episode whatever ran before."""
         raise NotImplementedError
 
     def _advance(self, action: np.ndarray) -> None:

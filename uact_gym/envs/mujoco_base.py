@@ -60,6 +60,9 @@ class MujocoSimEnv(UActEnv):
             self._renderer = None
         self._on_model_built()
 
+    def _reset_sim(self) -> None:
+        mujoco.mj_resetData(self.model, self.data)
+
     def _advance(self, action: np.ndarray) -> None:
         self._set_control(action)
         mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)

@@ -48,6 +48,10 @@ class PymunkEnv(UActEnv):
         self.space = space
         self._build_space(space)
 
+    def _reset_sim(self) -> None:
+        # Chipmunk keeps contact and joint impulses for warm starting: a fresh space forgets them
+        self._build_sim()
+
     def _advance(self, action: np.ndarray) -> None:
         for _ in range(self.substeps):
             self._apply_forces(action)

@@ -122,6 +122,7 @@ class UnicycleEnv(PymunkEnv):
         speed_scale: float = 1.0,
         control_period: float = 0.01,
         substeps: int = 10,
+        solver_iterations: int = 30,
         episode_time: float = 10.0,
         render_mode: str | None = None,
         render_size: tuple[int, int] = (480, 360),
@@ -139,6 +140,7 @@ class UnicycleEnv(PymunkEnv):
         self.speed_scale = check_value("speed_scale", speed_scale, POSITIVE)
         super().__init__(
             substeps=substeps,
+            solver_iterations=solver_iterations,
             control_period=control_period,
             episode_time=episode_time,
             render_mode=render_mode,
@@ -148,7 +150,7 @@ class UnicycleEnv(PymunkEnv):
                 scenario=scenario, wheel_speed_command=wheel_speed_command, speed_schedule=speed_schedule,
                 max_torque=max_torque, fall_angle=fall_angle, initial_lean=initial_lean,
                 initial_rate=initial_rate, speed_scale=speed_scale, control_period=control_period,
-                substeps=substeps, episode_time=episode_time, render_mode=render_mode,
+                substeps=substeps, solver_iterations=solver_iterations, episode_time=episode_time, render_mode=render_mode,
                 render_size=render_size, **params,
             ),
         )

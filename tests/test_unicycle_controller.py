@@ -1,0 +1,68 @@
+"""The slides' three scenarios under the adaptive sliding-mode controller (spec: What must hold)."""
+
+import numpy as np
+import pytest
+
+from uact_gym import baselines
+from uact_gym.envs.unicycle import UnicycleEnv
+from uact_gym.models import unicycle as model
+
+
+def closed_loop(env):
+    controller = baselines.make(env)
+    obs, info = env.reset(seed=0)
+    states, torques = [info["state"]], []
+    done = False
+    while not done:
+        action, _ = controller.predict(obs)
+        obs, _, terminated, truncated, info = env.step(action)
+        done = terminated or truncated
+        assert "failure" not in info, info["failure"]
+        states.append(info["state"])
+        torques.append(action[0])
+    times = np.arange(len(states)) * env.control_period
+    return times, np.array(states), np.array(torques), controller
+
+
+def test_scenario1_known_friction_balances_within_5s():
+    env = UnicycleEnv(scenario=1, episode_time=10.0)
+    times, states, torques, _ = closed_loop(env)
+    assert np.all(np.abs(states[times >= 5.0, 0]) < 0.01)
+    assert np.all(np.abs(states[times >= 8.0, 3]) < 0.05)  # the wheel comes to rest too
+    assert np.max(np.abs(torques)) < env.max_torque  # the bound is never active
+
+
+def test_scenario2_unknown_friction_balances_within_10s():
+    env = UnicycleEnv(scenario=2, episode_time=15.0)
+    times, states, _, controller = closed_loop(env)
+    assert np.all(np.abs(states[times >= 10.0, 0]) < 0.02)
+    assert controller.k_v > 0 and controller.k_c > 0  # the adaptation did the compensating
+
+
+def test_scenario3_settles_at_friction_balance():
+    """φ̇_d = 5 rad/s with θ_d = 0 is no equilibrium: the closed loop settles where gravity
+    balances friction (M g l sin θ = (μ_φ−μ_θ)φ̇ + (c_φ−c_θ)) near S_T = 0, short of φ̇_d.
+
+    Time averages over 20-40 s (the sgn term chatters). The lean must satisfy the balance at
+    the measured speed within 2 % (the smooth Coulomb law and chattering account for less).
+    The speed must lie within 0.2 rad/s of the balance's intersection with S_T = 0: inside
+    the boundary layer sat() is linear and S_T settles at a small residual (≈ 0.01, i.e.
+    0.1 rad/s of speed through α = 0.1), not exactly at 0. And a clear speed error remains."""
+    env = UnicycleEnv(scenario=3, episode_time=40.0)
+    times, states, _, _ = closed_loop(env)
+    window = states[times >= 20.0]
+    lean, speed = window[:, 0].mean(), window[:, 3].mean()
+    p = env.params
+    assert lean == pytest.approx(model.steady_lean(p, speed), rel=0.02)
+    # intersection of the balance with S_T = k_TH θ + α(φ̇ − φ̇_d) = 0 (k_TH = 1, α = 0.1)
+    candidates = np.linspace(3.0, 5.0, 20001)
+    residual = [model.steady_lean(p, s) + 0.1 * (s - 5.0) for s in candidates]
+    predicted_speed = candidates[np.argmin(np.abs(residual))]
+    assert speed == pytest.approx(predicted_speed, abs=0.2)
+    assert 5.0 - speed > 0.1  # the paper's steady-state error
+
+
+def test_controller_rejects_alpha_outside_zero_dynamics_range():
+    env = UnicycleEnv(scenario=1)
+    with pytest.raises(ValueError, match="alpha"):
+        baselines.make(env, alpha=0.5)
