@@ -55,8 +55,9 @@ class UActEnv(gym.Env, EzPickle):
     action_names: ClassVar[tuple[str, ...]]
     #: name under which ``uact_gym.baselines`` registers this env's published controller
     reference_controller: ClassVar[str]
-    #: how the evaluator summarises each metric over an episode: "final", "max", "mean" or "min"
-    metric_reductions: ClassVar[Mapping[str, str]] = {}
+    #: how the evaluator summarises each metric over an episode: one of (or a tuple of)
+    #: "final", "max", "min", "mean", "final_abs", "max_abs", "mean_abs"
+    metric_reductions: ClassVar[Mapping[str, str | tuple[str, ...]]] = {}
     #: metrics the evaluator plots on a log scale
     log_scale_metrics: ClassVar[tuple[str, ...]] = ()
 

@@ -115,6 +115,7 @@ class PymunkEnv(UActEnv):
                 points = [to_pixels(*body.local_to_world(p)) for p in shape.get_vertices()]
                 draw.polygon(points, fill=colour)
         self._draw_extras(draw, to_pixels)
+        draw.text((6, 4), f"t = {self.time:5.2f} s", fill=(60, 60, 60))
         return np.asarray(image, dtype=np.uint8)
 
     def _show(self, frame: np.ndarray) -> None:

@@ -106,7 +106,7 @@ class UnicycleEnv(PymunkEnv):
     state_names = ("theta", "phi", "theta_dot", "phi_dot")
     action_names = ("torque",)
     reference_controller = "unicycle_sliding_mode"
-    metric_reductions = {"abs_lean": "final", "speed_error": "final", "max_abs_lean": "max"}
+    metric_reductions = {"lean": ("final_abs", "max_abs"), "speed_error": ("final_abs", "mean_abs")}
     view_extent = (-1.6, 1.6, -0.4, 2.0)
 
     def __init__(
@@ -202,13 +202,7 @@ class UnicycleEnv(PymunkEnv):
 
     def _metrics(self, state: np.ndarray) -> dict[str, float]:
         theta, _, _, phi_dot = state
-        return {
-            "lean": theta,
-            "abs_lean": abs(theta),
-            "max_abs_lean": abs(theta),
-            "speed_error": phi_dot - self.commanded_speed(),
-            "wheel_speed": phi_dot,
-        }
+        return {"lean": theta, "speed_error": phi_dot - self.commanded_speed()}
 
     def _failure(self, state: np.ndarray) -> str | None:
         return "fell" if abs(state[0]) > self.fall_angle else None
@@ -260,6 +254,13 @@ class UnicycleEnv(PymunkEnv):
         # generalized forces on θ: T − D_θ, on φ: −T − D_φ; pymunk torques are their negatives
         self.body.torque = -(torque - d_theta)
         self.wheel.torque = -(-torque - d_phi)
+
+    def _draw_extras(self, draw, to_pixels) -> None:
+        # ground marks every 0.25 m make the rolling visible while the view follows the wheel
+        centre = float(self.wheel.position.x)
+        for mark in np.arange(np.floor(centre) - 2.0, centre + 2.0, 0.25):
+            u, v = to_pixels(mark, 0.0)
+            draw.line([(u, v), (u - 6, v + 8)], fill=(120, 120, 120), width=1)
 
     def _view_centre(self) -> tuple[float, float]:
         return (float(self.wheel.position.x), 0.0) if self.space is not None else (0.0, 0.0)

@@ -1,0 +1,70 @@
+"""Turning a policy name on the command line into something with ``predict``.
+
+* ``analytic`` — the env's published controller (``uact_gym.baselines.make``);
+* a path to an SB3 ``.zip`` — loaded with the algorithm named by ``algo`` or, when that is
+  not given, the one recorded in the zip (SB3 stores the class in its ``data`` file).
+"""
+
+from __future__ import annotations
+
+import json
+import zipfile
+from pathlib import Path
+from typing import Any
+
+from uact_gym import baselines
+
+SB3_ALGOS = ("PPO", "SAC", "TD3", "A2C", "DDPG")
+
+
+class PolicyLoadError(ValueError):
+    """A policy could not be loaded or does not fit the env (message says why)."""
+
+
+def _algo_from_zip(path: Path) -> str:
+    try:
+        with zipfile.ZipFile(path) as archive:
+            data = json.loads(archive.read("data"))
+    except (zipfile.BadZipFile, KeyError, json.JSONDecodeError) as error:
+        raise PolicyLoadError(f"{path} is not a Stable-Baselines3 model file ({error})") from None
+    policy_class = data.get("policy_class", {})
+    text = json.dumps(policy_class)
+    for algo in SB3_ALGOS:
+        if f"{algo.lower()}." in text.lower() or f"stable_baselines3.{algo.lower()}" in text.lower():
+            return algo
+    raise PolicyLoadError(f"cannot tell the algorithm of {path}; pass it explicitly (one of {SB3_ALGOS})")
+
+
+def load_sb3(path: str | Path, env: Any, algo: str | None = None) -> Any:
+    """Load an SB3 model from ``path`` and check its spaces against ``env``."""
+    path = Path(path)
+    if not path.is_file():
+        raise PolicyLoadError(f"no agent file at {path}")
+    algo = (algo or _algo_from_zip(path)).upper()
+    if algo not in SB3_ALGOS:
+        raise PolicyLoadError(f"unknown algorithm {algo!r}; use one of {SB3_ALGOS}")
+    import stable_baselines3
+
+    try:
+        model = getattr(stable_baselines3, algo).load(path, device="cpu")
+    except Exception as error:  # SB3 raises many types for a corrupt file
+        raise PolicyLoadError(f"could not load {path} as {algo}: {error}") from None
+    if model.observation_space.shape != env.observation_space.shape:
+        raise PolicyLoadError(
+            f"agent {path} expects observations of shape {model.observation_space.shape}, "
+            f"the env gives {env.observation_space.shape}"
+        )
+    if model.action_space.shape != env.action_space.shape:
+        raise PolicyLoadError(
+            f"agent {path} produces actions of shape {model.action_space.shape}, the env takes {env.action_space.shape}"
+        )
+    return model
+
+
+def load_policy(name: str, env: Any, algo: str | None = None, **controller_overrides: Any) -> Any:
+    """The policy called ``name`` for ``env`` (see the module docstring)."""
+    if name == "analytic":
+        return baselines.make(env, **controller_overrides)
+    if name.endswith(".zip") or Path(name).exists():
+        return load_sb3(name, env, algo)
+    raise PolicyLoadError(f"unknown policy {name!r}: use 'analytic' or a path to an SB3 .zip file")
