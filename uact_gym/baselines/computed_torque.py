@@ -1,0 +1,176 @@
+"""Feedback linearization / computed torque (Gans, *Advanced dynamics*, lecture 26).
+
+For ``M(q) q̈ + h(q, q̇) = Q`` with the torques acting one each on the actuated
+coordinates ``a`` (``Q_a = τ``, ``Q_u = 0``), ask every actuated coordinate to obey the
+linear error equation ``ë + 2ζω ė + ω² e = 0`` (e = q_a − q_a,d), i.e. ``q̈_a = v`` with
+
+    v = q̈_d − 2ζω (q̇_a − q̇_d) − ω² (q_a − q_d),
+
+eliminate the unactuated accelerations with the full mass matrix,
+``q̈_u = −M_uu⁻¹ (M_ua v + h_u)``, and apply ``τ = M_au q̈_u + M_aa v + h_a``.
+
+:class:`ComputedTorqueController` is that law for any model given as ``M`` and ``h``
+callables and a reference; the factories below configure it for each env.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable
+
+import numpy as np
+
+from uact_gym.baselines.base import ReferenceController
+from uact_gym.models import diver as diver_model
+
+#: the lecture's closed-loop error dynamics: critically damped, ω = 20 rad/s
+DEFAULT_ZETA = 1.0
+DEFAULT_OMEGA = 20.0
+
+
+def outer_loop(q_a, qd_a, reference: tuple[np.ndarray, np.ndarray, np.ndarray], zeta: float, omega: float) -> np.ndarray:
+    """Commanded accelerations ``v`` of the actuated coordinates (rad/s², per coordinate).
+
+    Args:
+        q_a, qd_a: actuated coordinates and rates, each (n_a,).
+        reference: ``(q_d, q̇_d, q̈_d)``, each (n_a,).
+    """
+    q_d, qd_d, qdd_d = reference
+    return qdd_d - 2.0 * zeta * omega * (np.asarray(qd_a) - qd_d) - omega**2 * (np.asarray(q_a) - q_d)
+
+
+def computed_torque(M: np.ndarray, h: np.ndarray, actuated: tuple[int, ...], v: np.ndarray) -> np.ndarray:
+    """Torques ``τ`` (n_a,) that give the actuated coordinates the accelerations ``v``.
+
+    Args:
+        M: full mass matrix (n, n); h: bias (n,) so that ``M q̈ + h = Q``.
+        actuated: indices of the actuated coordinates (``Q`` is ``τ`` there, 0 elsewhere).
+        v: commanded accelerations of the actuated coordinates (n_a,).
+    """
+    a = list(actuated)
+    u = [i for i in range(len(h)) if i not in actuated]
+    if not u:
+        return M[np.ix_(a, a)] @ v + h[a]
+    qdd_u = -np.linalg.solve(M[np.ix_(u, u)], M[np.ix_(u, a)] @ v + h[u])
+    return M[np.ix_(a, u)] @ qdd_u + M[np.ix_(a, a)] @ v + h[a]
+
+
+class ComputedTorqueController(ReferenceController):
+    """Computed torque for a model ``(M, h)`` tracking a reference of its actuated coordinates.
+
+    Args:
+        mass_matrix: ``M(q) -> (n, n)``; bias: ``h(q, q̇) -> (n,)``.
+        actuated: indices of the actuated coordinates in q.
+        decode: ``obs -> (t, q, q̇)``: the clock (s) and the generalized state the law needs.
+        reference: ``t -> (q_d, q̇_d, q̈_d)`` for the actuated coordinates.
+        zeta, omega: damping ratio and natural frequency (rad/s) of the error dynamics.
+        observation_dim, action_low, action_high: as :class:`ReferenceController`.
+    """
+
+    def __init__(
+        self,
+        *,
+        mass_matrix: Callable[[np.ndarray], np.ndarray],
+        bias: Callable[[np.ndarray, np.ndarray], np.ndarray],
+        actuated: tuple[int, ...],
+        decode: Callable[[np.ndarray], tuple[float, np.ndarray, np.ndarray]],
+        reference: Callable[[float], tuple[np.ndarray, np.ndarray, np.ndarray]],
+        zeta: float,
+        omega: float,
+        observation_dim: int,
+        action_low: np.ndarray,
+        action_high: np.ndarray,
+    ):
+        super().__init__(observation_dim, action_low, action_high)
+        self.mass_matrix, self.bias, self.actuated = mass_matrix, bias, tuple(actuated)
+        self.decode, self.reference = decode, reference
+        self.zeta, self.omega = float(zeta), float(omega)
+
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        t, q, qd = self.decode(observation)
+        a = list(self.actuated)
+        v = outer_loop(q[a], qd[a], self.reference(t), self.zeta, self.omega)
+        return computed_torque(self.mass_matrix(q), self.bias(q, qd), self.actuated, v)
+
+
+# ---------------------------------------------------------------------- the diver
+#: samples of the fold scale on which the entry planner tabulates the rotation
+_ENTRY_PLAN_SAMPLES = 33
+
+
+class DiverController(ComputedTorqueController):
+    """Computed torque for ``UAct/Diver-v0`` on the full 5×5 mass matrix.
+
+    Task ``"profile"``: track the env's profile ``A sin²(π t/t_f)``. Task ``"entry"``: at the
+    first call of an episode, read the angular momentum about the centre of mass from the
+    observation and choose the fold ``s A`` (0 ≤ s ≤ 1) whose perfectly tracked rotation
+    (``models.diver.rotation_under_profile`` on the controller's Params) ends at the
+    commanded entry angle; then track it (s clipped to [0, 1] when the angle is out of reach).
+    """
+
+    def __init__(self, env: Any, params: diver_model.Params, zeta: float, omega: float):
+        self.params = params
+        self.t_f = float(env.t_f)
+        self.amplitude = np.asarray(env.profile_amplitude, dtype=np.float64)
+        self.task = env.task
+        self.scale: float | None = None if self.task == "entry" else 1.0
+        if self.task == "entry":
+            # rotation(s; H) = H a(s) − b(s): tabulate a, b once (the law is linear in H)
+            self._scales = np.linspace(0.0, 1.0, _ENTRY_PLAN_SAMPLES)
+            zero = np.array([diver_model.rotation_under_profile(0.0, self.t_f, s * self.amplitude, params) for s in self._scales])
+            unit = np.array([diver_model.rotation_under_profile(1.0, self.t_f, s * self.amplitude, params) for s in self._scales])
+            self._per_momentum, self._offset = unit - zero, -zero
+
+        def mass_matrix(q):
+            return diver_model.mass_matrix(q, params)
+
+        def bias(q, qd):
+            return diver_model.bias(q, qd, params)
+
+        super().__init__(
+            mass_matrix=mass_matrix, bias=bias, actuated=diver_model.ACTUATED, decode=self._decode,
+            reference=self._reference, zeta=zeta, omega=omega,
+            observation_dim=env.observation_space.shape[0],
+            action_low=env.action_space.low, action_high=env.action_space.high,
+        )
+
+    @staticmethod
+    def _decode(obs: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+        # M and h do not depend on the position or the velocity of link 2's centre (the
+        # flight is translation invariant), which the env does not observe: set them to 0
+        t, theta, phi1, phi3, theta_dot, phi1_dot, phi3_dot = obs[:7]
+        return float(t), np.array([0.0, 0.0, theta, phi1, phi3]), np.array([0.0, 0.0, theta_dot, phi1_dot, phi3_dot])
+
+    def _reference(self, t: float):
+        return diver_model.sine_squared_profile(t, self.t_f, self.scale * self.amplitude)
+
+    def plan_entry(self, observation: np.ndarray) -> float:
+        """Fold scale s in [0, 1] whose tracked rotation reaches the commanded entry angle."""
+        _, q, qd = self._decode(observation)
+        entry_angle = float(observation[11])
+        row = diver_model.rotational_mass_matrix(q[3], q[4], self.params)[0]
+        H = float(row @ qd[2:])
+        rotations = H * self._per_momentum - self._offset
+        needed = entry_angle - q[2]
+        if H < 0.0:  # spinning backwards: mirror so that the table increases with s
+            rotations, needed = -rotations, -needed
+        if not np.all(np.diff(rotations) > 0.0):
+            raise RuntimeError("the tracked rotation does not grow with the fold; cannot plan the entry")
+        return float(np.interp(needed, rotations, self._scales))  # clipped to [0, 1] at the ends
+
+    def reset(self) -> None:
+        if self.task == "entry":
+            self.scale = None
+
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        if self.scale is None:
+            self.scale = self.plan_entry(observation)
+        return super().act(observation)
+
+
+def make_diver_controller(env: Any, params: diver_model.Params, zeta: float = DEFAULT_ZETA,
+                          omega: float = DEFAULT_OMEGA) -> DiverController:
+    """The lecture's computed-torque controller for ``UAct/Diver-v0`` (ζ, ω in —, rad/s)."""
+    return DiverController(env, params, zeta, omega)
+
+
+__all__ = ["outer_loop", "computed_torque", "ComputedTorqueController", "DiverController", "make_diver_controller"]

@@ -1,0 +1,412 @@
+"""``UAct/Diver-v0``: the three-link diver of Gans' lecture 26, in free flight, in pymunk."""
+
+from __future__ import annotations
+
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+import pymunk
+
+from uact_gym.envs.base import check_choice, split_params
+from uact_gym.envs.pymunk_base import PymunkEnv
+from uact_gym.models import diver as model
+from uact_gym.models._params import Bound, NONNEGATIVE, POSITIVE, check_value
+
+TASKS = ("profile", "entry")
+#: joint-angle error (rad) at which the tracking reward falls to e⁻¹
+TRACKING_SCALE = 0.1
+#: entry-angle error (rad) at which the entry bonus falls to e⁻¹
+ENTRY_SCALE = 0.1
+#: share of the per-step reward given for low effort (the rest for the task)
+EFFORT_WEIGHT = 0.1
+#: success: max |φ − φ_d| over the flight below this (profile task), rad
+SUCCESS_TRACKING_ERROR = 0.05
+#: success: |θ(t_f) − θ_entry| and max |φᵢ(t_f)| below this (entry task), rad
+SUCCESS_ENTRY_ERROR = 0.1
+#: pivot-joint separation (as a fraction of the shortest link) beyond which the constraint
+#: solver has failed and the episode terminates
+MAX_JOINT_SEPARATION = 0.05
+#: Chipmunk's ``error_bias`` of the pivot joints: the fraction of a joint's separation left
+#: uncorrected after one second. 0 removes the whole separation at every step; Chipmunk's
+#: soft default (0.9⁶⁰ ≈ 0.002) lets the anchors drift apart by ~1.6 mm under the
+#: reference manoeuvre, and the constraint impulses, applied at separated points, then
+#: change the angular momentum about the centre of mass by 0.7 % (measured; 1e-5 with 0)
+JOINT_ERROR_BIAS = 0.0
+#: drawn radius of the links, as a fraction of the trunk length (drawing only: no mass)
+_LINK_DRAW_RADIUS = 0.06
+#: all links share this non-zero shape-filter group: they never collide with each other
+_DIVER_GROUP = 1
+_LINK_COLOURS = ((40, 90, 170), (200, 80, 40), (60, 150, 80))
+
+
+class DiverEnv(PymunkEnv):
+    """
+    ## Description
+
+    The three-link diver of J. Gans' *Advanced dynamics* lectures 25–26: legs (link 1),
+    trunk (link 2) and arms (link 3), uniform slender rods joined by a hip and a shoulder
+    joint, fly from take-off to water entry under gravity. Only the two joint torques act;
+    the body's overall rotation is unactuated — the angular momentum about the centre of
+    mass is fixed at take-off, and the diver turns faster or slower only by changing shape.
+    The lecture's manoeuvre folds both joints from straight to 2π/3 and back over the
+    flight time ``t_f``, so that midway the feet touch the hands, and the fold multiplies
+    the spin rate (4.5× for equal links): with take-off spin Ω₀ = 2 rad/s and t_f = 1.5 s the
+    body turns about one revolution.
+
+    pymunk simulates three bodies (mass mᵢ, moment mᵢLᵢ²/12) joined by pivot joints, with
+    no collision between the links (one shape-filter group); each joint torque is applied
+    as equal and opposite body torques, re-applied every substep. The equations it
+    simulates are those of ``uact_gym.models.diver`` (the tests check accelerations,
+    conservation of angular momentum about the centre of mass and the ballistic centre of
+    mass).
+
+    Coordinates: y horizontal, z up; angles counter-clockwise. θ is the absolute angle of the
+    trunk from the upward vertical; the joint angles are φ₁ = θ − θ₁ and φ₃ = θ₃ − θ
+    (turning angles from feet to hands; both positive folds the body into a "C" open
+    toward −θ̂, φ₁ = φ₃ = 2π/3 closes a triangle).
+
+    Task ``"profile"`` (default): follow the shape profile φ_d(t) = A sin²(π t / t_f) on both
+    joints (amplitudes ``profile_amplitude``). Task ``"entry"``: reach the commanded entry
+    angle θ(t_f) = ``entry_angle`` with a straight body at t_f (the observation still
+    carries the default profile, as a hint only).
+
+    ## Action Space
+
+    | Num | Action                         | Min         | Max        | Unit |
+    |-----|--------------------------------|-------------|------------|------|
+    | 0   | hip torque τ₁ (acts on φ₁)      | -max_torque | max_torque | N·m  |
+    | 1   | shoulder torque τ₃ (acts on φ₃) | -max_torque | max_torque | N·m  |
+
+    ## Observation Space
+
+    | Num | Observation                                   | Unit  |
+    |-----|-----------------------------------------------|-------|
+    | 0   | time since take-off t                         | s     |
+    | 1   | trunk angle θ (unwrapped, from the vertical)  | rad   |
+    | 2   | hip angle φ₁                                  | rad   |
+    | 3   | shoulder angle φ₃                             | rad   |
+    | 4   | θ̇                                             | rad/s |
+    | 5   | φ̇₁                                            | rad/s |
+    | 6   | φ̇₃                                            | rad/s |
+    | 7   | reference φ_d,1(t)                            | rad   |
+    | 8   | reference φ_d,3(t)                            | rad   |
+    | 9   | reference φ̇_d,1(t)                            | rad/s |
+    | 10  | reference φ̇_d,3(t)                            | rad/s |
+    | 11  | (task ``"entry"`` only) commanded entry angle | rad   |
+
+    The position and velocity of the centre of mass do not affect the task and are not
+    observed. ``info["state"]`` is ``q, q̇`` with ``q = (y₂, z₂, θ, φ₁, φ₃)`` (link 2's
+    centre in m, angles in rad; rates in m/s, rad/s).
+
+    ## Rewards
+
+    Per step, in [0, 1]: ``effort = 0.1 (1 − mean((τ/max_torque)²))`` plus, task
+    ``"profile"``, ``tracking = 0.9 exp(−|φ − φ_d|² / 0.1²)``. Task ``"entry"``: at the last
+    step only, ``entry = 0.9 N exp(−((θ − θ_entry)² + |φ|²) / 0.1²)`` with N the number of
+    steps of the episode (so a perfect entry is worth as much as a whole flight of perfect
+    tracking). The terms are in ``info["reward_terms"]``.
+
+    ``info["metrics"]``: ``tracking_error`` (max |φᵢ − φ_d,i|, rad), ``total_rotation``
+    (θ − θ(0), rad), ``feet_hands_gap`` (m), ``gap_at_half_time`` (the gap at the first step
+    with t ≥ t_f/2, the current gap before), ``body_angle`` (θ, rad; its final value is the
+    entry angle), ``entry_error`` (θ − θ_entry, rad), ``angular_momentum`` (about the centre
+    of mass, kg·m²/s), ``joint_separation`` (largest pivot-joint drift, m).
+
+    ## Starting State
+
+    Straight (φ = 0) and vertical (θ = 0), spinning at θ̇ = ``takeoff_spin``, the centre of
+    mass at the origin moving at ``takeoff_velocity`` (default: upward at g t_f / 2, so it is
+    back at take-off height at t_f); θ, φ₁, φ₃, θ̇, φ̇₁, φ̇₃ each perturbed by
+    U(±``reset_noise_scale``) (rad, rad/s).
+
+    ## Episode End
+
+    Truncated at t = ``episode_time`` (default t_f, the water entry). Terminated if a joint
+    angle leaves ±``joint_limit`` (``info["failure"] = "joint limit"``), a pivot joint
+    separates by more than 5 % of the shortest link (``"constraint failure"``), or the
+    simulation diverges. ``info["is_success"]``: task ``"profile"``, max |φ − φ_d| so far
+    < 0.05 rad; task ``"entry"``, at t_f |θ − θ_entry| < 0.1 rad and |φᵢ| < 0.1 rad.
+
+    ## Arguments
+
+    | Argument | Default | Meaning |
+    |---|---|---|
+    | ``task`` | ``"profile"`` | ``"profile"`` or ``"entry"`` |
+    | ``t_f`` | 1.5 | flight time, s |
+    | ``takeoff_spin`` | 2.0 | Ω₀ = θ̇(0), rad/s |
+    | ``takeoff_velocity`` | ``None`` | centre-of-mass velocity at take-off (m/s, (y, z)); ``None``: (0, g t_f/2) |
+    | ``profile_amplitude`` | (2π/3, 2π/3) | peak (A₁, A₃) of the shape profile, rad |
+    | ``entry_angle`` | π | commanded θ(t_f) of task ``"entry"`` (π: head first, vertical), rad |
+    | ``max_torque`` | 400.0 | torque bound, N·m (the reference peaks at ≈ 74 N·m for Ω₀ = 2, ≈ 376 N·m for Ω₀ = 4) |
+    | ``joint_limit`` | 0.9π | |φᵢ| beyond which the episode terminates, rad |
+    | ``reset_noise_scale`` | 0.02 | start spread, rad and rad/s |
+    | ``control_period`` | 0.01 | s |
+    | ``substeps`` | 10 | pymunk steps per control period |
+    | ``solver_iterations`` | 50 | pymunk constraint-solver iterations per step |
+    | ``episode_time`` | ``None`` | s, in (0, t_f]; ``None``: t_f |
+    | physical parameters | see ``models.diver.Params`` | ``L1, L2, L3, m1, m2, m3, g`` |
+
+    ``gymnasium.make("UAct/Diver-v0", takeoff_spin=4.0, task="entry", entry_angle=3 * math.pi, m1=20.0)``
+
+    ## Version History
+
+    * v0: initial version.
+    """
+
+    params_cls = model.Params
+    state_names = ("y2", "z2", "theta", "phi1", "phi3", "y2_dot", "z2_dot", "theta_dot", "phi1_dot", "phi3_dot")
+    action_names = ("hip_torque", "shoulder_torque")
+    reference_controller = "diver_computed_torque"
+    metric_reductions = {
+        "tracking_error": "max",
+        "total_rotation": "final",
+        "feet_hands_gap": "min",
+        "gap_at_half_time": "final",
+        "body_angle": "final",
+        "entry_error": "final",
+        "angular_momentum": "final",
+        "joint_separation": "max",
+    }
+    log_scale_metrics = ("tracking_error", "joint_separation")
+    view_extent = (-1.4, 1.4, -1.05, 1.05)
+
+    def __init__(
+        self,
+        *,
+        task: str = "profile",
+        t_f: float = 1.5,
+        takeoff_spin: float = 2.0,
+        takeoff_velocity: Sequence[float] | None = None,
+        profile_amplitude: Sequence[float] = (model.TOUCH_ANGLE, model.TOUCH_ANGLE),
+        entry_angle: float = float(np.pi),
+        max_torque: float = 400.0,
+        joint_limit: float = 0.9 * np.pi,
+        reset_noise_scale: float = 0.02,
+        control_period: float = 0.01,
+        substeps: int = 10,
+        solver_iterations: int = 50,
+        episode_time: float | None = None,
+        render_mode: str | None = None,
+        render_size: tuple[int, int] = (480, 360),
+        **params: Any,
+    ):
+        self.task = check_choice("task", task, TASKS)
+        self.t_f = check_value("t_f", t_f, POSITIVE)
+        self.takeoff_spin = check_value("takeoff_spin", takeoff_spin)
+        self.takeoff_velocity = None if takeoff_velocity is None else self._check_pair("takeoff_velocity", takeoff_velocity)
+        self.joint_limit = check_value("joint_limit", joint_limit, Bound(0.0, np.pi, high_open=False))
+        amplitude = self._check_pair("profile_amplitude", profile_amplitude)
+        for value in amplitude:
+            check_value("profile_amplitude", value, Bound(-self.joint_limit, self.joint_limit))
+        self.profile_amplitude = amplitude
+        self.entry_angle = check_value("entry_angle", entry_angle)
+        self.max_torque = check_value("max_torque", max_torque, POSITIVE)
+        self.reset_noise_scale = check_value("reset_noise_scale", reset_noise_scale, NONNEGATIVE)
+        episode_time = self.t_f if episode_time is None else check_value(
+            "episode_time", episode_time, Bound(0.0, self.t_f, high_open=False))
+        self._bodies: list[pymunk.Body] = []
+        self._joints: list[pymunk.PivotJoint] = []
+        self._torques = np.zeros(2)
+        self._theta0 = 0.0
+        self._max_tracking_error = 0.0
+        self._gap_at_half_time: float | None = None
+        super().__init__(
+            substeps=substeps,
+            solver_iterations=solver_iterations,
+            control_period=control_period,
+            episode_time=episode_time,
+            render_mode=render_mode,
+            render_size=render_size,
+            params=split_params(model.Params, params),
+            ezpickle_kwargs=dict(
+                task=task, t_f=t_f, takeoff_spin=takeoff_spin, takeoff_velocity=takeoff_velocity,
+                profile_amplitude=profile_amplitude, entry_angle=entry_angle, max_torque=max_torque,
+                joint_limit=joint_limit, reset_noise_scale=reset_noise_scale,
+                control_period=control_period, substeps=substeps, solver_iterations=solver_iterations,
+                episode_time=episode_time, render_mode=render_mode, render_size=render_size, **params,
+            ),
+        )
+
+    @staticmethod
+    def _check_pair(name: str, value: Sequence[float]) -> tuple[float, float]:
+        values = tuple(np.asarray(value, dtype=np.float64).ravel()) if np.ndim(value) else ()
+        if len(values) != 2:
+            raise ValueError(f"{name} must be a pair of numbers, got {value!r}")
+        return (check_value(name, values[0]), check_value(name, values[1]))
+
+    # ------------------------------------------------------------------ task
+    def reference(self, time: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The shape profile ``(φ_d, φ̇_d, φ̈_d)`` (rad, rad/s, rad/s²; each (2,)) at ``time``
+        (default: now)."""
+        return model.sine_squared_profile(self.time if time is None else time, self.t_f, self.profile_amplitude)
+
+    def _action_bound(self) -> np.ndarray:
+        return np.full(2, self.max_torque)
+
+    def _initial_state(self) -> np.ndarray:
+        p = self.params
+        noise = self.np_random.uniform(-self.reset_noise_scale, self.reset_noise_scale, size=6)
+        q = np.array([0.0, 0.0, noise[0], noise[1], noise[2]])
+        qd = np.array([0.0, 0.0, self.takeoff_spin + noise[3], noise[4], noise[5]])
+        velocity = np.array(self.takeoff_velocity if self.takeoff_velocity is not None else (0.0, p.g * self.t_f / 2.0))
+        # place and launch link 2 so that the system's centre of mass starts at the origin
+        # with the take-off velocity (the centre of mass is affine in (y₂, z₂), (ẏ₂, ż₂))
+        q[:2] -= model.centre_of_mass(q, p)
+        qd[:2] += velocity - model.centre_of_mass_velocity(q, qd, p)
+        return np.concatenate([q, qd])
+
+    def _on_reset(self, options: Mapping[str, Any]) -> None:
+        self._max_tracking_error = 0.0
+        self._gap_at_half_time = None
+
+    def _observation(self, state: np.ndarray) -> np.ndarray:
+        phi_d, phi_d_dot, _ = self.reference()
+        obs = [self.time, *state[2:5], *state[7:10], *phi_d, *phi_d_dot]
+        if self.task == "entry":
+            obs.append(self.entry_angle)
+        return np.array(obs, dtype=np.float32)
+
+    def _tracking_error(self, state: np.ndarray) -> float:
+        phi_d, _, _ = self.reference()
+        return float(np.max(np.abs(state[3:5] - phi_d)))
+
+    def _at_end(self) -> bool:
+        return self.time >= self.episode_time - 1e-9
+
+    def _reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
+        terms = {"effort": EFFORT_WEIGHT * (1.0 - float(np.mean((action / self.max_torque) ** 2)))}
+        if self.task == "profile":
+            phi_d, _, _ = self.reference()
+            error2 = float(np.sum((state[3:5] - phi_d) ** 2))
+            terms["tracking"] = (1.0 - EFFORT_WEIGHT) * float(np.exp(-error2 / TRACKING_SCALE**2))
+        else:
+            bonus = 0.0
+            if self._at_end():
+                steps = int(round(self.episode_time / self.control_period))
+                miss2 = (state[2] - self.entry_angle) ** 2 / ENTRY_SCALE**2 + float(np.sum(state[3:5] ** 2)) / TRACKING_SCALE**2
+                bonus = (1.0 - EFFORT_WEIGHT) * steps * float(np.exp(-miss2))
+            terms["entry"] = bonus
+        return float(sum(terms.values())), terms
+
+    def _metrics(self, state: np.ndarray) -> dict[str, float]:
+        q, qd = state[:5], state[5:]
+        error = self._tracking_error(state)
+        self._max_tracking_error = max(self._max_tracking_error, error)
+        gap = model.feet_hands_gap(q, self.params)
+        if self._gap_at_half_time is None and self.time >= self.t_f / 2.0 - 1e-9:
+            self._gap_at_half_time = gap
+        return {
+            "tracking_error": error,
+            "total_rotation": state[2] - self._theta0,
+            "feet_hands_gap": gap,
+            "gap_at_half_time": gap if self._gap_at_half_time is None else self._gap_at_half_time,
+            "body_angle": state[2],
+            "entry_error": state[2] - self.entry_angle,
+            "angular_momentum": model.angular_momentum(q, qd, self.params),
+            "joint_separation": self.joint_separation(),
+        }
+
+    def _failure(self, state: np.ndarray) -> str | None:
+        if np.any(np.abs(state[3:5]) > self.joint_limit):
+            return "joint limit"
+        if self.joint_separation() > MAX_JOINT_SEPARATION * float(np.min(self.params.lengths)):
+            return "constraint failure"
+        return None
+
+    def _is_success(self, state: np.ndarray) -> bool:
+        if self.task == "profile":
+            return max(self._max_tracking_error, self._tracking_error(state)) < SUCCESS_TRACKING_ERROR
+        return (self._at_end() and abs(state[2] - self.entry_angle) < SUCCESS_ENTRY_ERROR
+                and bool(np.all(np.abs(state[3:5]) < SUCCESS_ENTRY_ERROR)))
+
+    # ------------------------------------------------------------------ pymunk scene
+    def _build_space(self, space: pymunk.Space) -> None:
+        p = self.params
+        space.gravity = (0.0, -p.g)
+        radius = _LINK_DRAW_RADIUS * p.L2
+        group = pymunk.ShapeFilter(group=_DIVER_GROUP)
+        self._bodies = []
+        for length, mass, inertia, colour in zip(p.lengths, p.masses, p.inertias, _LINK_COLOURS):
+            # each link's local +y axis runs from its foot-side end to its hand-side end, so
+            # pymunk's (counter-clockwise) body angle is the link's absolute angle θᵢ
+            body = pymunk.Body(float(mass), float(inertia))
+            shape = pymunk.Segment(body, (0.0, -length / 2.0), (0.0, length / 2.0), radius)
+            shape.filter = group
+            shape.colour = colour
+            space.add(body, shape)
+            self._bodies.append(body)
+        legs, trunk, arms = self._bodies
+        hip = pymunk.PivotJoint(legs, trunk, (0.0, p.L1 / 2.0), (0.0, -p.L2 / 2.0))
+        shoulder = pymunk.PivotJoint(trunk, arms, (0.0, p.L2 / 2.0), (0.0, -p.L3 / 2.0))
+        for joint in (hip, shoulder):
+            joint.collide_bodies = False
+            joint.error_bias = JOINT_ERROR_BIAS
+        space.add(hip, shoulder)
+        self._joints = [hip, shoulder]
+
+    def joint_separation(self) -> float:
+        """Largest distance between the two anchors of a pivot joint (solver drift), m."""
+        gaps = [
+            (j.a.local_to_world(j.anchor_a) - j.b.local_to_world(j.anchor_b)).length for j in self._joints
+        ]
+        return float(max(gaps)) if gaps else 0.0
+
+    def system_centre_of_mass(self) -> tuple[np.ndarray, np.ndarray]:
+        """Centre of mass position (m) and velocity (m/s) of the pymunk bodies themselves."""
+        masses = np.array([b.mass for b in self._bodies])
+        r = np.array([tuple(b.position) for b in self._bodies])
+        v = np.array([tuple(b.velocity) for b in self._bodies])
+        return masses @ r / masses.sum(), masses @ v / masses.sum()
+
+    def system_angular_momentum(self) -> float:
+        """Angular momentum of the pymunk bodies about their centre of mass, kg·m²/s."""
+        rc, vc = self.system_centre_of_mass()
+        total = 0.0
+        for b in self._bodies:
+            r = np.array(tuple(b.position)) - rc
+            v = np.array(tuple(b.velocity)) - vc
+            total += b.mass * (r[0] * v[1] - r[1] * v[0]) + b.moment * b.angular_velocity
+        return float(total)
+
+    def get_state(self) -> np.ndarray:
+        legs, trunk, arms = self._bodies
+        return np.array([
+            trunk.position.x, trunk.position.y, trunk.angle,
+            trunk.angle - legs.angle, arms.angle - trunk.angle,
+            trunk.velocity.x, trunk.velocity.y, trunk.angular_velocity,
+            trunk.angular_velocity - legs.angular_velocity, arms.angular_velocity - trunk.angular_velocity,
+        ])
+
+    def set_state(self, state: np.ndarray) -> None:
+        state = np.asarray(state, dtype=np.float64)
+        q, qd = state[:5], state[5:]
+        p = self.params
+        centres = model.link_centres(q, p)
+        velocities, rates = model.link_velocities(q, qd, p)
+        for body, r, v, angle, rate in zip(self._bodies, centres, velocities, model.link_angles(q), rates):
+            body.position = (float(r[0]), float(r[1]))
+            body.velocity = (float(v[0]), float(v[1]))
+            body.angle = float(angle)
+            body.angular_velocity = float(rate)
+            self.space.reindex_shapes_for_body(body)
+        self._theta0 = float(q[2])
+
+    def _apply_forces(self, action: np.ndarray) -> None:
+        for body, torque in zip(self._bodies, model.body_torques(action)):
+            body.torque = float(torque)
+
+    def _view_centre(self) -> tuple[float, float]:
+        if not self._bodies:
+            return (0.0, 0.0)
+        rc, _ = self.system_centre_of_mass()
+        return (float(rc[0]), float(rc[1]))
+
+    def _draw_extras(self, draw, to_pixels) -> None:
+        if not self._bodies:
+            return
+        rc, _ = self.system_centre_of_mass()
+        u, v = to_pixels(*rc)
+        draw.ellipse([u - 3, v - 3, u + 3, v + 3], fill=(0, 0, 0))
+
+
+__all__ = ["DiverEnv", "TASKS"]

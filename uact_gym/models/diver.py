@@ -1,0 +1,316 @@
+"""The three-link planar diver in free flight (Gans, *Advanced dynamics*, lectures 25–26).
+
+Three uniform slender rods in the vertical (y, z) plane — link 1 the legs (bottom), link 2
+the trunk (the reference link), link 3 the arms (top) — joined end to end by revolute
+joints (hip between 1 and 2, shoulder between 2 and 3), flying under uniform gravity.
+
+Coordinates (the lecture's choice, which isolates each joint torque in one equation):
+
+    q = (y₂, z₂, θ, φ₁, φ₃)
+
+``(y₂, z₂)`` the centre of link 2 (m, y horizontal, z up), θ the absolute angle of link 2
+(rad, counter-clockwise from the upward vertical), and the joint angles
+
+    φ₁ = θ − θ₁,   φ₃ = θ₃ − θ,
+
+the turning angles along the chain from the feet to the hands (θᵢ the absolute angle of
+link i). A link at angle α points along ``e(α) = (−sin α, cos α)`` from its foot-side end
+to its hand-side end. The joint torques act only on φ₁, φ₃: ``Q = (0, 0, 0, τ₁, τ₃)``.
+
+The equations of motion are ``M(q) q̈ + h(q, q̇) = Q`` with ``M`` the full 5×5 mass matrix
+and ``h`` the centripetal and gravity terms. The system's centre of mass is ballistic and
+its angular momentum about the centre of mass is conserved (θ is cyclic in the centre of
+mass frame). Because gravity's generalized force is ``G = M (0, g, 0, 0, 0)``, gravity
+does not enter the internal (shape) dynamics once the unactuated accelerations are
+eliminated.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Callable, ClassVar, Mapping
+
+import numpy as np
+
+from uact_gym.models._params import Bound, ModelParams, NONNEGATIVE, POSITIVE
+
+#: 70 kg body split equally over three links (our default, spec "Defaults")
+_DEFAULT_LINK_MASS = 70.0 / 3.0
+#: joint angle at which the two outboard links of an equal-link diver close an equilateral
+#: triangle (feet touch hands); the lecture's peak of the manoeuvre
+TOUCH_ANGLE = 2.0 * np.pi / 3.0
+#: number of coordinates
+N_Q = 5
+#: indices of the unactuated (y₂, z₂, θ) and actuated (φ₁, φ₃) coordinates in q
+UNACTUATED = (0, 1, 2)
+ACTUATED = (3, 4)
+
+
+@dataclasses.dataclass(frozen=True)
+class Params(ModelParams):
+    """Physical parameters (our defaults; the lecture gives none).
+
+    Attributes:
+        L1, L2, L3: lengths of the legs, trunk and arms, m.
+        m1, m2, m3: their masses, kg (uniform slender rods, Iᵢ = mᵢLᵢ²/12).
+        g: gravitational acceleration, m/s² (along −z).
+    """
+
+    L1: float = 0.6
+    L2: float = 0.6
+    L3: float = 0.6
+    m1: float = _DEFAULT_LINK_MASS
+    m2: float = _DEFAULT_LINK_MASS
+    m3: float = _DEFAULT_LINK_MASS
+    g: float = 9.81
+
+    _bounds: ClassVar[Mapping[str, Bound]] = {
+        "L1": POSITIVE, "L2": POSITIVE, "L3": POSITIVE,
+        "m1": POSITIVE, "m2": POSITIVE, "m3": POSITIVE,
+        "g": NONNEGATIVE,
+    }
+
+    @property
+    def lengths(self) -> np.ndarray:
+        """``(L1, L2, L3)``, m."""
+        return np.array([self.L1, self.L2, self.L3])
+
+    @property
+    def masses(self) -> np.ndarray:
+        """``(m1, m2, m3)``, kg."""
+        return np.array([self.m1, self.m2, self.m3])
+
+    @property
+    def inertias(self) -> np.ndarray:
+        """Central moments of inertia of the slender rods, ``mᵢLᵢ²/12``, kg·m²."""
+        return self.masses * self.lengths**2 / 12.0
+
+    @property
+    def total_mass(self) -> float:
+        return float(self.m1 + self.m2 + self.m3)
+
+
+# ---------------------------------------------------------------------- kinematics
+def direction(angle: float) -> np.ndarray:
+    """Unit vector ``e(α) = (−sin α, cos α)`` of a link at absolute angle α (rad)."""
+    return np.array([-np.sin(angle), np.cos(angle)])
+
+
+#: ∂(θ₁, θ₂, θ₃)/∂q — the link angles are θ₁ = θ − φ₁, θ₂ = θ, θ₃ = θ + φ₃
+ANGLE_JACOBIAN = np.array([
+    [0.0, 0.0, 1.0, -1.0, 0.0],
+    [0.0, 0.0, 1.0, 0.0, 0.0],
+    [0.0, 0.0, 1.0, 0.0, 1.0],
+])
+
+
+def link_angles(q: np.ndarray) -> np.ndarray:
+    """Absolute link angles ``(θ₁, θ₂, θ₃)`` (rad) from ``q`` (5,)."""
+    return ANGLE_JACOBIAN @ np.asarray(q, dtype=np.float64)
+
+
+def _lever_arms(p: Params) -> np.ndarray:
+    """``c[i, k]``: link i's centre is ``r₂ + Σₖ c[i, k] e(θₖ)`` (m), shape (3, 3)."""
+    L1, L2, L3 = p.lengths
+    return np.array([
+        [-L1 / 2.0, -L2 / 2.0, 0.0],  # legs: hip = r₂ − L₂/2 e(θ), centre = hip − L₁/2 e(θ₁)
+        [0.0, 0.0, 0.0],
+        [0.0, L2 / 2.0, L3 / 2.0],  # arms: shoulder = r₂ + L₂/2 e(θ), centre = shoulder + L₃/2 e(θ₃)
+    ])
+
+
+def link_centres(q: np.ndarray, p: Params) -> np.ndarray:
+    """Centres of mass of the links, shape (3, 2), m."""
+    q = np.asarray(q, dtype=np.float64)
+    e = np.array([direction(a) for a in link_angles(q)])  # (3, 2)
+    return q[:2] + _lever_arms(p) @ e
+
+
+def link_jacobians(q: np.ndarray, p: Params) -> np.ndarray:
+    """``∂rᵢ/∂q`` of the link centres, shape (3, 2, 5)."""
+    q = np.asarray(q, dtype=np.float64)
+    angles = link_angles(q)
+    de = np.array([[-np.cos(a), -np.sin(a)] for a in angles])  # de/dα, (3, 2)
+    c = _lever_arms(p)
+    J = np.zeros((3, 2, N_Q))
+    J[:, 0, 0] = 1.0
+    J[:, 1, 1] = 1.0
+    for i in range(3):
+        for k in range(3):
+            J[i] += c[i, k] * np.outer(de[k], ANGLE_JACOBIAN[k])
+    return J
+
+
+def link_velocities(q: np.ndarray, qd: np.ndarray, p: Params) -> tuple[np.ndarray, np.ndarray]:
+    """Velocities of the link centres (3, 2) in m/s and angular velocities (3,) in rad/s."""
+    qd = np.asarray(qd, dtype=np.float64)
+    return link_jacobians(q, p) @ qd, ANGLE_JACOBIAN @ qd
+
+
+def joint_positions(q: np.ndarray, p: Params) -> dict[str, np.ndarray]:
+    """World positions (m) of the feet, hip, shoulder and hands."""
+    q = np.asarray(q, dtype=np.float64)
+    th1, th2, th3 = link_angles(q)
+    L1, L2, L3 = p.lengths
+    hip = q[:2] - L2 / 2.0 * direction(th2)
+    shoulder = q[:2] + L2 / 2.0 * direction(th2)
+    return {
+        "feet": hip - L1 * direction(th1),
+        "hip": hip,
+        "shoulder": shoulder,
+        "hands": shoulder + L3 * direction(th3),
+    }
+
+
+def feet_hands_gap(q: np.ndarray, p: Params) -> float:
+    """Distance between the free ends of links 1 and 3 (the feet and the hands), m."""
+    ends = joint_positions(q, p)
+    return float(np.linalg.norm(ends["hands"] - ends["feet"]))
+
+
+def centre_of_mass(q: np.ndarray, p: Params) -> np.ndarray:
+    """The system's centre of mass ``(y_c, z_c)``, m."""
+    return p.masses @ link_centres(q, p) / p.total_mass
+
+
+def centre_of_mass_velocity(q: np.ndarray, qd: np.ndarray, p: Params) -> np.ndarray:
+    """``(ẏ_c, ż_c)``, m/s."""
+    v, _ = link_velocities(q, qd, p)
+    return p.masses @ v / p.total_mass
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """z-component of the planar cross product, along the last axis."""
+    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+
+def angular_momentum(q: np.ndarray, qd: np.ndarray, p: Params) -> float:
+    """Angular momentum about the system's centre of mass (counter-clockwise), kg·m²/s.
+
+    ``H = Σᵢ mᵢ (rᵢ − r_c) × (ṙᵢ − ṙ_c) + Iᵢ θ̇ᵢ``; conserved in free flight.
+    """
+    r = link_centres(q, p)
+    v, omega = link_velocities(q, qd, p)
+    rc = p.masses @ r / p.total_mass
+    vc = p.masses @ v / p.total_mass
+    return float(np.sum(p.masses * _cross(r - rc, v - vc)) + p.inertias @ omega)
+
+
+# ---------------------------------------------------------------------- dynamics
+def mass_matrix(q: np.ndarray, p: Params) -> np.ndarray:
+    """Full mass matrix ``M(q)`` (5, 5) for ``q = (y₂, z₂, θ, φ₁, φ₃)``.
+
+    ``M = Σᵢ mᵢ Jᵢᵀ Jᵢ + Iᵢ jᵢᵀ jᵢ`` with ``Jᵢ = ∂rᵢ/∂q`` and ``jᵢ = ∂θᵢ/∂q``.
+    """
+    J = link_jacobians(q, p)
+    M = np.einsum("i,iak,ial->kl", p.masses, J, J)
+    M += ANGLE_JACOBIAN.T @ np.diag(p.inertias) @ ANGLE_JACOBIAN
+    return M
+
+
+def bias(q: np.ndarray, qd: np.ndarray, p: Params) -> np.ndarray:
+    """``h(q, q̇)`` (5,): centripetal terms plus gravity, so that ``M q̈ + h = Q``.
+
+    Each centre's acceleration is ``Jᵢ q̈ + J̇ᵢ q̇`` with ``J̇ᵢ q̇ = −Σₖ cᵢₖ θ̇ₖ² e(θₖ)``
+    (planar rods: no gyroscopic term), so ``h = Σᵢ mᵢ Jᵢᵀ (J̇ᵢ q̇ + g ẑ)``.
+    """
+    q = np.asarray(q, dtype=np.float64)
+    qd = np.asarray(qd, dtype=np.float64)
+    angles = link_angles(q)
+    rates = ANGLE_JACOBIAN @ qd
+    e = np.array([direction(a) for a in angles])
+    centripetal = -_lever_arms(p) @ (rates[:, None] ** 2 * e)  # (3, 2)
+    gravity = np.array([0.0, p.g])
+    J = link_jacobians(q, p)
+    return np.einsum("i,iak,ia->k", p.masses, J, centripetal + gravity)
+
+
+def generalized_force(tau: np.ndarray) -> np.ndarray:
+    """``Q = (0, 0, 0, τ₁, τ₃)`` (5,) from the joint torques ``(τ₁, τ₃)`` in N·m."""
+    Q = np.zeros(N_Q)
+    Q[list(ACTUATED)] = tau
+    return Q
+
+
+def body_torques(tau: np.ndarray) -> np.ndarray:
+    """Torques (N·m, counter-clockwise) on links 1, 2, 3 equivalent to the joint torques.
+
+    By virtual work ``τ₁ δφ₁ + τ₃ δφ₃ = −τ₁ δθ₁ + (τ₁ − τ₃) δθ₂ + τ₃ δθ₃``: each joint
+    torque acts equal and opposite on the two links it joins.
+    """
+    tau1, tau3 = tau
+    return np.array([-tau1, tau1 - tau3, tau3])
+
+
+def accelerations(q: np.ndarray, qd: np.ndarray, tau: np.ndarray, p: Params) -> np.ndarray:
+    """``q̈ = M⁻¹ (Q − h)`` (5,) under joint torques ``tau`` (2,) N·m."""
+    return np.linalg.solve(mass_matrix(q, p), generalized_force(tau) - bias(q, qd, p))
+
+
+def rhs(p: Params, tau: Callable[[float, np.ndarray], np.ndarray]) -> Callable[[float, np.ndarray], np.ndarray]:
+    """ODE right-hand side ``f(t, x)`` for ``x = (q, q̇)`` (10,) under ``tau(t, x)`` (N·m)."""
+
+    def f(t: float, x: np.ndarray) -> np.ndarray:
+        q, qd = x[:N_Q], x[N_Q:]
+        return np.concatenate([qd, accelerations(q, qd, np.asarray(tau(t, x), dtype=np.float64), p)])
+
+    return f
+
+
+def rotational_mass_matrix(phi1: float, phi3: float, p: Params) -> np.ndarray:
+    """Mass matrix (3, 3) of ``ν = (θ̇, φ̇₁, φ̇₃)`` in the centre-of-mass frame, kg·m².
+
+    The Schur complement of the translation block of ``M``; ``H = (first row) · ν`` is the
+    angular momentum about the centre of mass. Independent of θ.
+    """
+    M = mass_matrix(np.array([0.0, 0.0, 0.0, phi1, phi3]), p)
+    t, r = slice(0, 2), slice(2, 5)
+    return M[r, r] - M[r, t] @ np.linalg.solve(M[t, t], M[t, r])
+
+
+# ---------------------------------------------------------------------- the manoeuvre
+def sine_squared_profile(t: float, t_f: float, amplitude: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The lecture's manoeuvre ``φ_d(t) = A sin²(π t / t_f)`` on each joint.
+
+    Args:
+        t: time since take-off, s (the profile is zero outside ``[0, t_f]``).
+        t_f: flight time, s.
+        amplitude: peak joint angles ``(A₁, A₃)``, rad.
+
+    Returns:
+        ``(φ_d, φ̇_d, φ̈_d)``, each (2,), in rad, rad/s, rad/s².
+    """
+    A = np.asarray(amplitude, dtype=np.float64)
+    if t < 0.0 or t > t_f:
+        return np.zeros_like(A), np.zeros_like(A), np.zeros_like(A)
+    w = np.pi / t_f
+    s, c = np.sin(w * t), np.cos(w * t)
+    return A * s * s, A * w * 2.0 * s * c, A * 2.0 * w * w * (c * c - s * s)
+
+
+def rotation_under_profile(
+    H: float, t_f: float, amplitude: np.ndarray, p: Params, n_points: int = 401
+) -> float:
+    """Rotation θ(t_f) − θ(0) (rad) of a body with angular momentum ``H`` (kg·m²/s) about
+    its centre of mass whose joints follow :func:`sine_squared_profile` exactly.
+
+    From ``H = M₀₀ θ̇ + M₀₁ φ̇₁ + M₀₂ φ̇₃`` (first row of :func:`rotational_mass_matrix`),
+    integrated with Simpson's rule on ``n_points`` (odd) samples.
+    """
+    times = np.linspace(0.0, t_f, n_points)
+    rates = np.empty(n_points)
+    for j, t in enumerate(times):
+        phi, phi_dot, _ = sine_squared_profile(t, t_f, amplitude)
+        row = rotational_mass_matrix(phi[0], phi[1], p)[0]
+        rates[j] = (H - row[1] * phi_dot[0] - row[2] * phi_dot[1]) / row[0]
+    h = times[1] - times[0]
+    return float(h / 3.0 * (rates[0] + rates[-1] + 4.0 * rates[1:-1:2].sum() + 2.0 * rates[2:-1:2].sum()))
+
+
+__all__ = [
+    "Params", "TOUCH_ANGLE", "UNACTUATED", "ACTUATED", "direction", "link_angles", "link_centres",
+    "link_jacobians", "link_velocities", "joint_positions", "feet_hands_gap", "centre_of_mass",
+    "centre_of_mass_velocity", "angular_momentum", "mass_matrix", "bias", "generalized_force",
+    "body_torques", "accelerations", "rhs", "rotational_mass_matrix", "sine_squared_profile",
+    "rotation_under_profile",
+]
