@@ -12,6 +12,7 @@ __version__ = "0.1.0"
 ENV_IDS: dict[str, str] = {
     "UAct/Unicycle-v0": "uact_gym.envs.unicycle:UnicycleEnv",
     "UAct/HeavyTop-v0": "uact_gym.envs.heavy_top:HeavyTopEnv",
+    "UAct/Diver-v0": "uact_gym.envs.diver:DiverEnv",
 }
 
 for _env_id, _entry_point in ENV_IDS.items():
