@@ -1,0 +1,354 @@
+"""``UAct/HeavyTop-v0``: the heavy top with two internal rotors (Chang & Marsden 2000), in MuJoCo."""
+
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+import mujoco
+import numpy as np
+
+from uact_gym.envs.base import split_params
+from uact_gym.envs.mujoco_base import MujocoSimEnv
+from uact_gym.models import heavy_top as model
+from uact_gym.models._params import Bound, NONNEGATIVE, POSITIVE, check_value
+
+#: reward weights (see the class docstring): the two uprightness terms share 1, the
+#: penalties at most 0.1 each, so a step's reward lies in [−0.2, 1]
+UPRIGHT_WEIGHT = 0.5
+PRECISION_WEIGHT = 0.5
+ROTOR_RATE_WEIGHT = 0.1
+EFFORT_WEIGHT = 0.1
+#: drawn radii of the rotor disks and of the top's crown, in units of h (cosmetic)
+VISUAL_ROTOR_RADIUS = 0.7
+VISUAL_CROWN_RADIUS = 1.5
+#: MuJoCo's default offscreen framebuffer, pixels (enlarged when render_size asks for more)
+_DEFAULT_OFFSCREEN = (640, 480)
+
+
+class HeavyTopEnv(MujocoSimEnv):
+    """
+    ## Description
+
+    A heavy top on a fixed frictionless pivot with two rotors inside (D. E. Chang,
+    J. E. Marsden, *Asymptotic Stabilization of the Heavy Top Using Controlled
+    Lagrangians*, CDC 2000). The centre of mass lies ``h`` above the pivot on the top's
+    symmetry axis (body axis 3); rotor i spins about body axis i (i = 1, 2) and is driven
+    by a motor torque uᵢ relative to the top. The goal is the upright spinning top with
+    the rotors at rest, Γ = (0, 0, 1), Ω = (0, 0, Ω₃ᵉ), θ̇ = 0, for a spin slower than the
+    gyroscopic limit √(Mgh/Ī₃) — zero included — where the upright is unstable without
+    control. The internal torques cannot change the vertical angular momentum Π·Γ, so
+    the final spin Ω₃ᵉ = Π·Γ/Ī₃ is fixed by the start.
+
+    MuJoCo simulates a top body on a ball joint at the world origin and two rotor bodies
+    on hinge joints with torque motors (gear 1); gravity is −g e_z. The bodies' masses,
+    centres and inertias come from ``uact_gym.models.heavy_top.body_inertias`` so that the
+    aggregates λ₁, λ₂, Ī₃, J₁, J₂, M g h of ``Params`` hold exactly; the reduced
+    Euler–Poincaré equations of that module are what this simulates, as the tests check.
+    No geom collides.
+
+    ## Action Space
+
+    | Num | Action                          | Min         | Max        | Unit |
+    |-----|---------------------------------|-------------|------------|------|
+    | 0   | torque u₁ on rotor 1 (axis 1)   | -max_torque | max_torque | N·m  |
+    | 1   | torque u₂ on rotor 2 (axis 2)   | -max_torque | max_torque | N·m  |
+
+    ## Observation Space
+
+    | Num | Observation                                      | Min  | Max | Unit  |
+    |-----|--------------------------------------------------|------|-----|-------|
+    | 0–2 | Ω₁, Ω₂, Ω₃: the top's angular velocity, body axes | -Inf | Inf | rad/s |
+    | 3–5 | Γ₁, Γ₂, Γ₃: upward unit vertical in the body frame | -1   | 1   | 1     |
+    | 6–7 | θ̇₁, θ̇₂: rotor rates relative to the top          | -Inf | Inf | rad/s |
+
+    ``info["state"]`` is the exact generalized state ``[q_w, q_x, q_y, q_z, Ω₁, Ω₂, Ω₃, θ₁,
+    θ₂, θ̇₁, θ̇₂]`` (attitude quaternion body → world, rad/s, rad, rad/s), as
+    ``state_names`` and ``uact_gym.models.heavy_top.STATE_NAMES``.
+
+    ## Rewards
+
+    Per step, with α the tilt (angle between body axis 3 and the vertical):
+
+    ``0.5 (Γ₃ − cos fall_angle)/(1 − cos fall_angle) + 0.5 exp(−(α/tilt_scale)²)
+    − 0.1 mean((θ̇ᵢ/max_rotor_speed)²) − 0.1 mean((uᵢ/max_torque)²)``,
+
+    in [−0.2, 1] and positive near the upright; the terms (``upright``, ``precision``,
+    ``rotor_rates``, ``effort``) are in ``info["reward_terms"]``.
+
+    ## Starting State
+
+    Tilted by α ~ U(``tilt_range``) about the horizontal axis (cos φ, sin φ, 0),
+    φ ~ U(0, 2π); Ω = (0, 0, Ω₃) with Ω₃ ~ U(0, ``spin_fraction``·√(Mgh/Ī₃)) (the
+    attribute ``max_initial_spin``); rotors at angle 0 and at rest. Then Ω₃ᵉ = Ω₃ cos α.
+    :meth:`start_state` builds such a state for given (α, φ, Ω₃), to pass as
+    ``reset(options={"state": ...})``.
+
+    ## Episode End
+
+    Terminated when the tilt exceeds ``fall_angle`` (``info["failure"] = "fell"``), a rotor
+    turns faster than ``max_rotor_speed`` (``"rotor overspeed"``) or the simulation
+    diverges; truncated after ``episode_time`` seconds. ``info["is_success"]``: tilt below
+    ``success_tilt`` at that step. ``info["metrics"]``: ``tilt`` (rad), ``rotor_speed``
+    (max |θ̇ᵢ|, rad/s), ``transverse_rate`` (|(Ω₁, Ω₂)|, rad/s), ``vertical_momentum``
+    (Π·Γ, kg·m²/s), ``equilibrium_spin`` (Π·Γ/Ī₃, rad/s), ``energy`` (J).
+
+    ## Arguments
+
+    | Argument | Default | Meaning |
+    |---|---|---|
+    | ``tilt_range`` | (0.05, 0.2) | range of the initial tilt α, rad |
+    | ``spin_fraction`` | 0.5 | largest initial spin as a fraction of √(Mgh/Ī₃) (≈ 9.9 rad/s by default) |
+    | ``max_torque`` | 2.0 | torque bound, N·m (the reference peaks at ≈ 0.5 N·m from 0.15 rad, ≈ 0.8 from 0.2) |
+    | ``max_rotor_speed`` | 100.0 | rotor rate beyond which the episode fails, rad/s |
+    | ``fall_angle`` | 1.2 | tilt beyond which the top has fallen, rad |
+    | ``success_tilt`` | 0.01 | tilt below which the step counts as a success, rad |
+    | ``tilt_scale`` | 0.05 | tilt giving a precision reward of e⁻¹·0.5, rad |
+    | ``control_period`` | 0.01 | s |
+    | ``timestep`` | 0.001 | MuJoCo step, s (RK4; the fastest closed-loop mode is ≈ 27 rad/s) |
+    | ``episode_time`` | 10.0 | s |
+    | physical parameters | see ``models.heavy_top.Params`` | ``M, h, g, lambda1, lambda2, I3bar, J1, J2, rotor_mass, rotor_height, rotor_transverse_ratio`` |
+
+    ``gymnasium.make("UAct/HeavyTop-v0", spin_fraction=0.3, tilt_range=(0.1, 0.3), h=0.08)``
+
+    ## Version History
+
+    * v0: initial version.
+    """
+
+    params_cls = model.Params
+    state_names = model.STATE_NAMES
+    action_names = ("rotor1_torque", "rotor2_torque")
+    reference_controller = "heavy_top_controlled_lagrangian"
+    metric_reductions = {"tilt": "final", "rotor_speed": "max", "transverse_rate": "final",
+                         "vertical_momentum": "final", "energy": "final"}
+    log_scale_metrics = ("tilt", "transverse_rate")
+
+    def __init__(
+        self,
+        *,
+        tilt_range: Sequence[float] = (0.05, 0.2),
+        spin_fraction: float = 0.5,
+        max_torque: float = 2.0,
+        max_rotor_speed: float = 100.0,
+        fall_angle: float = 1.2,
+        success_tilt: float = 0.01,
+        tilt_scale: float = 0.05,
+        control_period: float = 0.01,
+        timestep: float = 0.001,
+        episode_time: float = 10.0,
+        render_mode: str | None = None,
+        render_size: tuple[int, int] = (480, 360),
+        **params: Any,
+    ):
+        self.fall_angle = check_value("fall_angle", fall_angle, Bound(0.0, np.pi, high_open=True))
+        if len(tuple(tilt_range)) != 2:
+            raise ValueError(f"tilt_range must be (low, high) in rad, got {tilt_range!r}")
+        low = check_value("tilt_range low", tilt_range[0], Bound(0.0, self.fall_angle, low_open=False))
+        high = check_value("tilt_range high", tilt_range[1], Bound(low, self.fall_angle, low_open=False))
+        self.tilt_range = (low, high)
+        self.spin_fraction = check_value("spin_fraction", spin_fraction, Bound(0.0, 1.0, low_open=False))
+        self.max_torque = check_value("max_torque", max_torque, POSITIVE)
+        self.max_rotor_speed = check_value("max_rotor_speed", max_rotor_speed, POSITIVE)
+        self.success_tilt = check_value("success_tilt", success_tilt, Bound(0.0, self.fall_angle))
+        self.tilt_scale = check_value("tilt_scale", tilt_scale, POSITIVE)
+        super().__init__(
+            timestep=timestep,
+            control_period=control_period,
+            episode_time=episode_time,
+            render_mode=render_mode,
+            render_size=render_size,
+            params=split_params(model.Params, params),
+            ezpickle_kwargs=dict(
+                tilt_range=tilt_range, spin_fraction=spin_fraction, max_torque=max_torque,
+                max_rotor_speed=max_rotor_speed, fall_angle=fall_angle, success_tilt=success_tilt,
+                tilt_scale=tilt_scale, control_period=control_period, timestep=timestep,
+                episode_time=episode_time, render_mode=render_mode, render_size=render_size, **params,
+            ),
+        )
+
+    # ------------------------------------------------------------------ task
+    @property
+    def max_initial_spin(self) -> float:
+        """Largest initial spin Ω₃ drawn at reset, rad/s: ``spin_fraction``·√(Mgh/Ī₃)."""
+        return self.spin_fraction * self.params.critical_spin
+
+    @staticmethod
+    def start_state(tilt: float, direction: float = 0.0, spin: float = 0.0) -> np.ndarray:
+        """State tilted by ``tilt`` (rad) about (cos ``direction``, sin ``direction``, 0),
+        spinning at Ω = (0, 0, ``spin``) (rad/s), rotors at rest; ordered as ``state_names``."""
+        state = np.zeros(len(model.STATE_NAMES))
+        state[model.QUAT] = model.tilt_quaternion(tilt, direction)
+        state[model.OMEGA] = (0.0, 0.0, spin)
+        return state
+
+    def _action_bound(self) -> np.ndarray:
+        return np.full(2, self.max_torque)
+
+    def _initial_state(self) -> np.ndarray:
+        tilt = self.np_random.uniform(*self.tilt_range)
+        direction = self.np_random.uniform(0.0, 2.0 * np.pi)
+        spin = self.np_random.uniform(0.0, self.max_initial_spin)
+        return self.start_state(tilt, direction, spin)
+
+    @staticmethod
+    def _gamma(state: np.ndarray) -> np.ndarray:
+        q = state[model.QUAT]
+        if not np.any(q):  # the all-zero vector the base uses to size the observation
+            return np.array([0.0, 0.0, 1.0])
+        return model.gamma_from_quaternion(q)
+
+    def _observation(self, state: np.ndarray) -> np.ndarray:
+        return np.concatenate([state[model.OMEGA], self._gamma(state), state[model.ROTOR_RATE]]).astype(np.float32)
+
+    def _reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
+        gamma = self._gamma(state)
+        cos_fall = np.cos(self.fall_angle)
+        tilt = model.tilt_angle(gamma)
+        terms = {
+            "upright": UPRIGHT_WEIGHT * float((gamma[2] - cos_fall) / (1.0 - cos_fall)),
+            "precision": PRECISION_WEIGHT * float(np.exp(-((tilt / self.tilt_scale) ** 2))),
+            "rotor_rates": -ROTOR_RATE_WEIGHT * float(np.mean((state[model.ROTOR_RATE] / self.max_rotor_speed) ** 2)),
+            "effort": -EFFORT_WEIGHT * float(np.mean((action / self.max_torque) ** 2)),
+        }
+        return float(sum(terms.values())), terms
+
+    def _metrics(self, state: np.ndarray) -> dict[str, float]:
+        gamma, omega, rates = self._gamma(state), state[model.OMEGA], state[model.ROTOR_RATE]
+        return {
+            "tilt": model.tilt_angle(gamma),
+            "rotor_speed": float(np.max(np.abs(rates))),
+            "transverse_rate": float(np.hypot(omega[0], omega[1])),
+            "vertical_momentum": model.vertical_momentum(self.params, omega, gamma, rates),
+            "equilibrium_spin": model.equilibrium_spin(self.params, omega, gamma, rates),
+            "energy": model.energy(self.params, omega, gamma, rates),
+        }
+
+    def _failure(self, state: np.ndarray) -> str | None:
+        if model.tilt_angle(self._gamma(state)) > self.fall_angle:
+            return "fell"
+        if np.max(np.abs(state[model.ROTOR_RATE])) > self.max_rotor_speed:
+            return "rotor overspeed"
+        return None
+
+    def _is_success(self, state: np.ndarray) -> bool:
+        return model.tilt_angle(self._gamma(state)) < self.success_tilt
+
+    # ------------------------------------------------------------------ MuJoCo model
+    @property
+    def default_camera_config(self) -> dict[str, Any]:  # type: ignore[override]
+        h = self.params.h
+        return {"distance": 8.0 * h, "elevation": -20.0, "azimuth": 135.0, "lookat": np.array([0.0, 0.0, 0.8 * h])}
+
+    def _model_xml(self) -> str:
+        p = self.params
+        bodies = model.body_inertias(p)
+        top, r1, r2 = bodies["top"], bodies["rotor1"], bodies["rotor2"]
+        h = p.h
+        # visual sizes only, in units of h (no geom has mass or collides): a spindle with a
+        # crown at the centre of mass, two rotor disks inside the crown's radius
+        rotor_radius = [VISUAL_ROTOR_RADIUS * h, VISUAL_ROTOR_RADIUS * h]
+        crown = VISUAL_CROWN_RADIUS * h
+        width = max(self.render_size[0], _DEFAULT_OFFSCREEN[0])
+        height = max(self.render_size[1], _DEFAULT_OFFSCREEN[1])
+
+        def vec(v) -> str:
+            return " ".join(f"{float(x):.17g}" for x in v)
+
+        return f"""
+<mujoco model="heavy_top">
+  <compiler angle="radian" autolimits="true"/>
+  <option gravity="0 0 {-p.g:.17g}"/>
+  <visual>
+    <global offwidth="{width}" offheight="{height}"/>
+    <headlight ambient="0.35 0.35 0.35" diffuse="0.6 0.6 0.6"/>
+  </visual>
+  <asset>
+    <texture name="grid" type="2d" builtin="checker" rgb1="0.85 0.85 0.82" rgb2="0.7 0.7 0.68" width="256" height="256"/>
+    <material name="grid" texture="grid" texrepeat="8 8"/>
+    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.95 0.95 1" rgb2="0.6 0.7 0.85" width="64" height="64"/>
+  </asset>
+  <default>
+    <geom contype="0" conaffinity="0" mass="0"/>
+  </default>
+  <worldbody>
+    <light pos="{vec((0.5 * h, -h, 12 * h))}" dir="0 0.1 -1" directional="true" diffuse="0.5 0.5 0.5"/>
+    <geom name="floor" type="plane" pos="{vec((0, 0, -3 * h))}" size="{vec((8 * h, 8 * h, 0.1 * h))}" material="grid"/>
+    <geom name="pedestal" type="cylinder" fromto="{vec((0, 0, -3 * h, 0, 0, -0.12 * h))}" size="{0.12 * h:.17g}" rgba="0.35 0.35 0.4 1"/>
+    <geom name="pivot" type="sphere" size="{0.1 * h:.17g}" rgba="0.2 0.2 0.2 1"/>
+    <body name="top">
+      <joint name="pivot" type="ball" damping="0" armature="0" frictionloss="0"/>
+      <inertial pos="{vec(top.pos)}" mass="{top.mass:.17g}" diaginertia="{vec(top.inertia)}"/>
+      <geom name="spindle" type="capsule" fromto="{vec((0, 0, 0, 0, 0, 2.2 * h))}" size="{0.06 * h:.17g}" rgba="0.85 0.55 0.15 1"/>
+      <geom name="crown" type="cylinder" pos="{vec((0, 0, h))}" size="{vec((crown, 0.03 * h))}" rgba="0.85 0.55 0.15 0.45"/>
+      <geom name="cap" type="sphere" pos="{vec((0, 0, 2.2 * h))}" size="{0.12 * h:.17g}" rgba="0.8 0.2 0.15 1"/>
+      <body name="rotor1" pos="{vec(r1.pos)}">
+        <joint name="rotor1" type="hinge" axis="1 0 0" damping="0" armature="0" frictionloss="0"/>
+        <inertial pos="0 0 0" mass="{r1.mass:.17g}" diaginertia="{vec(r1.inertia)}"/>
+        <geom name="rotor1_disk" type="cylinder" zaxis="1 0 0" size="{vec((rotor_radius[0], 0.04 * h))}" rgba="0.2 0.4 0.8 0.9"/>
+        <geom name="rotor1_mark" type="box" pos="{vec((0, 0, 0.6 * rotor_radius[0]))}" size="{vec((0.05 * h, 0.1 * h, 0.4 * rotor_radius[0]))}" rgba="0.95 0.95 0.95 1"/>
+      </body>
+      <body name="rotor2" pos="{vec(r2.pos)}">
+        <joint name="rotor2" type="hinge" axis="0 1 0" damping="0" armature="0" frictionloss="0"/>
+        <inertial pos="0 0 0" mass="{r2.mass:.17g}" diaginertia="{vec(r2.inertia)}"/>
+        <geom name="rotor2_disk" type="cylinder" zaxis="0 1 0" size="{vec((rotor_radius[1], 0.04 * h))}" rgba="0.2 0.7 0.35 0.9"/>
+        <geom name="rotor2_mark" type="box" pos="{vec((0, 0, 0.6 * rotor_radius[1]))}" size="{vec((0.1 * h, 0.05 * h, 0.4 * rotor_radius[1]))}" rgba="0.95 0.95 0.95 1"/>
+      </body>
+    </body>
+  </worldbody>
+  <actuator>
+    <motor name="rotor1_torque" joint="rotor1" gear="1" ctrlrange="{-self.max_torque:.17g} {self.max_torque:.17g}"/>
+    <motor name="rotor2_torque" joint="rotor2" gear="1" ctrlrange="{-self.max_torque:.17g} {self.max_torque:.17g}"/>
+  </actuator>
+</mujoco>
+"""
+
+    def _on_model_built(self) -> None:
+        m = self.model
+        self._ball_qpos = int(m.jnt_qposadr[m.joint("pivot").id])
+        self._ball_qvel = int(m.jnt_dofadr[m.joint("pivot").id])
+        self._rotor_qpos = [int(m.jnt_qposadr[m.joint(n).id]) for n in ("rotor1", "rotor2")]
+        self._rotor_qvel = [int(m.jnt_dofadr[m.joint(n).id]) for n in ("rotor1", "rotor2")]
+        self._diverged = False
+
+    def get_state(self) -> np.ndarray:
+        d = self.data
+        if self._diverged:
+            return np.full(len(self.state_names), np.nan)
+        return np.concatenate([
+            d.qpos[self._ball_qpos:self._ball_qpos + 4],
+            d.qvel[self._ball_qvel:self._ball_qvel + 3],
+            d.qpos[self._rotor_qpos],
+            d.qvel[self._rotor_qvel],
+        ]).astype(np.float64)
+
+    def set_state(self, state: np.ndarray) -> None:
+        state = np.asarray(state, dtype=np.float64)
+        d = self.data
+        q = state[model.QUAT]
+        norm = np.linalg.norm(q)
+        d.qpos[self._ball_qpos:self._ball_qpos + 4] = q / norm if norm > 0 else q
+        d.qvel[self._ball_qvel:self._ball_qvel + 3] = state[model.OMEGA]
+        d.qpos[self._rotor_qpos] = state[model.ROTOR_ANGLE]
+        d.qvel[self._rotor_qvel] = state[model.ROTOR_RATE]
+        d.ctrl[:] = 0.0
+        self._diverged = not np.all(np.isfinite(state))
+        if not self._diverged:
+            mujoco.mj_forward(self.model, self.data)
+
+    def _advance(self, action: np.ndarray) -> None:
+        # MuJoCo silently resets the data when it meets a non-finite state; report a
+        # divergence instead, so that the base terminates the episode with a failure
+        if self._diverged:
+            return
+        warnings_before = self._bad_state_warnings()
+        super()._advance(action)
+        if self._bad_state_warnings() != warnings_before:
+            self._diverged = True
+
+    def _bad_state_warnings(self) -> int:
+        w = self.data.warning
+        return sum(int(w[k].number) for k in (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
+                                              mujoco.mjtWarning.mjWARN_BADQACC))
+
+
+__all__ = ["HeavyTopEnv"]
