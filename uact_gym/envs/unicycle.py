@@ -250,10 +250,11 @@ class UnicycleEnv(PymunkEnv):
 
     def _apply_forces(self, action: np.ndarray) -> None:
         torque = float(action[0])
-        d_theta, d_phi = model.friction_torques(self.params, -self.body.angular_velocity, -self.wheel.angular_velocity)
+        body, wheel = self.body, self.wheel
+        d_theta, d_phi = model.friction_torques(self.params, -body.angular_velocity, -wheel.angular_velocity)
         # generalized forces on θ: T − D_θ, on φ: −T − D_φ; pymunk torques are their negatives
-        self.body.torque = -(torque - d_theta)
-        self.wheel.torque = -(-torque - d_phi)
+        body.torque = d_theta - torque
+        wheel.torque = torque + d_phi
 
     def _draw_extras(self, draw, to_pixels) -> None:
         # ground marks every 0.25 m make the rolling visible while the view follows the wheel

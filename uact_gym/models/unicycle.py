@@ -23,6 +23,7 @@ State vector ``x = [θ, φ, θ̇, φ̇]`` in rad, rad, rad/s, rad/s.
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import ClassVar, Mapping
 
 import numpy as np
@@ -83,9 +84,10 @@ class Params(ModelParams):
         return self.replace(mu_theta=0.0, mu_phi=0.0, c_theta=0.0, c_phi=0.0)
 
 
-def smooth_sign(v: np.ndarray | float) -> np.ndarray | float:
-    """Smooth sgn(v) = tanh(v / COULOMB_SMOOTHING) used for Coulomb friction."""
-    return np.tanh(np.asarray(v) / COULOMB_SMOOTHING)
+def smooth_sign(v: float) -> float:
+    """Smooth sgn(v) = tanh(v / COULOMB_SMOOTHING) used for Coulomb friction (scalar: it
+    runs on every physics substep, where numpy's per-call overhead would dominate)."""
+    return math.tanh(v / COULOMB_SMOOTHING)
 
 
 def friction_torques(p: Params, theta_dot: float, phi_dot: float) -> tuple[float, float]:
@@ -99,7 +101,7 @@ def friction_torques(p: Params, theta_dot: float, phi_dot: float) -> tuple[float
     rolling = p.mu_phi * phi_dot + p.c_phi * smooth_sign(phi_dot)
     if p.bearing_reaction:
         rolling = rolling - bearing
-    return float(bearing), float(rolling)
+    return bearing, rolling
 
 
 def mass_matrix(p: Params, theta: float) -> np.ndarray:
