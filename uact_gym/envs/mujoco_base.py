@@ -14,6 +14,7 @@ than semi-implicit Euler at the same step.
 
 from __future__ import annotations
 
+import os
 from typing import Any, ClassVar
 
 import mujoco
@@ -83,6 +84,8 @@ class MujocoSimEnv(UActEnv):
         if self.render_mode is None:
             return None
         if self._renderer is None:
+            if self.render_mode == "rgb_array" and not os.environ.get("DISPLAY"):
+                os.environ.setdefault("MUJOCO_GL", "egl")  # headless by default
             from gymnasium.envs.mujoco.mujoco_rendering import MujocoRenderer
 
             width, height = self.render_size
