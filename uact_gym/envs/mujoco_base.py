@@ -31,12 +31,16 @@ class MujocoSimEnv(UActEnv):
 
     default_camera_config: ClassVar[dict[str, Any]] = {"distance": 2.0, "elevation": -20.0, "azimuth": 90.0}
 
+    #: name of the MuJoCo body that ``apply_impulse`` pushes (set by each system)
+    push_body: str | None = None
+
     def __init__(self, *, timestep: float, integrator: str = "RK4", **kwargs: Any):
         self.timestep = check_value("timestep", timestep, POSITIVE)
         self.integrator = check_choice("integrator", integrator, ("RK4", "implicitfast", "implicit", "Euler"))
         self.model: mujoco.MjModel | None = None
         self.data: mujoco.MjData | None = None
         self._renderer = None
+        self._pending_push: np.ndarray | None = None
         control_period = kwargs["control_period"]
         ratio = control_period / self.timestep
         if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-6:
@@ -56,6 +60,7 @@ class MujocoSimEnv(UActEnv):
         model.opt.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{self.integrator.upper()}")
         self.model = model
         self.data = mujoco.MjData(model)
+        self._pending_push = None
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
@@ -63,10 +68,32 @@ class MujocoSimEnv(UActEnv):
 
     def _reset_sim(self) -> None:
         mujoco.mj_resetData(self.model, self.data)
+        self._pending_push = None
 
     def _advance(self, action: np.ndarray) -> None:
         self._set_control(action)
-        mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
+        steps = self.frame_skip
+        if self._pending_push is not None:
+            body = self.model.body(self.push_body).id
+            self.data.xfrc_applied[body] = self._pending_push / self.timestep
+            mujoco.mj_step(self.model, self.data)
+            self.data.xfrc_applied[body] = 0.0
+            self._pending_push = None
+            steps -= 1
+        if steps:
+            mujoco.mj_step(self.model, self.data, nstep=steps)
+
+    def apply_impulse(self, linear: np.ndarray, angular: np.ndarray | None = None) -> None:
+        """Push the system: a linear impulse (N·s, world ``(3,)``) at the centre of mass of
+        ``push_body`` and an angular impulse (N·m·s, world ``(3,)``), delivered as a
+        constant force/torque over the first physics step of the next ``step``."""
+        if self.push_body is None:
+            raise NotImplementedError(f"{type(self).__name__} names no push_body")
+        wrench = np.concatenate([np.asarray(linear, dtype=np.float64).reshape(3),
+                                 np.zeros(3) if angular is None else np.asarray(angular, dtype=np.float64).reshape(3)])
+        if not np.all(np.isfinite(wrench)):
+            raise ValueError(f"impulse must be finite, got {wrench}")
+        self._pending_push = wrench if self._pending_push is None else self._pending_push + wrench
 
     # ------------------------------------------------------------------ system hooks
     def _model_xml(self) -> str:

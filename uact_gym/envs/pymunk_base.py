@@ -30,6 +30,9 @@ class PymunkEnv(UActEnv):
     #: centred on :meth:`_view_centre`
     view_extent: tuple[float, float, float, float] = (-2.0, 2.0, -1.5, 1.5)
 
+    #: attribute name of the pymunk.Body that ``apply_impulse`` pushes (set by each system)
+    push_body: str | None = None
+
     def __init__(self, *, substeps: int, solver_iterations: int = 30, **kwargs: Any):
         self.substeps = int(check_value("substeps", substeps, Bound(low=1, low_open=False)))
         self.solver_iterations = int(check_value("solver_iterations", solver_iterations, Bound(low=1, low_open=False)))
@@ -56,6 +59,18 @@ class PymunkEnv(UActEnv):
         for _ in range(self.substeps):
             self._apply_forces(action)
             self.space.step(self.physics_dt)
+
+    def apply_impulse(self, linear: np.ndarray, angular: float = 0.0) -> None:
+        """Push the system: a linear impulse (N·s, world ``(2,)``) at the centre of mass of
+        ``push_body`` and an angular impulse (N·m·s, counter-clockwise) on it, applied now."""
+        if self.push_body is None:
+            raise NotImplementedError(f"{type(self).__name__} names no push_body")
+        linear = np.asarray(linear, dtype=np.float64).reshape(2)
+        if not np.all(np.isfinite(linear)) or not np.isfinite(angular):
+            raise ValueError(f"impulse must be finite, got {linear}, {angular}")
+        body = getattr(self, self.push_body)
+        body.apply_impulse_at_world_point(tuple(linear), body.local_to_world(body.center_of_gravity))
+        body.angular_velocity += float(angular) / body.moment
 
     # ------------------------------------------------------------------ system hooks
     def _build_space(self, space: pymunk.Space) -> None:

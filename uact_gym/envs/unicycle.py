@@ -106,6 +106,7 @@ class UnicycleEnv(PymunkEnv):
     state_names = ("theta", "phi", "theta_dot", "phi_dot")
     action_names = ("torque",)
     reference_controller = "unicycle_sliding_mode"
+    push_body = "body"
     metric_reductions = {"lean": ("final_abs", "max_abs"), "speed_error": ("final_abs", "mean_abs")}
     view_extent = (-1.6, 1.6, -0.4, 2.0)
 

@@ -1,0 +1,120 @@
+"""Each wrapper does what its docstring says."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import uact_gym  # noqa: F401  (registers the ids)
+from uact_gym import baselines
+from uact_gym.wrappers import (ActionDelay, ActionNoise, ObservationNoise, RandomizeParams, RandomPushes,
+                               ResidualControl, TeacherAction)
+
+
+class EchoEnv(gym.Env):
+    """Observation = the action last applied (bounds ±2): shows exactly what reached the env."""
+
+    observation_space = gym.spaces.Box(-np.inf, np.inf, (2,), np.float32)
+    action_space = gym.spaces.Box(-2.0, 2.0, (2,), np.float32)
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        return np.zeros(2, np.float32), {}
+
+    def step(self, action):
+        return np.asarray(action, np.float32), 0.0, False, False, {}
+
+
+def test_randomize_params_draws_within_ranges_and_repeats_with_seed():
+    env = RandomizeParams(gym.make("UAct/Unicycle-v0"), {"M": (0.8, 1.2), "r": (0.5, 2.0)})
+    nominal = env.unwrapped.nominal_params
+    drawn = []
+    for seed in range(5):
+        env.reset(seed=seed)
+        p = env.unwrapped.params
+        assert 0.8 * nominal.M <= p.M <= 1.2 * nominal.M and 0.5 * nominal.r <= p.r <= 2.0 * nominal.r
+        drawn.append(p.M)
+    assert len(set(drawn)) == 5
+    env.reset(seed=2)
+    assert env.unwrapped.params.M == drawn[2]
+
+
+def test_randomize_params_rejects_unknown_names():
+    with pytest.raises(ValueError, match="mass"):
+        RandomizeParams(gym.make("UAct/Unicycle-v0"), {"mass": (0.9, 1.1)})
+
+
+def test_observation_noise_has_the_requested_spread():
+    env = ObservationNoise(EchoEnv(), std=[0.1, 0.5])
+    env.reset(seed=0)
+    samples = np.array([env.step(np.ones(2))[0] for _ in range(4000)])
+    np.testing.assert_allclose(samples.mean(axis=0), 1.0, atol=0.03)
+    np.testing.assert_allclose(samples.std(axis=0), [0.1, 0.5], rtol=0.05)
+
+
+def test_action_noise_is_relative_to_the_bound():
+    env = ActionNoise(EchoEnv(), std=0.05)
+    env.reset(seed=0)
+    applied = np.array([env.step(np.zeros(2))[0] for _ in range(4000)])
+    np.testing.assert_allclose(applied.std(axis=0), 0.05 * 2.0, rtol=0.05)
+
+
+def test_action_delay_applies_actions_late():
+    env = ActionDelay(EchoEnv(), steps=3)
+    env.reset(seed=0)
+    seen = [env.step(np.full(2, k, np.float32))[0][0] for k in range(1, 8)]
+    assert seen == [0, 0, 0, 1, 2, 3, 4]
+
+
+def test_impulse_changes_momentum_by_its_size():
+    """pymunk: a 10 N·s push on the unicycle's body changes the system's linear momentum
+    by about 10 N·s (the ground contact takes nothing horizontally within one 1 ms step)."""
+    env = gym.make("UAct/Unicycle-v0").unwrapped
+    env.reset(seed=0, options={"state": np.zeros(4)})
+    p0 = env.body.mass * env.body.velocity.x + env.wheel.mass * env.wheel.velocity.x
+    env.apply_impulse(np.array([10.0, 0.0]))
+    p1 = env.body.mass * env.body.velocity.x + env.wheel.mass * env.wheel.velocity.x
+    assert p1 - p0 == pytest.approx(10.0, rel=1e-9)
+
+
+def test_random_pushes_happen_at_the_requested_rate_and_disturb_the_state():
+    env = RandomPushes(gym.make("UAct/Unicycle-v0", episode_time=20.0), magnitude=20.0, rate=2.0)
+    controller = baselines.make(env)
+    obs, _ = env.reset(seed=0)
+    pushes, lean_rates = 0, []
+    for _ in range(1000):
+        obs, _, terminated, _, info = env.step(controller.predict(obs)[0])
+        pushes += info["push"] is not None
+        lean_rates.append(abs(obs[1]))
+        assert not terminated
+    assert 10 <= pushes <= 30  # Poisson mean 20 over 10 s
+    assert max(lean_rates) > 0.05  # the pushes were felt
+
+
+def test_residual_control_with_zero_residual_is_the_reference_controller():
+    plain = gym.make("UAct/Unicycle-v0", scenario=1)
+    residual = ResidualControl(gym.make("UAct/Unicycle-v0", scenario=1), scale=0.2)
+    controller = baselines.make(plain)
+    obs_a, _ = plain.reset(seed=0)
+    obs_b, _ = residual.reset(seed=0)
+    for _ in range(200):
+        obs_a, *_ = plain.step(controller.predict(obs_a)[0])
+        obs_b, _, _, _, info = residual.step(np.zeros(1))
+    np.testing.assert_array_equal(obs_a, obs_b)
+    assert residual.action_space.high[0] == pytest.approx(0.2 * plain.action_space.high[0])
+
+
+def test_residual_is_added_to_the_reference_action():
+    env = ResidualControl(gym.make("UAct/Unicycle-v0", scenario=1), scale=0.2)
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(np.array([5.0]))
+    assert info["residual_action"][0] == 5.0 and info["reference_action"].shape == (1,)
+
+
+def test_teacher_action_is_what_the_controller_would_do():
+    env = TeacherAction(gym.make("UAct/Unicycle-v0", scenario=1))
+    twin = baselines.make(env)
+    obs, info = env.reset(seed=0)
+    for _ in range(50):
+        expected, _ = twin.predict(obs)
+        np.testing.assert_array_equal(info["teacher_action"], expected)
+        obs, _, _, _, info = env.step(expected)
