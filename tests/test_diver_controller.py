@@ -1,0 +1,125 @@
+"""The lecture's computed-torque controller on UAct/Diver-v0 (spec "What must hold")."""
+
+import itertools
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import uact_gym  # noqa: F401  (registers the ids)
+from uact_gym import baselines
+from uact_gym.baselines.computed_torque import computed_torque
+from uact_gym.evaluation.rollout import run_episode
+from uact_gym.models import diver as model
+
+#: the spec's defaults, started exactly straight (no reset noise) so that the tracking
+#: error measures the controller, not the start
+NOMINAL = dict(reset_noise_scale=0.0)
+
+
+def fly(controller_params=None, **env_kwargs):
+    env = gym.make("UAct/Diver-v0", **{**NOMINAL, **env_kwargs})
+    controller = baselines.make(env, params=controller_params)
+    return run_episode(env, controller, seed=0), env.unwrapped
+
+
+@pytest.fixture(scope="module")
+def nominal_flight():
+    return fly()
+
+
+def test_reference_tracks_the_lecture_profile(nominal_flight):
+    episode, _ = nominal_flight
+    assert episode.failure is None and episode.success
+    # ω = 20 rad/s, a 10 ms zero-order hold on a profile with φ̈_d up to 5.8 rad/s² and the
+    # fold's Coriolis terms: measured max |φ − φ_d| = 3.1 mrad; 1 cm of hand motion is 17 mrad
+    assert episode.metrics["tracking_error"].max() < 0.01
+
+
+def test_feet_meet_hands_at_half_time(nominal_flight):
+    episode, env = nominal_flight
+    half = int(round(env.t_f / 2 / env.control_period))
+    assert episode.times[half] == pytest.approx(env.t_f / 2)
+    # measured 1.0 mm; links are 0.6 m long, so 1 cm is "touching"
+    assert episode.metrics["gap_at_half_time"][-1] < 0.01
+    assert episode.metrics["feet_hands_gap"][half] == episode.metrics["gap_at_half_time"][-1]
+
+
+def test_two_rad_per_s_take_off_gives_about_one_revolution(nominal_flight):
+    episode, env = nominal_flight
+    rotation = episode.metrics["total_rotation"][-1]
+    assert rotation / (2 * np.pi) == pytest.approx(1.0, abs=0.02)
+    # and it is the rotation the model predicts for perfect tracking (measured 2 mrad apart:
+    # tracking error and pymunk's first-order integration)
+    H = model.rotational_mass_matrix(0.0, 0.0, env.params)[0, 0] * env.takeoff_spin
+    assert rotation == pytest.approx(model.rotation_under_profile(H, env.t_f, env.profile_amplitude, env.params), abs=0.01)
+
+
+def test_reference_peak_torque_is_the_specs_and_within_the_bound(nominal_flight):
+    episode, env = nominal_flight
+    # spec: ≈ 74 N·m at Ω₀ = 2 (measured 74.6)
+    assert episode.peak_effort.max() == pytest.approx(74.0, rel=0.03)
+    assert episode.peak_effort.max() < env.max_torque
+    fast, fast_env = fly(takeoff_spin=4.0)
+    # spec: ≈ 376 N·m at Ω₀ = 4 (measured 376.6), still inside the default bound, and the
+    # faster spin still tracks (measured 7 mrad)
+    assert fast.peak_effort.max() == pytest.approx(376.0, rel=0.03)
+    assert fast.peak_effort.max() < fast_env.max_torque
+    assert fast.metrics["tracking_error"].max() < 0.02
+
+
+def test_controller_torques_do_not_depend_on_gravity():
+    """In free flight gravity does not enter the internal dynamics (spec): the law with the
+    full mass matrix gives the same torques for g = 0 and g = 9.81."""
+    p = model.Params()
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        q, qd, v = rng.uniform(-2, 2, 5), rng.uniform(-4, 4, 5), rng.uniform(-10, 10, 2)
+        with_g = computed_torque(model.mass_matrix(q, p), model.bias(q, qd, p), model.ACTUATED, v)
+        without = computed_torque(model.mass_matrix(q, p), model.bias(q, qd, p.replace(g=0.0)), model.ACTUATED, v)
+        np.testing.assert_allclose(with_g, without, atol=1e-9)
+
+
+def test_computed_torque_produces_the_commanded_joint_accelerations():
+    p = model.Params(L1=0.8, m3=10.0)
+    rng = np.random.default_rng(1)
+    for _ in range(5):
+        q, qd, v = rng.uniform(-2, 2, 5), rng.uniform(-4, 4, 5), rng.uniform(-10, 10, 2)
+        tau = computed_torque(model.mass_matrix(q, p), model.bias(q, qd, p), model.ACTUATED, v)
+        np.testing.assert_allclose(model.accelerations(q, qd, tau, p)[3:], v, atol=1e-9)
+
+
+def test_tracking_recovers_from_a_perturbed_take_off():
+    episode, env = fly(reset_noise_scale=0.02)
+    errors = episode.metrics["tracking_error"]
+    settled = episode.times > 5.0 / 20.0  # five time constants of ω = 20 rad/s
+    assert errors[0] > 0.005  # the start really is off the profile
+    assert errors[settled].max() < 0.01
+
+
+def test_ten_percent_mass_error_degrades_tracking_but_does_not_break_it(nominal_flight):
+    nominal = nominal_flight[0].metrics["tracking_error"].max()
+    p = model.Params()
+    worst_error = worst_gap = 0.0
+    for scales in itertools.product([0.9, 1.1], repeat=3):
+        wrong = p.replace(m1=p.m1 * scales[0], m2=p.m2 * scales[1], m3=p.m3 * scales[2])
+        episode, _ = fly(controller_params=wrong)
+        assert episode.failure is None
+        worst_error = max(worst_error, episode.metrics["tracking_error"].max())
+        worst_gap = max(worst_gap, episode.metrics["gap_at_half_time"][-1])
+        # the fold still turns the body about once (measured 6.29-6.35 rad)
+        assert episode.metrics["total_rotation"][-1] / (2 * np.pi) == pytest.approx(1.0, abs=0.03)
+    # measured: worst 12.9 mrad against 3.1 nominal, worst gap 5.6 mm
+    assert worst_error > 2.0 * nominal
+    assert worst_error < 0.03
+    assert worst_gap < 0.01
+
+
+@pytest.mark.parametrize("entry_angle", [np.pi, 5.0])
+def test_entry_task_reaches_the_commanded_angle_straight(entry_angle):
+    episode, env = fly(task="entry", entry_angle=entry_angle)
+    final = episode.states[-1]
+    assert episode.success
+    # measured 2-3 mrad (the planner assumes perfect tracking)
+    assert abs(final[2] - entry_angle) < 0.02
+    assert np.all(np.abs(final[3:5]) < 0.02)
