@@ -84,3 +84,18 @@ def test_joint_limit_terminates():
         if terminated:
             break
     assert terminated and info["failure"] == "joint limit" and reward >= 0.0
+
+
+def test_evaluator_figures_are_registered_and_draw():
+    from uact_gym import baselines
+    from uact_gym.evaluation import figures
+    from uact_gym.evaluation.rollout import run_episode
+
+    names = [name for name, _, _ in figures.figures_for("UAct/Diver-v0")]
+    assert {"joint_angles", "snapshots"} <= set(names)
+    env = gym.make("UAct/Diver-v0", t_f=0.2)
+    episode = run_episode(env, baselines.make(env), seed=0)
+    for _, fn, _ in figures.figures_for("UAct/Diver-v0"):
+        fig = fn(episode)
+        assert len(fig.axes) >= 1
+        fig.clf()

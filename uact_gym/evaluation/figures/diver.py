@@ -1,0 +1,99 @@
+"""Figures of ``UAct/Diver-v0`` episodes: the joint angles against the profile, and a strip
+of body snapshots (the manoeuvre at a glance)."""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")  # noqa: E402
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from uact_gym.evaluation.figures import register  # noqa: E402
+from uact_gym.evaluation.rollout import Episode  # noqa: E402
+from uact_gym.models import diver as model  # noqa: E402
+
+ENV_ID = "UAct/Diver-v0"
+#: observation columns of the reference φ_d,1, φ_d,3 (see DiverEnv's Observation Space)
+_REFERENCE_COLUMNS = (7, 8)
+_JOINTS = (("phi1", "hip φ₁", "tab:blue"), ("phi3", "shoulder φ₃", "tab:green"))
+_LINK_COLOURS = ("#285aaa", "#c85028", "#3c9650")
+#: number of bodies in the snapshot strip
+SNAPSHOTS = 9
+#: smallest error drawn on the log axis, rad
+_ERROR_FLOOR = 1e-6
+
+
+def _params(episode: Episode) -> model.Params:
+    """The episode's physical parameters if it carries them, else the model defaults."""
+    params = getattr(episode, "params", None)
+    if isinstance(params, model.Params):
+        return params
+    if isinstance(params, dict):
+        return model.Params().replace(**{k: v for k, v in params.items() if k in model.Params.field_names()})
+    return model.Params()
+
+
+@register(ENV_ID, "joint_angles")
+def joint_angles(episode: Episode) -> plt.Figure:
+    """φ₁, φ₃ against the observed reference, the tracking error, and the body's rotation."""
+    t = episode.times
+    reference = episode.observations[:, list(_REFERENCE_COLUMNS)]
+    fig, (ax_phi, ax_err, ax_rot) = plt.subplots(3, 1, figsize=(8, 7.5), sharex=True,
+                                                 gridspec_kw={"height_ratios": [2, 1, 1]})
+    for column, (name, label, colour) in enumerate(_JOINTS):
+        phi = episode.state(name)
+        ax_phi.plot(t, phi, color=colour, lw=1.6, label=label)
+        ax_phi.plot(t, reference[:, column], color=colour, lw=1.0, ls="--", label=f"{label} reference")
+        ax_err.semilogy(t, np.maximum(np.abs(phi - reference[:, column]), _ERROR_FLOOR), color=colour, lw=1.2,
+                        label=label)
+    ax_phi.axhline(model.TOUCH_ANGLE, color="0.5", lw=0.8, ls=":")
+    ax_phi.text(t[0], model.TOUCH_ANGLE, " 2π/3 (feet touch hands)", va="bottom", fontsize=7, color="0.4")
+    ax_phi.set_ylabel("joint angle [rad]")
+    ax_phi.legend(fontsize=7, loc="upper right", ncol=2)
+    ax_err.set_ylabel("|φ − φ_d| [rad]")
+    theta = episode.state("theta")
+    ax_rot.plot(t, (theta - theta[0]) / (2 * np.pi), color="k", lw=1.4)
+    ax_rot.set_ylabel("rotation [rev]")
+    ax_rot.set_xlabel("time since take-off [s]")
+    final = theta[-1] - theta[0]
+    ax_rot.text(t[-1], final / (2 * np.pi), f"{final:.3f} rad ", ha="right", va="bottom", fontsize=8)
+    for ax in (ax_phi, ax_err, ax_rot):
+        ax.grid(alpha=0.3)
+    peak = episode.peak_effort.max() if len(episode.actions) else 0.0
+    fig.suptitle(f"{ENV_ID} — {episode.policy_name}, seed {episode.seed}: max |φ − φ_d| = "
+                 f"{np.max(np.abs(episode.states[:, 3:5] - reference)):.2e} rad, peak torque {peak:.0f} N·m",
+                 fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+@register(ENV_ID, "snapshots")
+def snapshots(episode: Episode) -> plt.Figure:
+    """The body at evenly spaced times, drawn about its centre of mass, left to right."""
+    p = _params(episode)
+    span = float(p.lengths.sum())
+    indices = np.unique(np.linspace(0, len(episode.times) - 1, SNAPSHOTS).round().astype(int))
+    fig, ax = plt.subplots(figsize=(1.3 * len(indices) + 0.6, 2.6))
+    for slot, index in enumerate(indices):
+        q = episode.states[index, :5]
+        shift = np.array([slot * 0.75 * span, 0.0]) - model.centre_of_mass(q, p)
+        ends = model.joint_positions(q, p)
+        chain = [ends["feet"], ends["hip"], ends["shoulder"], ends["hands"]]
+        for link, colour in enumerate(_LINK_COLOURS):
+            a, b = chain[link] + shift, chain[link + 1] + shift
+            ax.plot([a[0], b[0]], [a[1], b[1]], color=colour, lw=4, solid_capstyle="round")
+        ax.plot(*(ends["hands"] + shift), "o", color=_LINK_COLOURS[2], ms=3)
+        ax.plot(slot * 0.75 * span, 0.0, "k+", ms=5)  # the centre of mass
+        ax.text(slot * 0.75 * span, -0.62 * span, f"{episode.times[index]:.2f} s", ha="center", fontsize=7)
+    ax.set_aspect("equal")
+    ax.set_ylim(-0.7 * span, 0.6 * span)
+    ax.set_axis_off()
+    rotation = episode.state("theta")[-1] - episode.state("theta")[0]
+    ax.set_title(f"{ENV_ID} — {episode.policy_name}: legs (blue), trunk (red), arms (green); "
+                 f"total rotation {rotation:.2f} rad", fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+__all__ = ["joint_angles", "snapshots"]
