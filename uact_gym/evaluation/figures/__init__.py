@@ -11,7 +11,9 @@ import importlib
 from typing import Callable
 
 #: env id -> module that registers that env's figures on import
-_MODULES: dict[str, str] = {}
+_MODULES: dict[str, str] = {
+    "UAct/Diver-v0": "uact_gym.evaluation.figures.diver",
+}
 
 _REGISTRY: dict[str, list[tuple[str, Callable, bool]]] = {}
 
