@@ -87,6 +87,8 @@ def test_joint_limit_terminates():
 
 
 def test_evaluator_figures_are_registered_and_draw():
+    import matplotlib.pyplot as plt
+
     from uact_gym import baselines
     from uact_gym.evaluation import figures
     from uact_gym.evaluation.rollout import run_episode
@@ -98,4 +100,4 @@ def test_evaluator_figures_are_registered_and_draw():
     for _, fn, _ in figures.figures_for("UAct/Diver-v0"):
         fig = fn(episode)
         assert len(fig.axes) >= 1
-        fig.clf()
+        plt.close(fig)

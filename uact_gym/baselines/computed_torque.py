@@ -9,12 +9,13 @@ linear error equation ``ë + 2ζω ė + ω² e = 0`` (e = q_a − q_a,d), i.e. `
 eliminate the unactuated accelerations with the full mass matrix,
 ``q̈_u = −M_uu⁻¹ (M_ua v + h_u)``, and apply ``τ = M_au q̈_u + M_aa v + h_a``.
 
-:class:`ComputedTorqueController` is that law for any model given as ``M`` and ``h``
-callables and a reference; the factories below configure it for each env.
+:class:`ComputedTorqueController` is that law for any model given as a ``(q, q̇) -> (M, h)``
+callable and a reference; the factories below configure it for each env.
 """
 
 from __future__ import annotations
 
+import functools
 from typing import Any, Callable
 
 import numpy as np
@@ -46,19 +47,26 @@ def computed_torque(M: np.ndarray, h: np.ndarray, actuated: tuple[int, ...], v: 
         actuated: indices of the actuated coordinates (``Q`` is ``τ`` there, 0 elsewhere).
         v: commanded accelerations of the actuated coordinates (n_a,).
     """
-    a = list(actuated)
-    u = [i for i in range(len(h)) if i not in actuated]
-    if not u:
-        return M[np.ix_(a, a)] @ v + h[a]
-    qdd_u = -np.linalg.solve(M[np.ix_(u, u)], M[np.ix_(u, a)] @ v + h[u])
-    return M[np.ix_(a, u)] @ qdd_u + M[np.ix_(a, a)] @ v + h[a]
+    a, u = _split(len(h), tuple(actuated))
+    M_a = M[a]  # rows of the actuated coordinates
+    if not len(u):
+        return M_a[:, a] @ v + h[a]
+    M_u = M[u]
+    qdd_u = -np.linalg.solve(M_u[:, u], M_u[:, a] @ v + h[u])
+    return M_a[:, u] @ qdd_u + M_a[:, a] @ v + h[a]
+
+
+@functools.lru_cache(maxsize=None)
+def _split(n: int, actuated: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """Index arrays of the actuated and unactuated coordinates among ``n``."""
+    return np.array(actuated, dtype=int), np.array([i for i in range(n) if i not in actuated], dtype=int)
 
 
 class ComputedTorqueController(ReferenceController):
     """Computed torque for a model ``(M, h)`` tracking a reference of its actuated coordinates.
 
     Args:
-        mass_matrix: ``M(q) -> (n, n)``; bias: ``h(q, q̇) -> (n,)``.
+        dynamics: ``(q, q̇) -> (M, h)``, the mass matrix (n, n) and bias (n,) of the model.
         actuated: indices of the actuated coordinates in q.
         decode: ``obs -> (t, q, q̇)``: the clock (s) and the generalized state the law needs.
         reference: ``t -> (q_d, q̇_d, q̈_d)`` for the actuated coordinates.
@@ -69,8 +77,7 @@ class ComputedTorqueController(ReferenceController):
     def __init__(
         self,
         *,
-        mass_matrix: Callable[[np.ndarray], np.ndarray],
-        bias: Callable[[np.ndarray, np.ndarray], np.ndarray],
+        dynamics: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]],
         actuated: tuple[int, ...],
         decode: Callable[[np.ndarray], tuple[float, np.ndarray, np.ndarray]],
         reference: Callable[[float], tuple[np.ndarray, np.ndarray, np.ndarray]],
@@ -81,15 +88,17 @@ class ComputedTorqueController(ReferenceController):
         action_high: np.ndarray,
     ):
         super().__init__(observation_dim, action_low, action_high)
-        self.mass_matrix, self.bias, self.actuated = mass_matrix, bias, tuple(actuated)
+        self.dynamics, self.actuated = dynamics, tuple(actuated)
+        self._actuated_index = np.array(self.actuated, dtype=int)
         self.decode, self.reference = decode, reference
         self.zeta, self.omega = float(zeta), float(omega)
 
     def act(self, observation: np.ndarray) -> np.ndarray:
         t, q, qd = self.decode(observation)
-        a = list(self.actuated)
+        a = self._actuated_index
         v = outer_loop(q[a], qd[a], self.reference(t), self.zeta, self.omega)
-        return computed_torque(self.mass_matrix(q), self.bias(q, qd), self.actuated, v)
+        M, h = self.dynamics(q, qd)
+        return computed_torque(M, h, self.actuated, v)
 
 
 # ---------------------------------------------------------------------- the diver
@@ -120,14 +129,11 @@ class DiverController(ComputedTorqueController):
             unit = np.array([diver_model.rotation_under_profile(1.0, self.t_f, s * self.amplitude, params) for s in self._scales])
             self._per_momentum, self._offset = unit - zero, -zero
 
-        def mass_matrix(q):
-            return diver_model.mass_matrix(q, params)
-
-        def bias(q, qd):
-            return diver_model.bias(q, qd, params)
+        def dynamics(q, qd):
+            return diver_model.mass_matrix_and_bias(q, qd, params)
 
         super().__init__(
-            mass_matrix=mass_matrix, bias=bias, actuated=diver_model.ACTUATED, decode=self._decode,
+            dynamics=dynamics, actuated=diver_model.ACTUATED, decode=self._decode,
             reference=self._reference, zeta=zeta, omega=omega,
             observation_dim=env.observation_space.shape[0],
             action_low=env.action_space.low, action_high=env.action_space.high,

@@ -119,26 +119,28 @@ def _lever_arms(p: Params) -> np.ndarray:
     ])
 
 
+def _directions(angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``e(θₖ)`` and ``de/dα(θₖ)`` of the three links, each (3, 2)."""
+    s, c = np.sin(angles), np.cos(angles)
+    return np.stack([-s, c], axis=1), np.stack([-c, -s], axis=1)
+
+
+#: ∂r₂/∂q: the translation part shared by every link centre's Jacobian
+_TRANSLATION = np.eye(2, N_Q)
+
+
 def link_centres(q: np.ndarray, p: Params) -> np.ndarray:
     """Centres of mass of the links, shape (3, 2), m."""
     q = np.asarray(q, dtype=np.float64)
-    e = np.array([direction(a) for a in link_angles(q)])  # (3, 2)
+    e, _ = _directions(link_angles(q))
     return q[:2] + _lever_arms(p) @ e
 
 
 def link_jacobians(q: np.ndarray, p: Params) -> np.ndarray:
-    """``∂rᵢ/∂q`` of the link centres, shape (3, 2, 5)."""
-    q = np.asarray(q, dtype=np.float64)
-    angles = link_angles(q)
-    de = np.array([[-np.cos(a), -np.sin(a)] for a in angles])  # de/dα, (3, 2)
-    c = _lever_arms(p)
-    J = np.zeros((3, 2, N_Q))
-    J[:, 0, 0] = 1.0
-    J[:, 1, 1] = 1.0
-    for i in range(3):
-        for k in range(3):
-            J[i] += c[i, k] * np.outer(de[k], ANGLE_JACOBIAN[k])
-    return J
+    """``∂rᵢ/∂q`` of the link centres, shape (3, 2, 5):
+    ``Jᵢ = ∂r₂/∂q + Σₖ cᵢₖ de/dα(θₖ) ∂θₖ/∂q``."""
+    _, de = _directions(link_angles(np.asarray(q, dtype=np.float64)))
+    return _TRANSLATION + np.einsum("ik,ka,kl->ial", _lever_arms(p), de, ANGLE_JACOBIAN)
 
 
 def link_velocities(q: np.ndarray, qd: np.ndarray, p: Params) -> tuple[np.ndarray, np.ndarray]:
@@ -202,10 +204,7 @@ def mass_matrix(q: np.ndarray, p: Params) -> np.ndarray:
 
     ``M = Σᵢ mᵢ Jᵢᵀ Jᵢ + Iᵢ jᵢᵀ jᵢ`` with ``Jᵢ = ∂rᵢ/∂q`` and ``jᵢ = ∂θᵢ/∂q``.
     """
-    J = link_jacobians(q, p)
-    M = np.einsum("i,iak,ial->kl", p.masses, J, J)
-    M += ANGLE_JACOBIAN.T @ np.diag(p.inertias) @ ANGLE_JACOBIAN
-    return M
+    return mass_matrix_and_bias(q, np.zeros(N_Q), p)[0]
 
 
 def bias(q: np.ndarray, qd: np.ndarray, p: Params) -> np.ndarray:
@@ -214,15 +213,22 @@ def bias(q: np.ndarray, qd: np.ndarray, p: Params) -> np.ndarray:
     Each centre's acceleration is ``Jᵢ q̈ + J̇ᵢ q̇`` with ``J̇ᵢ q̇ = −Σₖ cᵢₖ θ̇ₖ² e(θₖ)``
     (planar rods: no gyroscopic term), so ``h = Σᵢ mᵢ Jᵢᵀ (J̇ᵢ q̇ + g ẑ)``.
     """
+    return mass_matrix_and_bias(q, qd, p)[1]
+
+
+def mass_matrix_and_bias(q: np.ndarray, qd: np.ndarray, p: Params) -> tuple[np.ndarray, np.ndarray]:
+    """``(M(q), h(q, q̇))`` of :func:`mass_matrix` and :func:`bias` in one pass."""
     q = np.asarray(q, dtype=np.float64)
     qd = np.asarray(qd, dtype=np.float64)
-    angles = link_angles(q)
+    e, de = _directions(link_angles(q))
+    c = _lever_arms(p)
+    J = _TRANSLATION + np.einsum("ik,ka,kl->ial", c, de, ANGLE_JACOBIAN)
+    mJ = p.masses[:, None, None] * J
+    M = np.einsum("iak,ial->kl", mJ, J) + ANGLE_JACOBIAN.T @ (p.inertias[:, None] * ANGLE_JACOBIAN)
     rates = ANGLE_JACOBIAN @ qd
-    e = np.array([direction(a) for a in angles])
-    centripetal = -_lever_arms(p) @ (rates[:, None] ** 2 * e)  # (3, 2)
-    gravity = np.array([0.0, p.g])
-    J = link_jacobians(q, p)
-    return np.einsum("i,iak,ia->k", p.masses, J, centripetal + gravity)
+    acceleration = -c @ (rates[:, None] ** 2 * e)  # J̇ᵢ q̇, (3, 2)
+    acceleration[:, 1] += p.g
+    return M, np.einsum("iak,ia->k", mJ, acceleration)
 
 
 def generalized_force(tau: np.ndarray) -> np.ndarray:
@@ -244,7 +250,8 @@ def body_torques(tau: np.ndarray) -> np.ndarray:
 
 def accelerations(q: np.ndarray, qd: np.ndarray, tau: np.ndarray, p: Params) -> np.ndarray:
     """``q̈ = M⁻¹ (Q − h)`` (5,) under joint torques ``tau`` (2,) N·m."""
-    return np.linalg.solve(mass_matrix(q, p), generalized_force(tau) - bias(q, qd, p))
+    M, h = mass_matrix_and_bias(q, qd, p)
+    return np.linalg.solve(M, generalized_force(tau) - h)
 
 
 def rhs(p: Params, tau: Callable[[float, np.ndarray], np.ndarray]) -> Callable[[float, np.ndarray], np.ndarray]:
@@ -310,7 +317,7 @@ def rotation_under_profile(
 __all__ = [
     "Params", "TOUCH_ANGLE", "UNACTUATED", "ACTUATED", "direction", "link_angles", "link_centres",
     "link_jacobians", "link_velocities", "joint_positions", "feet_hands_gap", "centre_of_mass",
-    "centre_of_mass_velocity", "angular_momentum", "mass_matrix", "bias", "generalized_force",
+    "centre_of_mass_velocity", "angular_momentum", "mass_matrix", "bias", "mass_matrix_and_bias", "generalized_force",
     "body_torques", "accelerations", "rhs", "rotational_mass_matrix", "sine_squared_profile",
     "rotation_under_profile",
 ]
