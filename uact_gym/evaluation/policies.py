@@ -12,6 +12,8 @@ import zipfile
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from uact_gym import baselines
 
 SB3_ALGOS = ("PPO", "SAC", "TD3", "A2C", "DDPG")
@@ -58,7 +60,26 @@ def load_sb3(path: str | Path, env: Any, algo: str | None = None) -> Any:
         raise PolicyLoadError(
             f"agent {path} produces actions of shape {model.action_space.shape}, the env takes {env.action_space.shape}"
         )
-    return model
+    low, high = model.action_space.low, model.action_space.high
+    if np.allclose(low, env.action_space.low) and np.allclose(high, env.action_space.high):
+        return model
+    if np.allclose(low, -1.0) and np.allclose(high, 1.0):
+        return RescaledAgent(model, env.action_space)
+    raise PolicyLoadError(f"agent {path} acts in [{low}, {high}], which is neither the env's bounds nor [-1, 1]")
+
+
+class RescaledAgent:
+    """An agent trained behind ``RescaleAction(-1, 1)``, acting in the env's physical units."""
+
+    def __init__(self, model: Any, action_space: Any):
+        self.model = model
+        self.low = action_space.low.astype(np.float64)
+        self.high = action_space.high.astype(np.float64)
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        action, state = self.model.predict(observation, state=state, episode_start=episode_start, deterministic=deterministic)
+        unit = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
+        return (self.low + 0.5 * (unit + 1.0) * (self.high - self.low)).astype(np.float32), state
 
 
 def load_policy(name: str, env: Any, algo: str | None = None, **controller_overrides: Any) -> Any:
