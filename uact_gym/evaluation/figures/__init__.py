@@ -13,6 +13,7 @@ from typing import Callable
 #: env id -> module that registers that env's figures on import
 _MODULES: dict[str, str] = {
     "UAct/Diver-v0": "uact_gym.evaluation.figures.diver",
+    "UAct/HeavyTop-v0": "uact_gym.evaluation.figures.heavy_top",
 }
 
 _REGISTRY: dict[str, list[tuple[str, Callable, bool]]] = {}

@@ -1,0 +1,94 @@
+"""Figures of ``UAct/HeavyTop-v0`` episodes: the tilt on a log scale with Γ, Ω and the
+rotors against time, and the tilt of many episodes together."""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")  # noqa: E402
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from uact_gym.evaluation.figures import register  # noqa: E402
+from uact_gym.evaluation.rollout import Episode  # noqa: E402
+from uact_gym.models import heavy_top as model  # noqa: E402
+
+ENV_ID = "UAct/HeavyTop-v0"
+#: observation columns (see HeavyTopEnv's Observation Space)
+_OMEGA, _GAMMA, _ROTOR_RATES = slice(0, 3), slice(3, 6), slice(6, 8)
+#: smallest tilt drawn on the log axis, rad
+_TILT_FLOOR = 1e-9
+#: the env's default success threshold, rad (drawn as a guide)
+_SUCCESS_TILT = 1e-2
+_COLOURS = ("tab:blue", "tab:orange", "tab:green")
+
+
+def _tilt(episode: Episode) -> np.ndarray:
+    if "tilt" in episode.metrics:
+        return episode.metrics["tilt"]
+    return np.array([model.tilt_angle(g) for g in episode.observations[:, _GAMMA]])
+
+
+@register(ENV_ID, "tilt_and_gamma")
+def tilt_and_gamma(episode: Episode) -> plt.Figure:
+    """Tilt (log), Γ components, Ω with the equilibrium spin Ω₃ᵉ, rotor rates and torques."""
+    t = episode.times
+    obs = episode.observations
+    fig, (ax_tilt, ax_gamma, ax_omega, ax_rotor) = plt.subplots(
+        4, 1, figsize=(8, 9), sharex=True, gridspec_kw={"height_ratios": [1.4, 1, 1, 1]})
+    tilt = _tilt(episode)
+    ax_tilt.semilogy(t, np.maximum(tilt, _TILT_FLOOR), color="k", lw=1.5)
+    ax_tilt.axhline(_SUCCESS_TILT, color="0.5", lw=0.8, ls=":")
+    ax_tilt.set_ylabel("tilt [rad]")
+    for k in range(3):
+        ax_gamma.plot(t, obs[:, _GAMMA][:, k], color=_COLOURS[k], lw=1.3, label=f"Γ{k + 1}")
+    ax_gamma.set_ylabel("Γ (up, body frame)")
+    ax_gamma.legend(fontsize=7, loc="right")
+    for k in range(3):
+        ax_omega.plot(t, obs[:, _OMEGA][:, k], color=_COLOURS[k], lw=1.3, label=f"Ω{k + 1}")
+    if "equilibrium_spin" in episode.metrics:
+        ax_omega.plot(t, episode.metrics["equilibrium_spin"], color=_COLOURS[2], lw=0.9, ls="--", label="Ω₃ᵉ = Π·Γ/Ī₃")
+    ax_omega.set_ylabel("Ω [rad/s]")
+    ax_omega.legend(fontsize=7, loc="right")
+    for k in range(2):
+        ax_rotor.plot(t, obs[:, _ROTOR_RATES][:, k], color=_COLOURS[k], lw=1.3, label=f"θ̇{k + 1}")
+    ax_rotor.set_ylabel("rotor rate [rad/s]")
+    ax_rotor.set_xlabel("time [s]")
+    ax_torque = ax_rotor.twinx()
+    if len(episode.actions):
+        for k in range(2):
+            ax_torque.step(t[1:len(episode.actions) + 1], episode.actions[:, k], where="pre", color=_COLOURS[k],
+                           lw=0.8, ls="--", label=f"u{k + 1}")
+    ax_torque.set_ylabel("torque [N·m] (dashed)")
+    ax_rotor.legend(fontsize=7, loc="right")
+    for ax in (ax_tilt, ax_gamma, ax_omega, ax_rotor):
+        ax.grid(alpha=0.3)
+    peak = episode.peak_effort.max() if len(episode.actions) else 0.0
+    rotor_peak = np.abs(obs[:, _ROTOR_RATES]).max()
+    ending = f", {episode.failure}" if episode.failure else ""
+    fig.suptitle(f"{ENV_ID} — {episode.policy_name}, seed {episode.seed}: final tilt {tilt[-1]:.1e} rad, "
+                 f"peak |u| {peak:.2f} N·m, peak rotor rate {rotor_peak:.1f} rad/s{ending}", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+@register(ENV_ID, "tilt_many", many=True)
+def tilt_many(episodes: list[Episode]) -> plt.Figure:
+    """Tilt against time (log scale) of every episode, coloured by its initial spin."""
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    spins = np.array([e.observations[0, 2] for e in episodes]) if episodes else np.zeros(0)
+    top = max(float(spins.max()) if len(spins) else 0.0, 1e-9)
+    cmap = plt.get_cmap("viridis")
+    for episode, spin in zip(episodes, spins):
+        ax.semilogy(episode.times, np.maximum(_tilt(episode), _TILT_FLOOR), color=cmap(spin / top), lw=1.0,
+                    alpha=0.8, ls="--" if episode.failure else "-")
+    ax.axhline(_SUCCESS_TILT, color="0.5", lw=0.8, ls=":")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("tilt [rad]")
+    ax.grid(alpha=0.3)
+    mappable = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(0.0, top))
+    fig.colorbar(mappable, ax=ax, label="initial spin Ω₃ [rad/s]")
+    name = episodes[0].policy_name if episodes else ""
+    fig.suptitle(f"{ENV_ID} — {name}: {len(episodes)} episodes (dashed: failed)", fontsize=9)
+    fig.tight_layout()
+    return fig
