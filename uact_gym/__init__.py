@@ -13,6 +13,7 @@ ENV_IDS: dict[str, str] = {
     "UAct/Unicycle-v0": "uact_gym.envs.unicycle:UnicycleEnv",
     "UAct/HeavyTop-v0": "uact_gym.envs.heavy_top:HeavyTopEnv",
     "UAct/Diver-v0": "uact_gym.envs.diver:DiverEnv",
+    "UAct/2kPi-v0": "uact_gym.envs.two_k_pi:TwoKPiEnv",
 }
 
 for _env_id, _entry_point in ENV_IDS.items():

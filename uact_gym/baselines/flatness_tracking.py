@@ -1,0 +1,206 @@
+"""Flatness-based two-level tracking of the 2kπ robot (Lenoir, Martin, Rouchon, CDC 1998,
+§5; ``systems/two_k_pi.md``).
+
+Reference: the oscillation centre H^r on the circle of §4 (``models.two_k_pi``), u^r, S^r and
+the time-scaling ṡ_r = sign(t − t_c)|V̇_H^r − g|. Law, with H = S + l_H u, V_H = V_S + l_H u̇:
+
+* high level — dynamic feedback (states ξ, ζ; ξ(0) = 0, ζ(0) = 1)::
+
+      Ξṡ_r = u̇^r + λ₁ṡ_r (ζu − u^r) + λ₂ṡ_r (V_H − V_H^r − (H − H^r) ṡ_r/τ₃)     (6)–(7)
+      ζ̇ = u·(Ξṡ_r),  −l_H w = ζṡ_r,  W⊥ = Ξṡ_r − (u·Ξṡ_r) u
+      V = ξu + V_H⊥ − l_H W⊥,  ξ̇ = g·u + V_H⊥·W⊥ − l_H w
+
+  with λ₁ = 1/τ₁ + 1/τ₂, λ₂ = −1/(τ₁τ₂), τᵢṡ_r < 0 (so the τᵢ change sign at t_c); the
+  real-time constants at hover τᵢ' = |τᵢ|/g are the paper's 150, 225 and 675 ms;
+* low level — joint speed set-points θ̇ˢᵖ = J(θ)⁻¹(V + ε(a_S^r − J̇θ̇)): with the servo
+  ε θ̈ ≈ θ̇ˢᵖ − θ̇ (ε = ``speed_loop_time``, 66 ms) this is the spec's loop
+  ε(V̇_S − a_S^r) = V − V_S, the reference acceleration fed forward. Optionally
+  (``load_feedforward``) the rest of the paper's "reference torque" — the drive torque
+  Jᵀ m(a_C^r − g) that holds and swings the pendulum — is added as θ̇ˢᵖ += K⁻¹Jᵀ m(a_C^r − g),
+  K the servos' gains. With ``actuation="torque"`` the controller closes the same speed loop
+  itself: τ = K(θ̇ˢᵖ − θ̇).
+
+The two readings of the printed law corrected here (both checked: derivation below and
+the tests ``test_two_k_pi_controller.py``):
+
+1. λ₁ term: the print has λ₁(ζu − [V_H^r]'). The velocity-tracking error dynamics of (6)
+   are those of the flat output V_P = V_H − t g in the scale s_r: V_P' = ζu (since
+   V̇_P = −l_H w u = ζṡ_r u), so the term must be λ₁(ζu − [V_P^r]') with [V_P^r]' = u^r. The
+   print's [V_H^r]' = V̇_H^r/ṡ_r grows without bound at t_c (ṡ_r → 0, V̇_H^r → g); and even
+   times ṡ_r it leaves λ₁ṡ_r(u^r − V̇_H^r/ṡ_r) = λ₁ g k ≠ 0 on the reference itself (g k is
+   V̇_P^r − V̇_H^r), so the reference is not a solution — the pendulum is driven off even at
+   rest (``printed_lambda1=True`` reproduces it).
+2. Position term (7): with τ₃ṡ_r < 0 the reference must be V_P^r + (H − H^r)ṡ_r/τ₃. Fast
+   velocity tracking then gives (H − H^r)˙ = (ṡ_r/τ₃)(H − H^r), a decay at the rate
+   |ṡ_r|/|τ₃| (1/675 ms at hover). At hover the closed loop in real time is
+   p³ + (a₁ + a₂)p² + a₁a₂p + a₁a₂a₃ with aᵢ = 1/τᵢ' > 0: Hurwitz since a₁ + a₂ > a₃. The
+   opposite sign (the print's "−", ``printed_position_sign=True``) flips the last
+   coefficient: a real positive root, the position drifts away exponentially.
+
+Cost per call: a table look-up of the reference (precomputed once on the control grid)
+and a few dozen floating-point operations.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from uact_gym.baselines.base import ReferenceController
+from uact_gym.models import two_k_pi as model
+
+#: the paper's time constants in real time at hover (§6), s
+PAPER_TAU1 = 0.150
+PAPER_TAU2 = 0.225
+PAPER_TAU3 = 0.675
+#: reference samples beyond the episode kept in the table, s (the last segment rests)
+_TABLE_MARGIN = 1.0
+#: observation layout of ``UAct/2kPi-v0``
+_Q, _QD, _U, _UD, _T = slice(0, 3), slice(3, 6), slice(6, 9), slice(9, 12), 12
+
+
+class FlatnessTrackingController(ReferenceController):
+    """The paper's two-level tracking controller (see the module docstring).
+
+    Args:
+        params: the controller's model of the robot (``l_H``, ``g``, geometry; the
+            pendulum's mass and centre only with ``load_feedforward``).
+        schedule: the reference (``models.two_k_pi.ReferenceSchedule``).
+        control_period: s; the internal states are integrated (explicit Euler) and the
+            reference tabulated at this period.
+        horizon: s of reference to tabulate (later times hold the last value).
+        actuation: ``"velocity"`` (output joint speed set-points, rad/s) or ``"torque"``
+            (output K(θ̇ˢᵖ − θ̇), N·m).
+        speed_loop_gains: K (3,), N·m·s/rad: the servos' gains (needed for
+            ``load_feedforward`` and for torque actuation).
+        tau1, tau2, tau3: real-time constants at hover, s.
+        feedforward: add ε(a_S^r − J̇θ̇) to the set-point (the paper: without it the
+            errors reach ~16 cm).
+        load_feedforward: add K⁻¹Jᵀ m(a_C^r − g), the pendulum's share of the reference torque.
+        printed_lambda1, printed_position_sign: use the printed law's readings instead
+            of the corrected ones (to show that they fail).
+    """
+
+    def __init__(
+        self,
+        params: model.Params,
+        schedule: model.ReferenceSchedule,
+        *,
+        control_period: float,
+        horizon: float,
+        action_low: np.ndarray,
+        action_high: np.ndarray,
+        actuation: str = "velocity",
+        speed_loop_gains: np.ndarray | None = None,
+        tau1: float = PAPER_TAU1,
+        tau2: float = PAPER_TAU2,
+        tau3: float = PAPER_TAU3,
+        feedforward: bool = True,
+        load_feedforward: bool = True,
+        printed_lambda1: bool = False,
+        printed_position_sign: bool = False,
+    ):
+        super().__init__(13, action_low, action_high)
+        if actuation not in ("velocity", "torque"):
+            raise ValueError(f"actuation must be 'velocity' or 'torque', got {actuation!r}")
+        for name, value in (("tau1", tau1), ("tau2", tau2), ("tau3", tau3), ("control_period", control_period)):
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be a positive number of seconds, got {value!r}")
+        if (load_feedforward or actuation == "torque") and speed_loop_gains is None:
+            raise ValueError("speed_loop_gains are needed for load_feedforward and torque actuation")
+        self.params = params
+        self.schedule = schedule
+        self.dt = float(control_period)
+        self.actuation = actuation
+        self.gains = None if speed_loop_gains is None else np.asarray(speed_loop_gains, dtype=np.float64)
+        self.feedforward = bool(feedforward)
+        self.load_feedforward = bool(load_feedforward)
+        self.printed_lambda1 = bool(printed_lambda1)
+        self.position_sign = -1.0 if printed_position_sign else 1.0
+        g = params.g
+        # |τᵢ| in the scale s_r (m/s): real-time constant × |ṡ_r| at hover (= g)
+        self.tau_s = np.array([tau1, tau2, tau3]) * g
+        self.l_H = params.l_H
+        self.eps = params.speed_loop_time
+        self.g_vec = model.gravity_vector(params)
+        # ------------------------------------------------ the reference, tabulated once
+        times = np.arange(int(math.ceil((horizon + _TABLE_MARGIN) / self.dt)) + 1) * self.dt
+        ref = schedule.evaluate(times)
+        s_dot = ref.s_dot
+        abs_sd = np.abs(s_dot)
+        a1 = 1.0 / self.tau_s[0] + 1.0 / self.tau_s[1]
+        self._lam1_sd = -abs_sd * a1                                   # λ₁ṡ_r (τᵢṡ_r < 0)
+        self._lam2_sd = -s_dot / (self.tau_s[0] * self.tau_s[1])      # λ₂ṡ_r, λ₂ = −1/(τ₁τ₂)
+        self._pos_gain = -abs_sd / self.tau_s[2]                      # ṡ_r/τ₃ (< 0)
+        a_C = ref.A_S + params.l_C * ref.u_ddot
+        load = params.pendulum_mass * (a_C - self.g_vec)              # m(a_C^r − g), N
+        u_dot_r = ref.u_dot
+        if printed_lambda1:
+            # λ₁ṡ_r(ζu − [V_H^r]') = λ₁ṡ_r ζu − λ₁V̇_H^r, λ₁ = −sign(ṡ_r)(1/|τ₁| + 1/|τ₂|):
+            # the same as the corrected law with u̇^r replaced by the row below
+            u_dot_r = u_dot_r + self._lam1_sd[:, None] * ref.u + (np.sign(s_dot) * a1)[:, None] * ref.A_H
+        ff = self.eps * ref.A_S if self.feedforward else np.zeros_like(ref.A_S)
+        # one row per control instant: (H^r, V_H^r, u^r, u̇^r, ε a_S^r, m(a_C^r − g), λ₁ṡ, λ₂ṡ, ṡ/τ₃, ṡ)
+        self._rows = [
+            (ref.H[k], ref.V_H[k], ref.u[k], u_dot_r[k], ff[k], load[k],
+             float(self._lam1_sd[k]), float(self._lam2_sd[k]), float(self.position_sign * self._pos_gain[k]),
+             float(s_dot[k]))
+            for k in range(times.size)
+        ]
+        self.reference = ref
+        self._n = times.size
+        self._inv_gains = None if self.gains is None else 1.0 / self.gains
+        self.reset()
+
+    def reset(self) -> None:
+        self.xi = 0.0
+        self.zeta = 1.0
+
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        p, l_H = self.params, self.l_H
+        o = np.asarray(observation, dtype=np.float64)
+        q, qd = o[_Q], o[_QD]
+        u, ud = o[_U], o[_UD]
+        u = u / math.sqrt(u @ u)                    # float32 observations: renormalise
+        ud = ud - (ud @ u) * u
+        k = min(max(int(round(o[_T] / self.dt)), 0), self._n - 1)
+        H_r, V_H_r, u_r, u_dot_r, ff, load, lam1_sd, lam2_sd, pos_gain, s_dot = self._rows[k]
+        q_list = q.tolist()
+        S, V_S, J, Jdqd = model.arm_kinematics(q_list, qd.tolist(), p)
+        H = S + l_H * u
+        V_H = V_S + l_H * ud
+        # (6)-(7): Ξṡ_r, then w and W⊥
+        zeta = self.zeta
+        xi_sd = u_dot_r + lam1_sd * (zeta * u - u_r) + lam2_sd * (V_H - V_H_r - pos_gain * (H - H_r))
+        along = float(u @ xi_sd)
+        W = xi_sd - along * u                       # W⊥
+        V_H_perp = V_H - float(V_H @ u) * u
+        V = self.xi * u + V_H_perp - l_H * W
+        # dynamic feedback states: ξ̇ = g·u + V_H⊥·W⊥ − l_H w, ζ̇ = u·Ξṡ_r; −l_H w = ζṡ_r
+        self.xi += self.dt * (float(self.g_vec @ u) + float(V_H_perp @ W) + zeta * s_dot)
+        self.zeta += self.dt * along
+        # low level: θ̇ˢᵖ = J⁻¹(V + ε(a_S^r − J̇θ̇)) (+ K⁻¹Jᵀ m(a_C^r − g))
+        if self.feedforward:
+            V = V + ff - self.eps * Jdqd
+        qd_sp = model.arm_inverse_velocity(q_list, V.tolist(), p)
+        if self.load_feedforward:
+            qd_sp = qd_sp + (load @ J) * self._inv_gains
+        if self.actuation == "torque":
+            return self.gains * (qd_sp - qd)
+        return qd_sp
+
+
+def make_two_k_pi_controller(env: Any, params: model.Params, **overrides: Any) -> FlatnessTrackingController:
+    """Factory for ``UAct/2kPi-v0``: reads the env's ``task``, ``hold_time``,
+    ``control_period``, ``episode_time``, ``actuation`` and ``speed_loop_gains``."""
+    schedule = model.ReferenceSchedule.for_task(params, env.task, env.hold_time)
+    options = dict(control_period=env.control_period, horizon=env.episode_time, actuation=env.actuation,
+                   speed_loop_gains=np.array(env.speed_loop_gains, dtype=np.float64))
+    options.update(overrides)
+    return FlatnessTrackingController(params, schedule, action_low=env.action_space.low,
+                                      action_high=env.action_space.high, **options)
+
+
+__all__ = ["FlatnessTrackingController", "make_two_k_pi_controller", "PAPER_TAU1", "PAPER_TAU2", "PAPER_TAU3"]

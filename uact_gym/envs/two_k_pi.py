@@ -1,0 +1,454 @@
+"""``UAct/2kPi-v0``: the 2kπ robot (Lenoir, Martin, Rouchon 1998) in MuJoCo — a three-joint
+arm swings a Cardan pendulum from hanging to upright and holds it there."""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Mapping
+
+import mujoco
+import numpy as np
+
+from uact_gym.envs.base import check_choice, split_params
+from uact_gym.envs.mujoco_base import MujocoSimEnv
+from uact_gym.models import two_k_pi as model
+from uact_gym.models._params import Bound, NONNEGATIVE, POSITIVE, check_value
+
+TASKS = ("swingup", "stabilize", "cycle")
+ACTUATIONS = ("velocity", "torque")
+#: default episode length per task, s: the swing-up (T ≈ 1.24 s) and ≈ 2.8 s of holding;
+#: the cycle's rise, ``hold_time`` upright, fall and 1.5 s of rest hanging
+_EPISODE_TIME = {"swingup": 4.0, "stabilize": 4.0}
+_CYCLE_REST = 1.5
+#: reward weights: uprightness, S near O, low effort; they sum to 1, each term is in
+#: [0, weight], so a step's reward lies in [0, 1]
+UPRIGHT_WEIGHT = 0.6
+POSITION_WEIGHT = 0.3
+EFFORT_WEIGHT = 0.1
+#: moment of inertia of the 1-D rod about its own axis, kg·m²: zero in the paper's model;
+#: MuJoCo needs a positive value. Through the Cardan coupling it perturbs the point
+#: pendulum by a relative O(1e-9 / I_S) ≈ 1e-7 (I_S ≈ 0.011 kg·m²)
+ROD_AXIAL_INERTIA = 1e-9
+#: transverse inertia of the arm links about their own axis (thin rods), kg·m² per kg·m²
+_LINK_AXIAL_FRACTION = 1e-3
+#: drawn radii, m (cosmetic: geoms carry no mass and never collide)
+_ROD_RADIUS = 0.006
+_TIP_RADIUS = 0.022
+_LINK_RADIUS = 0.028
+_DEFAULT_OFFSCREEN = (640, 480)
+
+
+class TwoKPiEnv(MujocoSimEnv):
+    """
+    ## Description
+
+    The 2kπ robot of Y. Lenoir, P. Martin and P. Rouchon (*2kπ, the juggling robot*,
+    CDC 1998): a manipulator with three actuated revolute joints — θ₁ base yaw, θ₂
+    shoulder elevation (upper arm 0.32 m), θ₃ elbow (forearm 0.28 m) — carries at its end
+    point S a pendulum on a two-axis Cardan joint (2 unactuated angles). The pendulum is a
+    0.40 m rod with a tip mass whose oscillation centre H lies l_H = 0.35 m from S. The
+    task is the paper's: swing the pendulum from hanging to upright — through the
+    singularity where H is in free fall, which every swing-up must cross — and hold it
+    there with S back at the reference point O.
+
+    MuJoCo simulates the arm (links as uniform rods with explicit inertias; each drive's
+    rotor inertia reflected through its gear as the joint's ``armature``; the arm's own
+    weight balanced, ``gravcomp="1"``, as by the drives' gravity compensation) and the
+    pendulum: one body carrying both Cardan hinges at S (MuJoCo composes a body's joints
+    in order, the second axis turned by the first, which is exactly a Cardan joint with
+    nothing between the two axes), with the one-dimensional rod's exact mass, centre and
+    inertia. O is ``shoulder_offset`` in front of the shoulder at shoulder height; the
+    swing happens in the vertical plane (x, z) through O. No geom collides.
+
+    The default actuation is the robot's own low level: MuJoCo ``velocity`` servos whose
+    gains kᵥ = M_jj/``speed_loop_time`` (M_jj the joint's diagonal of the mass matrix at the
+    nominal pose, rotor inertia included) give each joint the 66 ms speed loop; the
+    gains are the attribute ``speed_loop_gains``. ``actuation="torque"`` hands the agent
+    the joint torques instead.
+
+    ## Action Space
+
+    | Num | Action (velocity actuation) | Min | Max | Unit |
+    |-----|------------------------------|-----|-----|------|
+    | 0–2 | set-points θ̇₁ˢᵖ, θ̇₂ˢᵖ, θ̇₃ˢᵖ | -max_joint_speed | max_joint_speed | rad/s |
+
+    | Num | Action (torque actuation) | Min | Max | Unit |
+    |-----|---------------------------|-----|-----|------|
+    | 0–2 | joint torques τ₁, τ₂, τ₃   | -max_joint_torque | max_joint_torque | N·m |
+
+    The servos' torque is limited to ±``max_joint_torque`` too.
+
+    ## Observation Space
+
+    | Num   | Observation                                        | Min  | Max | Unit  |
+    |-------|----------------------------------------------------|------|-----|-------|
+    | 0–2   | joint angles θ₁, θ₂, θ₃                            | -Inf | Inf | rad   |
+    | 3–5   | joint rates θ̇₁, θ̇₂, θ̇₃                            | -Inf | Inf | rad/s |
+    | 6–8   | pendulum direction u = SC/|SC| (world frame)       | -1   | 1   | 1     |
+    | 9–11  | its rate u̇                                         | -Inf | Inf | 1/s   |
+    | 12    | time since the start of the episode                | 0    | Inf | s     |
+
+    ``info["state"]`` is the exact generalized state ``[θ₁, θ₂, θ₃, α, β, θ̇₁, θ̇₂, θ̇₃, α̇, β̇]``
+    (rad, rad/s), α the Cardan angle about the forearm's lateral axis and β the second;
+    :func:`uact_gym.models.two_k_pi.cardan_direction` maps them to u.
+
+    ## Rewards
+
+    Per step, with k_target = +k (upright) — in the ``cycle`` task −k once the fall starts:
+
+    ``0.6 (1 + u·k_target)/2 + 0.3 exp(−(|S − O|/position_scale)²) + 0.1 (1 − mean((a/a_max)²))``
+
+    in [0, 1] (never worth ending early); the terms (``upright``, ``position``, ``effort``)
+    are in ``info["reward_terms"]``.
+
+    ## Starting State
+
+    The arm at rest with S at O (elbow up). ``swingup`` and ``cycle``: the pendulum hanging
+    at rest, ``stabilize``: upright at rest; both Cardan angles perturbed by
+    U(±``initial_tilt``).
+
+    ## Episode End
+
+    Terminated when a joint reaches its limit (``info["failure"] = "joint limit <name>"``), S
+    leaves the ball of radius ``workspace_radius`` about O (``"left the workspace"``) or the
+    simulation diverges; truncated after ``episode_time`` s. ``info["is_success"]``: the
+    pendulum within ``success_tilt`` of its target direction and |S − O| <
+    ``success_distance`` at that step. ``info["metrics"]``: ``tilt`` (angle from upright,
+    rad), ``s_distance`` (|S − O|, m), ``hold_tilt`` and ``hold_s_distance`` (the same while
+    the task holds the pendulum upright, 0 otherwise), ``centre_error`` (|H − H^r| of the
+    paper's reference, m), ``joint_speed`` (max |θ̇ᵢ|, rad/s).
+
+    Reset options beyond ``params``/``state``: ``push = {"time": s, "force": (Fx, Fy, Fz) N,
+    "duration": s}`` applies that force at the pendulum's centre of mass (MuJoCo
+    ``xfrc_applied``) during [time, time + duration) of the episode.
+
+    ## Arguments
+
+    | Argument | Default | Meaning |
+    |---|---|---|
+    | ``task`` | ``"swingup"`` | ``"swingup"`` (hanging → upright, hold), ``"stabilize"`` (start near upright), ``"cycle"`` (rise, hold, fall) |
+    | ``actuation`` | ``"velocity"`` | ``"velocity"``: joint speed set-points through the 66 ms servos; ``"torque"``: joint torques |
+    | ``hold_time`` | 2.0 | ``cycle``: time held upright between rise and fall, s |
+    | ``initial_tilt`` | 0.02 | spread of the initial Cardan angles, rad |
+    | ``workspace_radius`` | 0.35 | |S − O| beyond which the episode fails, m (the reference reaches 0.226 m) |
+    | ``position_scale`` | 0.1 | |S − O| giving a position reward of 0.3 e⁻¹, m |
+    | ``success_tilt``, ``success_distance`` | 0.1, 0.05 | success thresholds, rad, m |
+    | ``control_period`` | 0.004 | s (the robot's measurement period) |
+    | ``timestep`` | 0.001 | MuJoCo step, s (RK4) |
+    | ``episode_time`` | ``None`` | s; ``None``: 4 s (``swingup``, ``stabilize``), 2T + ``hold_time`` + 1.5 s (``cycle``) |
+    | physical parameters | see ``models.two_k_pi.Params`` | arm lengths, masses, drive inertia, speed-loop time, limits, ``g`` … |
+
+    ``gymnasium.make("UAct/2kPi-v0", task="cycle", actuation="torque", tip_mass=0.06)``
+
+    ## Version History
+
+    * v0: initial version.
+    """
+
+    params_cls = model.Params
+    state_names = ("theta1", "theta2", "theta3", "alpha", "beta",
+                   "theta1_dot", "theta2_dot", "theta3_dot", "alpha_dot", "beta_dot")
+    action_names = ("joint1", "joint2", "joint3")
+    reference_controller = "two_k_pi_flatness_tracking"
+    metric_reductions = {"tilt": "final", "s_distance": "final", "hold_tilt": "max", "hold_s_distance": "max",
+                         "centre_error": "max", "joint_speed": "max"}
+    log_scale_metrics = ("hold_tilt",)
+
+    _ARM_JOINTS = ("yaw", "shoulder", "elbow")
+    _CARDAN_JOINTS = ("cardan_alpha", "cardan_beta")
+
+    def __init__(
+        self,
+        *,
+        task: str = "swingup",
+        actuation: str = "velocity",
+        hold_time: float = 2.0,
+        initial_tilt: float = 0.02,
+        workspace_radius: float = 0.35,
+        position_scale: float = 0.1,
+        success_tilt: float = 0.1,
+        success_distance: float = 0.05,
+        control_period: float = 0.004,
+        timestep: float = 0.001,
+        episode_time: float | None = None,
+        render_mode: str | None = None,
+        render_size: tuple[int, int] = (480, 360),
+        **params: Any,
+    ):
+        self.task = check_choice("task", task, TASKS)
+        self.actuation = check_choice("actuation", actuation, ACTUATIONS)
+        self.hold_time = check_value("hold_time", hold_time, NONNEGATIVE)
+        self.initial_tilt = check_value("initial_tilt", initial_tilt, Bound(0.0, 0.5, low_open=False))
+        self.workspace_radius = check_value("workspace_radius", workspace_radius, POSITIVE)
+        self.position_scale = check_value("position_scale", position_scale, POSITIVE)
+        self.success_tilt = check_value("success_tilt", success_tilt, Bound(0.0, math.pi))
+        self.success_distance = check_value("success_distance", success_distance, POSITIVE)
+        checked = split_params(model.Params, params)
+        self._push: Mapping[str, Any] | None = None
+        self.speed_loop_gains = np.zeros(3)
+        self._schedule_for(model.Params().replace(**checked))
+        self.time = 0.0
+        if episode_time is None:
+            episode_time = _EPISODE_TIME.get(self.task, 2 * self.schedule.swing.T + self.hold_time + _CYCLE_REST)
+        super().__init__(
+            timestep=timestep,
+            control_period=control_period,
+            episode_time=episode_time,
+            render_mode=render_mode,
+            render_size=render_size,
+            params=checked,
+            ezpickle_kwargs=dict(
+                task=task, actuation=actuation, hold_time=hold_time, initial_tilt=initial_tilt,
+                workspace_radius=workspace_radius, position_scale=position_scale, success_tilt=success_tilt,
+                success_distance=success_distance, control_period=control_period, timestep=timestep,
+                episode_time=episode_time, render_mode=render_mode, render_size=render_size, **params,
+            ),
+        )
+        self._build_sim()  # now, so that ``speed_loop_gains`` exist before the first reset
+
+    # ------------------------------------------------------------------ task
+    def _schedule_for(self, params: model.Params) -> None:
+        self.schedule = model.ReferenceSchedule.for_task(params, self.task, self.hold_time)
+        T = self.schedule.swing.T
+        #: [start, end) of the phase where the pendulum is held upright, s
+        self.hold_window = {"swingup": (T, math.inf), "stabilize": (0.0, math.inf),
+                            "cycle": (T, T + self.hold_time)}[self.task]
+        #: time from which the target direction is −k (``cycle``), s
+        self.fall_start = T + self.hold_time if self.task == "cycle" else math.inf
+
+    def target_direction(self, time: float | None = None) -> np.ndarray:
+        """The task's target pendulum direction at ``time`` (default now): ±k."""
+        time = self.time if time is None else time
+        return np.array([0.0, 0.0, -1.0 if time >= self.fall_start else 1.0])
+
+    def _reset_option_names(self) -> tuple[str, ...]:
+        return super()._reset_option_names() + ("push",)
+
+    def _on_reset(self, options: Mapping[str, Any]) -> None:
+        push = options.get("push")
+        if push is not None:
+            force = np.asarray(push.get("force", (0.0, 0.0, 0.0)), dtype=np.float64)
+            if force.shape != (3,) or not np.all(np.isfinite(force)):
+                raise ValueError(f"push force must be a finite (Fx, Fy, Fz) in N, got {push.get('force')!r}")
+            push = {"time": check_value("push time", push.get("time", 0.0), NONNEGATIVE),
+                    "duration": check_value("push duration", push.get("duration", self.control_period), POSITIVE),
+                    "force": force}
+        self._push = push
+
+    def _action_bound(self) -> np.ndarray:
+        p = self.params
+        bound = p.max_joint_speed if self.actuation == "velocity" else p.max_joint_torque
+        return np.full(3, bound)
+
+    def _initial_state(self) -> np.ndarray:
+        p = self.params
+        q = p.nominal_arm_angles
+        up = self.task == "stabilize"
+        alpha0 = math.pi if up else 0.0
+        tilt = self.np_random.uniform(-self.initial_tilt, self.initial_tilt, size=2)
+        state = np.zeros(len(self.state_names))
+        state[:3] = q
+        state[3] = alpha0 + tilt[0]
+        state[4] = tilt[1]
+        return state
+
+    def start_state(self, tilt_in_plane: float = 0.0, tilt_out_of_plane: float = 0.0, upright: bool = False) -> np.ndarray:
+        """A start state (ordered as ``state_names``): arm at rest with S at O, pendulum at rest
+        hanging (or ``upright``), turned by ``tilt_in_plane`` about the lateral axis and
+        ``tilt_out_of_plane`` out of the swing plane (rad); pass it as ``reset(options={"state": ...})``."""
+        state = np.zeros(len(self.state_names))
+        state[:3] = self.params.nominal_arm_angles
+        state[3] = (math.pi if upright else 0.0) + tilt_in_plane
+        state[4] = tilt_out_of_plane
+        return state
+
+    # ------------------------------------------------------------------ state -> quantities
+    def pendulum_direction(self, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(u, u̇) in the world frame for a generalized ``state``."""
+        return model.cardan_direction_rate(state[0:3], state[5:8], state[3], state[4], state[8], state[9], self.params)
+
+    def _observation(self, state: np.ndarray) -> np.ndarray:
+        u, u_dot = self.pendulum_direction(state)
+        return np.concatenate([state[0:3], state[5:8], u, u_dot, [self.time]]).astype(np.float32)
+
+    def _reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
+        u, _ = self.pendulum_direction(state)
+        s_dist = float(np.linalg.norm(model.arm_forward(state[0:3], self.params)))
+        bound = self.action_space.high.astype(np.float64)
+        terms = {
+            "upright": UPRIGHT_WEIGHT * 0.5 * (1.0 + float(u @ self.target_direction())),
+            "position": POSITION_WEIGHT * math.exp(-((s_dist / self.position_scale) ** 2)),
+            "effort": EFFORT_WEIGHT * (1.0 - float(np.mean((action / bound) ** 2))),
+        }
+        return float(sum(terms.values())), terms
+
+    def _metrics(self, state: np.ndarray) -> dict[str, float]:
+        p = self.params
+        u, _ = self.pendulum_direction(state)
+        S = model.arm_forward(state[0:3], p)
+        H = S + p.l_H * u
+        tilt = math.acos(max(-1.0, min(1.0, float(u[2]))))
+        s_dist = float(np.linalg.norm(S))
+        holding = self.hold_window[0] <= self.time + 1e-9 < self.hold_window[1]
+        H_ref = self.schedule.evaluate(np.array([self.time])).H[0]
+        return {
+            "tilt": tilt,
+            "s_distance": s_dist,
+            "hold_tilt": tilt if holding else 0.0,
+            "hold_s_distance": s_dist if holding else 0.0,
+            "centre_error": float(np.linalg.norm(H - H_ref)),
+            "joint_speed": float(np.max(np.abs(state[5:8]))),
+        }
+
+    def _failure(self, state: np.ndarray) -> str | None:
+        ranges = self.params.joint_ranges
+        for i, name in enumerate(self._ARM_JOINTS):
+            if not ranges[i, 0] < state[i] < ranges[i, 1]:
+                return f"joint limit {name}"
+        if np.linalg.norm(model.arm_forward(state[0:3], self.params)) > self.workspace_radius:
+            return "left the workspace"
+        return None
+
+    def _is_success(self, state: np.ndarray) -> bool:
+        u, _ = self.pendulum_direction(state)
+        angle = math.acos(max(-1.0, min(1.0, float(u @ self.target_direction()))))
+        s_dist = float(np.linalg.norm(model.arm_forward(state[0:3], self.params)))
+        return angle < self.success_tilt and s_dist < self.success_distance
+
+    # ------------------------------------------------------------------ MuJoCo model
+    @property
+    def default_camera_config(self) -> dict[str, Any]:  # type: ignore[override]
+        return {"distance": 1.75, "elevation": -6.0, "azimuth": 90.0, "lookat": np.array([-0.06, 0.0, 0.02])}
+
+    def _model_xml(self) -> str:
+        p = self.params
+        L2, L3, L = p.upper_arm_length, p.forearm_length, p.rod_length
+        q0 = p.nominal_arm_angles
+        pitch0 = float(q0[1] + q0[2])
+        width = max(self.render_size[0], _DEFAULT_OFFSCREEN[0])
+        height = max(self.render_size[1], _DEFAULT_OFFSCREEN[1])
+        ranges = p.joint_ranges
+        floor = -p.shoulder_height
+
+        def vec(v) -> str:
+            return " ".join(f"{float(x):.17g}" for x in v)
+
+        def rod_inertia(mass: float, length: float) -> str:
+            transverse = mass * length**2 / 12.0
+            return vec((_LINK_AXIAL_FRACTION * transverse, transverse, transverse))
+
+        base_h = p.shoulder_height
+        base_izz = 0.5 * p.base_mass * p.base_radius**2
+        base_ixx = p.base_mass * (3 * p.base_radius**2 + base_h**2) / 12.0
+        if self.actuation == "velocity":
+            actuators = "\n".join(
+                f'    <velocity name="{j}" joint="{j}" kv="1" ctrlrange="{-p.max_joint_speed:.17g} {p.max_joint_speed:.17g}" '
+                f'forcerange="{-p.max_joint_torque:.17g} {p.max_joint_torque:.17g}"/>' for j in self._ARM_JOINTS)
+        else:
+            actuators = "\n".join(
+                f'    <motor name="{j}" joint="{j}" gear="1" ctrlrange="{-p.max_joint_torque:.17g} {p.max_joint_torque:.17g}"/>'
+                for j in self._ARM_JOINTS)
+        return f"""
+<mujoco model="two_k_pi">
+  <compiler angle="radian" autolimits="true"/>
+  <option gravity="0 0 {-p.g:.17g}"/>
+  <visual>
+    <global offwidth="{width}" offheight="{height}"/>
+    <headlight ambient="0.35 0.35 0.35" diffuse="0.55 0.55 0.55"/>
+  </visual>
+  <asset>
+    <texture name="grid" type="2d" builtin="checker" rgb1="0.86 0.86 0.83" rgb2="0.72 0.72 0.7" width="256" height="256"/>
+    <material name="grid" texture="grid" texrepeat="6 6"/>
+    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.96 0.96 1" rgb2="0.62 0.72 0.86" width="64" height="64"/>
+    <material name="arm" rgba="0.25 0.32 0.45 1"/>
+    <material name="joint" rgba="0.12 0.12 0.14 1"/>
+    <material name="rod" rgba="0.9 0.55 0.12 1"/>
+    <material name="tip" rgba="0.8 0.15 0.12 1"/>
+  </asset>
+  <default>
+    <geom contype="0" conaffinity="0" mass="0"/>
+    <joint damping="0" frictionloss="0"/>
+  </default>
+  <worldbody>
+    <light pos="0.3 -1.2 2.0" dir="-0.15 0.5 -1" directional="true" diffuse="0.5 0.5 0.5"/>
+    <geom name="floor" type="plane" pos="{vec((0, 0, floor))}" size="2 2 0.1" material="grid"/>
+    <site name="O" pos="0 0 0" size="0.012" rgba="0.1 0.7 0.2 0.8"/>
+    <body name="base" pos="{vec((-p.shoulder_offset, 0, 0))}" gravcomp="1">
+      <joint name="yaw" type="hinge" axis="0 0 1" range="{vec(ranges[0])}" armature="{p.drive_inertia:.17g}"/>
+      <inertial pos="{vec((0, 0, -base_h / 2))}" mass="{p.base_mass:.17g}" diaginertia="{vec((base_ixx, base_ixx, base_izz))}"/>
+      <geom name="base" type="cylinder" fromto="{vec((0, 0, floor, 0, 0, -0.04))}" size="{p.base_radius:.17g}" material="arm"/>
+      <geom name="shoulder" type="sphere" size="0.042" material="joint"/>
+      <body name="upper_arm" gravcomp="1">
+        <joint name="shoulder" type="hinge" axis="0 -1 0" range="{vec(ranges[1])}" armature="{p.drive_inertia:.17g}"/>
+        <inertial pos="{vec((L2 / 2, 0, 0))}" mass="{p.upper_arm_mass:.17g}" diaginertia="{rod_inertia(p.upper_arm_mass, L2)}"/>
+        <geom name="upper_arm" type="capsule" fromto="{vec((0, 0, 0, L2, 0, 0))}" size="{_LINK_RADIUS}" material="arm"/>
+        <body name="forearm" pos="{vec((L2, 0, 0))}" gravcomp="1">
+          <joint name="elbow" type="hinge" axis="0 -1 0" range="{vec(ranges[2])}" armature="{p.drive_inertia:.17g}"/>
+          <inertial pos="{vec((L3 / 2, 0, 0))}" mass="{p.forearm_mass:.17g}" diaginertia="{rod_inertia(p.forearm_mass, L3)}"/>
+          <geom name="elbow" type="sphere" size="0.034" material="joint"/>
+          <geom name="forearm" type="capsule" fromto="{vec((0, 0, 0, L3, 0, 0))}" size="{0.8 * _LINK_RADIUS}" material="arm"/>
+          <body name="pendulum" pos="{vec((L3, 0, 0))}" axisangle="{vec((0, 1, 0, pitch0))}">
+            <joint name="cardan_alpha" type="hinge" axis="0 1 0"/>
+            <joint name="cardan_beta" type="hinge" axis="1 0 0"/>
+            <inertial pos="{vec((0, 0, -p.l_C))}" mass="{p.pendulum_mass:.17g}" diaginertia="{vec((p.I_C, p.I_C, ROD_AXIAL_INERTIA))}"/>
+            <geom name="cardan" type="sphere" size="0.016" material="joint"/>
+            <geom name="rod" type="capsule" fromto="{vec((0, 0, 0, 0, 0, -L))}" size="{_ROD_RADIUS}" material="rod"/>
+            <geom name="tip" type="sphere" pos="{vec((0, 0, -L))}" size="{_TIP_RADIUS}" material="tip"/>
+            <site name="S" pos="0 0 0" size="0.005"/>
+            <site name="H" pos="{vec((0, 0, -p.l_H))}" size="0.009" rgba="0.2 0.5 0.95 1"/>
+            <site name="tip" pos="{vec((0, 0, -L))}" size="0.005"/>
+          </body>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+  <actuator>
+{actuators}
+  </actuator>
+</mujoco>
+"""
+
+    def _on_model_built(self) -> None:
+        m = self.model
+        m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)  # a NaN state must stay NaN
+        self._qpos = np.array([m.jnt_qposadr[m.joint(n).id] for n in self._ARM_JOINTS + self._CARDAN_JOINTS])
+        self._qvel = np.array([m.jnt_dofadr[m.joint(n).id] for n in self._ARM_JOINTS + self._CARDAN_JOINTS])
+        self._pendulum_body = m.body("pendulum").id
+        self._schedule_for(self.params)
+        # speed-loop gains from the mass matrix at the nominal pose, pendulum hanging
+        d = self.data
+        d.qpos[self._qpos] = np.concatenate([self.params.nominal_arm_angles, [0.0, 0.0]])
+        mujoco.mj_forward(m, d)
+        full = np.zeros((m.nv, m.nv))
+        mujoco.mj_fullM(m, d, full)
+        inertia = np.diag(full)[self._qvel[:3]]
+        self.speed_loop_gains = inertia / self.params.speed_loop_time
+        if self.actuation == "velocity":
+            for i, name in enumerate(self._ARM_JOINTS):
+                a = m.actuator(name).id
+                m.actuator_gainprm[a, 0] = self.speed_loop_gains[i]
+                m.actuator_biasprm[a, 2] = -self.speed_loop_gains[i]
+        mujoco.mj_resetData(m, d)
+
+    def get_state(self) -> np.ndarray:
+        return np.concatenate([self.data.qpos[self._qpos], self.data.qvel[self._qvel]]).astype(np.float64)
+
+    def set_state(self, state: np.ndarray) -> None:
+        state = np.asarray(state, dtype=np.float64)
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        d.qpos[self._qpos] = state[:5]
+        d.qvel[self._qvel] = state[5:]
+        if np.all(np.isfinite(state)):
+            mujoco.mj_forward(m, d)
+
+    def _advance(self, action: np.ndarray) -> None:
+        d = self.data
+        push = self._push
+        d.xfrc_applied[self._pendulum_body] = 0.0
+        if push is not None and push["time"] - 1e-9 <= self.time < push["time"] + push["duration"] - 1e-9:
+            d.xfrc_applied[self._pendulum_body, :3] = push["force"]
+        super()._advance(action)
+
+
+__all__ = ["TwoKPiEnv", "TASKS", "ACTUATIONS"]
