@@ -17,7 +17,7 @@ ENV_ID = "UAct/HeavyTop-v0"
 #: observation columns (see HeavyTopEnv's Observation Space)
 _OMEGA, _GAMMA, _ROTOR_RATES = slice(0, 3), slice(3, 6), slice(6, 8)
 #: smallest tilt drawn on the log axis, rad
-_TILT_FLOOR = 1e-9
+_TILT_FLOOR = 1e-13
 #: the env's default success threshold, rad (drawn as a guide)
 _SUCCESS_TILT = 1e-2
 _COLOURS = ("tab:blue", "tab:orange", "tab:green")
@@ -66,7 +66,7 @@ def tilt_and_gamma(episode: Episode) -> plt.Figure:
     peak = episode.peak_effort.max() if len(episode.actions) else 0.0
     rotor_peak = np.abs(obs[:, _ROTOR_RATES]).max()
     ending = f", {episode.failure}" if episode.failure else ""
-    fig.suptitle(f"{ENV_ID} — {episode.policy_name}, seed {episode.seed}: final tilt {tilt[-1]:.1e} rad, "
+    fig.suptitle(f"{ENV_ID} — {episode.policy_name}, seed {episode.seed}\nfinal tilt {tilt[-1]:.1e} rad, "
                  f"peak |u| {peak:.2f} N·m, peak rotor rate {rotor_peak:.1f} rad/s{ending}", fontsize=9)
     fig.tight_layout()
     return fig
