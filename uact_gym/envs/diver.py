@@ -8,6 +8,7 @@ import numpy as np
 import pymunk
 
 from uact_gym.envs.base import check_choice, split_params
+from uact_gym.envs import pymunk_links as links
 from uact_gym.envs.pymunk_base import PymunkEnv
 from uact_gym.models import diver as model
 from uact_gym.models._params import Bound, NONNEGATIVE, POSITIVE, check_value
@@ -26,12 +27,6 @@ SUCCESS_ENTRY_ERROR = 0.1
 #: pivot-joint separation (as a fraction of the shortest link) beyond which the constraint
 #: solver has failed and the episode terminates
 MAX_JOINT_SEPARATION = 0.05
-#: Chipmunk's ``error_bias`` of the pivot joints: the fraction of a joint's separation left
-#: uncorrected after one second. 0 removes the whole separation at every step; Chipmunk's
-#: soft default (0.9⁶⁰ ≈ 0.002) lets the anchors drift apart by ~1.6 mm under the
-#: reference manoeuvre, and the constraint impulses, applied at separated points, then
-#: change the angular momentum about the centre of mass by 0.7 % (measured; 1e-5 with 0)
-JOINT_ERROR_BIAS = 0.0
 #: drawn radius of the links, as a fraction of the trunk length (drawing only: no mass)
 _LINK_DRAW_RADIUS = 0.06
 #: all links share this non-zero shape-filter group: they never collide with each other
@@ -324,49 +319,29 @@ class DiverEnv(PymunkEnv):
         p = self.params
         space.gravity = (0.0, -p.g)
         radius = _LINK_DRAW_RADIUS * p.L2
-        group = pymunk.ShapeFilter(group=_DIVER_GROUP)
-        self._bodies = []
-        for length, mass, inertia, colour in zip(p.lengths, p.masses, p.inertias, _LINK_COLOURS):
-            # each link's local +y axis runs from its foot-side end to its hand-side end, so
-            # pymunk's (counter-clockwise) body angle is the link's absolute angle θᵢ
-            body = pymunk.Body(float(mass), float(inertia))
-            shape = pymunk.Segment(body, (0.0, -length / 2.0), (0.0, length / 2.0), radius)
-            shape.filter = group
-            shape.colour = colour
-            space.add(body, shape)
-            self._bodies.append(body)
+        # each link's local +y axis runs from its foot-side end to its hand-side end, so
+        # pymunk's (counter-clockwise) body angle is the link's absolute angle θᵢ
+        self._bodies = [
+            links.add_rod(space, mass, inertia, length, radius, colour, _DIVER_GROUP)
+            for length, mass, inertia, colour in zip(p.lengths, p.masses, p.inertias, _LINK_COLOURS)
+        ]
         legs, trunk, arms = self._bodies
-        hip = pymunk.PivotJoint(legs, trunk, (0.0, p.L1 / 2.0), (0.0, -p.L2 / 2.0))
-        shoulder = pymunk.PivotJoint(trunk, arms, (0.0, p.L2 / 2.0), (0.0, -p.L3 / 2.0))
-        for joint in (hip, shoulder):
-            joint.collide_bodies = False
-            joint.error_bias = JOINT_ERROR_BIAS
-        space.add(hip, shoulder)
-        self._joints = [hip, shoulder]
+        self._joints = [
+            links.add_pivot(space, legs, trunk, (0.0, p.L1 / 2.0), (0.0, -p.L2 / 2.0)),  # hip
+            links.add_pivot(space, trunk, arms, (0.0, p.L2 / 2.0), (0.0, -p.L3 / 2.0)),  # shoulder
+        ]
 
     def joint_separation(self) -> float:
         """Largest distance between the two anchors of a pivot joint (solver drift), m."""
-        gaps = [
-            (j.a.local_to_world(j.anchor_a) - j.b.local_to_world(j.anchor_b)).length for j in self._joints
-        ]
-        return float(max(gaps)) if gaps else 0.0
+        return links.joint_separation(self._joints)
 
     def system_centre_of_mass(self) -> tuple[np.ndarray, np.ndarray]:
         """Centre of mass position (m) and velocity (m/s) of the pymunk bodies themselves."""
-        masses = np.array([b.mass for b in self._bodies])
-        r = np.array([tuple(b.position) for b in self._bodies])
-        v = np.array([tuple(b.velocity) for b in self._bodies])
-        return masses @ r / masses.sum(), masses @ v / masses.sum()
+        return links.centre_of_mass(self._bodies)
 
     def system_angular_momentum(self) -> float:
         """Angular momentum of the pymunk bodies about their centre of mass, kg·m²/s."""
-        rc, vc = self.system_centre_of_mass()
-        total = 0.0
-        for b in self._bodies:
-            r = np.array(tuple(b.position)) - rc
-            v = np.array(tuple(b.velocity)) - vc
-            total += b.mass * (r[0] * v[1] - r[1] * v[0]) + b.moment * b.angular_velocity
-        return float(total)
+        return links.angular_momentum(self._bodies)
 
     def get_state(self) -> np.ndarray:
         legs, trunk, arms = self._bodies
@@ -384,11 +359,7 @@ class DiverEnv(PymunkEnv):
         centres = model.link_centres(q, p)
         velocities, rates = model.link_velocities(q, qd, p)
         for body, r, v, angle, rate in zip(self._bodies, centres, velocities, model.link_angles(q), rates):
-            body.position = (float(r[0]), float(r[1]))
-            body.velocity = (float(v[0]), float(v[1]))
-            body.angle = float(angle)
-            body.angular_velocity = float(rate)
-            self.space.reindex_shapes_for_body(body)
+            links.set_rod_state(self.space, body, r, v, angle, rate)
         self._theta0 = float(q[2])
 
     def _apply_forces(self, action: np.ndarray) -> None:
