@@ -56,3 +56,32 @@ def test_corrupt_agent_file_is_a_clear_error(tmp_path, capsys):
 def test_bad_env_kwarg_is_a_clear_error(tmp_path, capsys):
     assert main(["UAct/Unicycle-v0", "--env-kwarg", "max_torque=-1", "--out", str(tmp_path)]) == 2
     assert "max_torque" in capsys.readouterr().err
+
+
+def test_sweep_writes_one_row_per_value_and_policy(tmp_path):
+    code = main(["UAct/Unicycle-v0", "--episodes", "2", "--out", str(tmp_path), "--env-kwarg", "episode_time=3.0",
+                 "--sweep", "param:M=0.7,1.0,1.5", "--sweep", "delay=0,3"])
+    assert code == 0
+    rows = list(csv.DictReader(open(tmp_path / "sweep_param_M.csv")))
+    assert [float(r["value"]) for r in rows] == [0.7, 1.0, 1.5]
+    # the controller keeps its nominal model: a different plant mass changes the outcome
+    peaks = [float(r["lean (max_abs)"]) for r in rows]
+    assert len(set(peaks)) == 3
+    assert len(list(csv.DictReader(open(tmp_path / "sweep_delay.csv")))) == 2
+    assert (tmp_path / "sweep_param_M.png").exists()
+
+
+def test_several_policies_share_seeds_and_get_a_comparison_plot(tmp_path):
+    code = main(["UAct/Unicycle-v0", "--episodes", "2", "--out", str(tmp_path), "--env-kwarg", "episode_time=1.0",
+                 "--policy", "analytic", "--policy", "analytic"])
+    assert code == 0
+    rows = list(csv.DictReader(open(tmp_path / "episodes.csv")))
+    assert [r["seed"] for r in rows] == ["0", "1", "0", "1"]
+    assert (tmp_path / "comparison.png").exists()
+
+
+@pytest.mark.parametrize("spec", ["noise=1", "param=1,2", "param:nope=1", "delay=1.5", "obs_noise=a"])
+def test_bad_sweep_is_a_clear_error(tmp_path, capsys, spec):
+    assert main(["UAct/Unicycle-v0", "--episodes", "1", "--out", str(tmp_path), "--sweep", spec]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("uact-eval:") and "sweep" in err

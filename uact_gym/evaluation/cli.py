@@ -29,6 +29,7 @@ from uact_gym.evaluation import figures, plots
 from uact_gym.evaluation.policies import PolicyLoadError, load_policy
 from uact_gym.evaluation.rollout import Episode, run_episode
 from uact_gym.evaluation.summary import aggregate, episode_row, representative
+from uact_gym.evaluation.sweep import parse_sweep
 
 
 def parse_kwargs(pairs: Sequence[str]) -> dict[str, Any]:
@@ -56,23 +57,71 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--env-kwarg", action="append", default=[], metavar="KEY=VALUE", help="gymnasium.make kwarg")
     parser.add_argument("--out", default=None, help="output folder (default runs/eval/<env>)")
     parser.add_argument("--video", action="store_true", help="save a video of the representative episode")
+    parser.add_argument("--sweep", action="append", default=[], metavar="SPEC",
+                        help="robustness sweep, e.g. param:M=0.8,1,1.2 | obs_noise=0,0.01 | act_noise=0,0.05 | "
+                             "delay=0,1,2 | push=0,10,20 (repeatable)")
     parser.add_argument("--no-plots", action="store_true")
     return parser
 
 
 def evaluate(env_id: str, policy_name: str, episodes: int, seed: int, env_kwargs: dict, algo: str | None = None,
-             progress=None) -> list[Episode]:
-    """Run ``episodes`` episodes of ``policy_name`` on ``env_id`` with seeds seed, seed+1, ..."""
+             progress=None, wrapper=None, reset_options: dict | None = None) -> list[Episode]:
+    """Run ``episodes`` episodes of ``policy_name`` on ``env_id`` with seeds seed, seed+1, ...
+
+    ``wrapper`` (env -> env) adds a perturbation; ``reset_options`` (e.g. other physical
+    parameters) apply to every episode. The policy is built on the nominal env first, so a
+    reference controller keeps its nominal model under a parameter change.
+    """
     env = gym.make(env_id, **env_kwargs)
     policy = load_policy(policy_name, env, algo=algo)
-    label = "analytic" if policy_name == "analytic" else Path(policy_name).stem
+    if wrapper is not None:
+        env = wrapper(env)
+    label = policy_label(policy_name)
     recorded = []
     for i in range(episodes):
-        recorded.append(run_episode(env, policy, seed=seed + i, policy_name=label, env_id=env_id))
+        recorded.append(run_episode(env, policy, seed=seed + i, policy_name=label, env_id=env_id,
+                                    reset_options=reset_options))
         if progress is not None:
             progress()
     env.close()
     return recorded
+
+
+def policy_label(policy_name: str) -> str:
+    return policy_name if "/" not in policy_name and not policy_name.endswith(".zip") else Path(policy_name).stem
+
+
+def run_sweeps(args, env_kwargs: dict, policies: list[str], metric_reductions, out: Path, progress) -> list[Path]:
+    """Evaluate every policy at every value of every ``--sweep``; write CSV and plots."""
+    nominal = gym.make(args.env_id, **env_kwargs).unwrapped.nominal_params
+    written = []
+    for spec in args.sweep:
+        axis = parse_sweep(spec)
+        if axis.kind == "param" and axis.name not in nominal.field_names():
+            raise ValueError(f"unknown parameter {axis.name!r} in sweep {spec!r}; known: {list(nominal.field_names())}")
+        rows, curves = [], {}
+        task = progress.add_task(f"sweep {spec}", total=len(axis.values) * len(policies))
+        for value in axis.values:
+            for name in policies:
+                eps = evaluate(args.env_id, name, args.episodes, args.seed, env_kwargs, args.algo,
+                               wrapper=axis.wrapper(value), reset_options=axis.reset_options(value, nominal))
+                summary = aggregate([episode_row(e, metric_reductions) for e in eps])
+                rows.append({"sweep": spec.split("=")[0], "value": value, "policy": policy_label(name),
+                             **{k: m for k, (m, _) in summary.items()}})
+                curve = curves.setdefault(policy_label(name), {})
+                for key in ["success"] + [k for k in summary if "(" in k][:2]:
+                    curve.setdefault(key, []).append(summary[key][0])
+                progress.advance(task)
+        stem = "sweep_" + spec.split("=")[0].replace(":", "_")
+        with open(out / f"{stem}.csv", "w", newline="") as handle:
+            writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+            writer.writeheader()
+            writer.writerows(rows)
+        written.append(out / f"{stem}.csv")
+        if not args.no_plots:
+            plots.save(plots.sweep(axis.label, axis.values, curves), out / f"{stem}.png")
+            written.append(out / f"{stem}.png")
+    return written
 
 
 def record_video(env_id: str, env_kwargs: dict, policy_name: str, algo: str | None, seed: int, path: Path) -> Path:
@@ -122,6 +171,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     try:
         env_kwargs = parse_kwargs(args.env_kwarg)
+        for spec in args.sweep:
+            parse_sweep(spec)
     except ValueError as error:
         print(f"uact-eval: {error}", file=sys.stderr)
         return 2
@@ -131,17 +182,25 @@ def main(argv: Sequence[str] | None = None) -> int:
     from rich.progress import Progress
 
     all_episodes: dict[str, list[Episode]] = {}
+    sweep_files: list[Path] = []
     try:
+        base = gym.make(args.env_id, **env_kwargs).unwrapped
         with Progress(transient=True) as progress:
             for name in policies:
                 task = progress.add_task(f"{name} on {args.env_id}", total=args.episodes)
                 eps = evaluate(args.env_id, name, args.episodes, args.seed, env_kwargs, args.algo,
                                progress=lambda: progress.advance(task))
-                all_episodes[eps[0].policy_name] = eps
+                label = eps[0].policy_name
+                if label in all_episodes:  # the same policy twice: keep both runs apart
+                    label = f"{label}#{len(all_episodes) + 1}"
+                    for episode in eps:
+                        episode.policy_name = label
+                all_episodes[label] = eps
+            if args.sweep:
+                sweep_files = run_sweeps(args, env_kwargs, policies, base.metric_reductions, out, progress)
     except (PolicyLoadError, ValueError, TypeError) as error:
         print(f"uact-eval: {error}", file=sys.stderr)
         return 2
-    base = gym.make(args.env_id, **env_kwargs).unwrapped
     rows = [episode_row(e, base.metric_reductions) for eps in all_episodes.values() for e in eps]
     summaries = {name: aggregate([episode_row(e, base.metric_reductions) for e in eps]) for name, eps in all_episodes.items()}
     print_table(args.env_id, summaries, args.episodes)
@@ -155,7 +214,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         {"env_id": args.env_id, "env_kwargs": env_kwargs, "episodes": args.episodes, "seed": args.seed,
          "policies": {name: {k: {"mean": m, "std": s} for k, (m, s) in summ.items()} for name, summ in summaries.items()}},
         indent=1, default=str))
-    written = [out / "episodes.csv", out / "episodes.json", out / "summary.json"]
+    written = [out / "episodes.csv", out / "episodes.json", out / "summary.json"] + sweep_files
+    if not args.no_plots and len(all_episodes) > 1:
+        same_start = [eps[0] for eps in all_episodes.values()]
+        plots.save(plots.comparison(same_start), out / "comparison.png")
+        written.append(out / "comparison.png")
     if not args.no_plots:
         for name, eps in all_episodes.items():
             chosen = representative(eps)

@@ -1,6 +1,7 @@
 """Turning a policy name on the command line into something with ``predict``.
 
 * ``analytic`` — the env's published controller (``uact_gym.baselines.make``);
+* ``ppo``, ``sac``, ``td3``, ... — the agent shipped in ``train/agents/<env>/<algo>.zip``;
 * a path to an SB3 ``.zip`` — loaded with the algorithm named by ``algo`` or, when that is
   not given, the one recorded in the zip (SB3 stores the class in its ``data`` file).
 """
@@ -82,10 +83,27 @@ class RescaledAgent:
         return (self.low + 0.5 * (unit + 1.0) * (self.high - self.low)).astype(np.float32), state
 
 
+#: where ``train/train.py --ship`` puts agents: ``<repo>/train/agents/<env id with _>/<algo>.zip``
+AGENTS_DIR = Path(__file__).resolve().parents[2] / "train" / "agents"
+
+
+def shipped_agent_path(env_id: str, algo: str) -> Path:
+    return AGENTS_DIR / env_id.replace("/", "_") / f"{algo.lower()}.zip"
+
+
 def load_policy(name: str, env: Any, algo: str | None = None, **controller_overrides: Any) -> Any:
     """The policy called ``name`` for ``env`` (see the module docstring)."""
     if name == "analytic":
         return baselines.make(env, **controller_overrides)
+    if name.lower() in (a.lower() for a in SB3_ALGOS):
+        env_id = env.spec.id if env.spec is not None else None
+        path = shipped_agent_path(env_id or "", name)
+        if not path.is_file():
+            raise PolicyLoadError(f"no shipped {name} agent for {env_id} (looked for {path})")
+        return load_sb3(path, env, name)
     if name.endswith(".zip") or Path(name).exists():
         return load_sb3(name, env, algo)
-    raise PolicyLoadError(f"unknown policy {name!r}: use 'analytic' or a path to an SB3 .zip file")
+    raise PolicyLoadError(
+        f"unknown policy {name!r}: use 'analytic', a shipped agent's algorithm ({', '.join(a.lower() for a in SB3_ALGOS)}) "
+        "or a path to an SB3 .zip file"
+    )
