@@ -10,7 +10,7 @@ import numpy as np
 from uact_gym.envs.base import split_params
 from uact_gym.envs.mujoco_base import MujocoSimEnv
 from uact_gym.models import heavy_top as model
-from uact_gym.models._params import Bound, NONNEGATIVE, POSITIVE, check_value
+from uact_gym.models._params import Bound, POSITIVE, check_value
 
 #: reward weights (see the class docstring): the two uprightness terms share 1, the
 #: penalties at most 0.1 each, so a step's reward lies in [−0.2, 1]
@@ -98,7 +98,7 @@ class HeavyTopEnv(MujocoSimEnv):
     |---|---|---|
     | ``tilt_range`` | (0.05, 0.2) | range of the initial tilt α, rad |
     | ``spin_fraction`` | 0.5 | largest initial spin as a fraction of √(Mgh/Ī₃) (≈ 9.9 rad/s by default) |
-    | ``max_torque`` | 2.0 | torque bound, N·m (the reference peaks at ≈ 0.5 N·m from 0.15 rad, ≈ 0.8 from 0.2) |
+    | ``max_torque`` | 2.0 | torque bound, N·m (the reference peaks at ≈ 0.7 N·m from 0.15 rad, ≈ 0.9 from 0.2) |
     | ``max_rotor_speed`` | 100.0 | rotor rate beyond which the episode fails, rad/s |
     | ``fall_angle`` | 1.2 | tilt beyond which the top has fallen, rad |
     | ``success_tilt`` | 0.01 | tilt below which the step counts as a success, rad |
