@@ -22,6 +22,7 @@ import numpy as np
 
 from uact_gym.baselines.base import ReferenceController
 from uact_gym.models import diver as diver_model
+from uact_gym.models import double_pendulum as pendulum_model
 
 #: the lecture's closed-loop error dynamics: critically damped, ω = 20 rad/s
 DEFAULT_ZETA = 1.0
@@ -179,4 +180,29 @@ def make_diver_controller(env: Any, params: diver_model.Params, zeta: float = DE
     return DiverController(env, params, zeta, omega)
 
 
-__all__ = ["outer_loop", "computed_torque", "ComputedTorqueController", "DiverController", "make_diver_controller"]
+# ---------------------------------------------------------------------- the double pendulum
+def make_double_pendulum_controller(env: Any, params: pendulum_model.Params, zeta: float = DEFAULT_ZETA,
+                                    omega: float = DEFAULT_OMEGA) -> ComputedTorqueController:
+    """The lecture's computed torque for ``UAct/DoublePendulum-v0``: both angles actuated,
+    so ``τ = M v + h``; the reference is the env's (upright, or its out-of-phase sinusoids)."""
+    stabilise = env.task == "stabilise"
+    amplitude, frequency, phase = np.asarray(env.amplitude), float(env.frequency), np.asarray(env.phase)
+
+    def reference(t: float):
+        if stabilise:
+            return np.zeros(2), np.zeros(2), np.zeros(2)
+        return pendulum_model.sinusoid_reference(t, amplitude, frequency, phase)
+
+    def decode(obs: np.ndarray):
+        return float(obs[0]), np.asarray(obs[1:3], dtype=np.float64), np.asarray(obs[3:5], dtype=np.float64)
+
+    return ComputedTorqueController(
+        dynamics=lambda q, qd: pendulum_model.mass_matrix_and_bias(q, qd, params),
+        actuated=pendulum_model.ACTUATED, decode=decode, reference=reference, zeta=zeta, omega=omega,
+        observation_dim=env.observation_space.shape[0],
+        action_low=env.action_space.low, action_high=env.action_space.high,
+    )
+
+
+__all__ = ["outer_loop", "computed_torque", "ComputedTorqueController", "DiverController", "make_diver_controller",
+           "make_double_pendulum_controller"]

@@ -1,0 +1,264 @@
+"""``UAct/DoublePendulum-v0``: the planar inverted double pendulum of Gans' lecture 26, in pymunk."""
+
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+import numpy as np
+import pymunk
+
+from uact_gym.envs import pymunk_links as links
+from uact_gym.envs.base import check_choice, split_params
+from uact_gym.envs.pymunk_base import PymunkEnv
+from uact_gym.models import double_pendulum as model
+from uact_gym.models._params import Bound, NONNEGATIVE, POSITIVE, check_value
+
+TASKS = ("stabilise", "track")
+#: angle error (rad) at which the tracking reward falls to e⁻¹
+TRACKING_SCALE = 0.1
+#: share of the per-step reward given for low effort
+EFFORT_WEIGHT = 0.1
+#: success: both angle errors below this at the step, rad
+SUCCESS_ERROR = 0.01
+#: pivot separation (fraction of the shorter link) beyond which the solver has failed
+MAX_JOINT_SEPARATION = 0.05
+_LINK_DRAW_RADIUS = 0.03  # fraction of l1, drawing only
+_PENDULUM_GROUP = 1
+_LINK_COLOURS = ((40, 90, 170), (200, 80, 40))
+
+
+class DoublePendulumEnv(PymunkEnv):
+    """
+    ## Description
+
+    The planar inverted double pendulum of J. Gans' *Advanced dynamics* lecture 26: two
+    uniform slender rods, link 1 pinned to a fixed base, link 2 pinned to its top, with a
+    torque at each joint. The lecture's example of feedback linearization (computed torque):
+    stabilise the upright (``task="stabilise"``), or make the two links follow sinusoids out
+    of phase (``task="track"``: θ_d = A sin(Ω t + ψ), ψ = (0, π) by default).
+
+    pymunk simulates the two bodies (mass mᵢ, moment mᵢlᵢ²/12) joined to the ground and to
+    each other by stiff pivot joints, without collision between the links; each joint torque
+    acts equal and opposite on the two bodies it joins. The equations are those of
+    ``uact_gym.models.double_pendulum`` (the tests check accelerations, rollouts and energy).
+
+    ## Action Space
+
+    | Num | Action                          | Min         | Max        | Unit |
+    |-----|---------------------------------|-------------|------------|------|
+    | 0   | base torque τ₁ (acts on θ₁)      | -max_torque | max_torque | N·m  |
+    | 1   | elbow torque τ₂ (acts on θ₂)     | -max_torque | max_torque | N·m  |
+
+    ## Observation Space
+
+    | Num | Observation                                        | Unit  |
+    |-----|----------------------------------------------------|-------|
+    | 0   | time t                                             | s     |
+    | 1   | θ₁, link 1 from the upward vertical (CCW)          | rad   |
+    | 2   | θ₂, link 2 relative to link 1 (CCW)                | rad   |
+    | 3   | θ̇₁                                                 | rad/s |
+    | 4   | θ̇₂                                                 | rad/s |
+    | 5–6 | reference θ_d,1, θ_d,2 (zero for ``"stabilise"``)  | rad   |
+    | 7–8 | reference θ̇_d,1, θ̇_d,2                             | rad/s |
+
+    ``info["state"]`` is ``[θ₁, θ₂, θ̇₁, θ̇₂]`` (rad, rad/s).
+
+    ## Rewards
+
+    Per step, in [0, 1]: ``0.9 exp(−|θ − θ_d|²/0.1²) + 0.1 (1 − mean((τ/max_torque)²))``;
+    the terms are in ``info["reward_terms"]``. ``info["metrics"]``: ``tracking_error``
+    (max |θᵢ − θ_d,i|, rad), ``tip_height`` (m), ``energy`` (J), ``joint_separation`` (m).
+
+    ## Starting State
+
+    ``"stabilise"``: θ₁, θ₂ ~ U(±``initial_angle``), at rest. ``"track"``: on the reference
+    at t = 0, perturbed by U(±``initial_angle``) in both angles.
+
+    ## Episode End
+
+    Terminated if |θ₁| or |θ₂| exceeds ``fall_angle`` (``info["failure"] = "fell"``), a pivot
+    separates by more than 5 % of the shorter link (``"constraint failure"``), or the
+    simulation diverges; truncated after ``episode_time``. ``info["is_success"]``: both
+    angle errors below 0.01 rad at that step.
+
+    ## Arguments
+
+    | Argument | Default | Meaning |
+    |---|---|---|
+    | ``task`` | ``"stabilise"`` | ``"stabilise"`` or ``"track"`` |
+    | ``amplitude`` | (0.5, 0.5) | A of the tracked sinusoids, rad |
+    | ``frequency`` | π | Ω, rad/s (period 2 s) |
+    | ``phase`` | (0, π) | ψ, rad (out of phase) |
+    | ``initial_angle`` | 0.1 | start spread, rad |
+    | ``max_torque`` | 150.0 | N·m (the reference peaks at ≈ 65 N·m stabilising, ≈ 45 N·m tracking) |
+    | ``fall_angle`` | π/2 | rad |
+    | ``control_period`` | 0.01 | s |
+    | ``substeps`` | 10 | pymunk steps per control period |
+    | ``solver_iterations`` | 50 | Chipmunk iterations per step |
+    | ``episode_time`` | 5.0 | s |
+    | physical parameters | see ``models.double_pendulum.Params`` | ``l1, l2, m1, m2, g`` |
+
+    ``gymnasium.make("UAct/DoublePendulum-v0", task="track", frequency=2.0, m2=0.5)``
+
+    ## Version History
+
+    * v0: initial version.
+    """
+
+    params_cls = model.Params
+    state_names = ("theta1", "theta2", "theta1_dot", "theta2_dot")
+    action_names = ("base_torque", "elbow_torque")
+    reference_controller = "double_pendulum_computed_torque"
+    metric_reductions = {"tracking_error": "max", "tip_height": "min", "energy": "final",
+                         "joint_separation": "max"}
+    log_scale_metrics = ("tracking_error", "joint_separation")
+    view_extent = (-2.4, 2.4, -0.6, 2.6)
+
+    def __init__(
+        self,
+        *,
+        task: str = "stabilise",
+        amplitude: Sequence[float] = (0.5, 0.5),
+        frequency: float = float(np.pi),
+        phase: Sequence[float] = (0.0, float(np.pi)),
+        initial_angle: float = 0.1,
+        max_torque: float = 150.0,
+        fall_angle: float = float(np.pi / 2),
+        control_period: float = 0.01,
+        substeps: int = 10,
+        solver_iterations: int = 50,
+        episode_time: float = 5.0,
+        render_mode: str | None = None,
+        render_size: tuple[int, int] = (480, 360),
+        **params: Any,
+    ):
+        self.task = check_choice("task", task, TASKS)
+        self.fall_angle = check_value("fall_angle", fall_angle, Bound(0.0, np.pi, high_open=False))
+        self.amplitude = self._check_pair("amplitude", amplitude, Bound(-self.fall_angle, self.fall_angle))
+        self.frequency = check_value("frequency", frequency, NONNEGATIVE)
+        self.phase = self._check_pair("phase", phase)
+        self.initial_angle = check_value("initial_angle", initial_angle, Bound(0.0, self.fall_angle, low_open=False))
+        self.max_torque = check_value("max_torque", max_torque, POSITIVE)
+        self._bodies: list[pymunk.Body] = []
+        self._joints: list[pymunk.PivotJoint] = []
+        super().__init__(
+            substeps=substeps, solver_iterations=solver_iterations, control_period=control_period,
+            episode_time=episode_time, render_mode=render_mode, render_size=render_size,
+            params=split_params(model.Params, params),
+            ezpickle_kwargs=dict(
+                task=task, amplitude=amplitude, frequency=frequency, phase=phase, initial_angle=initial_angle,
+                max_torque=max_torque, fall_angle=fall_angle, control_period=control_period, substeps=substeps,
+                solver_iterations=solver_iterations, episode_time=episode_time, render_mode=render_mode,
+                render_size=render_size, **params,
+            ),
+        )
+
+    @staticmethod
+    def _check_pair(name: str, value: Sequence[float], bound: Bound | None = None) -> tuple[float, float]:
+        values = tuple(np.asarray(value, dtype=np.float64).ravel()) if np.ndim(value) else ()
+        if len(values) != 2:
+            raise ValueError(f"{name} must be a pair of numbers, got {value!r}")
+        return (check_value(name, values[0], bound), check_value(name, values[1], bound))
+
+    # ------------------------------------------------------------------ task
+    def reference(self, time: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(θ_d, θ̇_d, θ̈_d)`` (rad, rad/s, rad/s²; each (2,)) at ``time`` (default: now)."""
+        if self.task == "stabilise":
+            return np.zeros(2), np.zeros(2), np.zeros(2)
+        return model.sinusoid_reference(self.time if time is None else time, self.amplitude, self.frequency, self.phase)
+
+    def _action_bound(self) -> np.ndarray:
+        return np.full(2, self.max_torque)
+
+    def _initial_state(self) -> np.ndarray:
+        theta_d, theta_d_dot, _ = self.reference(0.0)
+        offset = self.np_random.uniform(-self.initial_angle, self.initial_angle, size=2)
+        return np.concatenate([theta_d + offset, theta_d_dot])
+
+    def _observation(self, state: np.ndarray) -> np.ndarray:
+        theta_d, theta_d_dot, _ = self.reference()
+        return np.array([self.time, *state, *theta_d, *theta_d_dot], dtype=np.float32)
+
+    def _errors(self, state: np.ndarray) -> np.ndarray:
+        return state[:2] - self.reference()[0]
+
+    def _reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
+        error2 = float(np.sum(self._errors(state) ** 2))
+        terms = {
+            "tracking": (1.0 - EFFORT_WEIGHT) * float(np.exp(-error2 / TRACKING_SCALE**2)),
+            "effort": EFFORT_WEIGHT * (1.0 - float(np.mean((action / self.max_torque) ** 2))),
+        }
+        return float(sum(terms.values())), terms
+
+    def _metrics(self, state: np.ndarray) -> dict[str, float]:
+        q, qd = state[:2], state[2:]
+        return {
+            "tracking_error": float(np.max(np.abs(self._errors(state)))),
+            "tip_height": float(model.elbow_and_tip(q, self.params)[1][1]),
+            "energy": model.energy(q, qd, self.params),
+            "joint_separation": self.joint_separation(),
+        }
+
+    def _failure(self, state: np.ndarray) -> str | None:
+        if np.any(np.abs(state[:2]) > self.fall_angle):
+            return "fell"
+        if self.joint_separation() > MAX_JOINT_SEPARATION * min(self.params.l1, self.params.l2):
+            return "constraint failure"
+        return None
+
+    def _is_success(self, state: np.ndarray) -> bool:
+        return bool(np.all(np.abs(self._errors(state)) < SUCCESS_ERROR))
+
+    # ------------------------------------------------------------------ pymunk scene
+    def _build_space(self, space: pymunk.Space) -> None:
+        p = self.params
+        space.gravity = (0.0, -p.g)
+        radius = _LINK_DRAW_RADIUS * p.l1
+        self._bodies = [
+            links.add_rod(space, m, inertia, length, radius, colour, _PENDULUM_GROUP)
+            for m, inertia, length, colour in zip((p.m1, p.m2), p.inertias, (p.l1, p.l2), _LINK_COLOURS)
+        ]
+        lower, upper = self._bodies
+        self._joints = [
+            links.add_pivot(space, space.static_body, lower, (0.0, 0.0), (0.0, -p.l1 / 2.0)),  # base
+            links.add_pivot(space, lower, upper, (0.0, p.l1 / 2.0), (0.0, -p.l2 / 2.0)),  # elbow
+        ]
+        base = pymunk.Segment(space.static_body, (-0.15 * p.l1, 0.0), (0.15 * p.l1, 0.0), radius)
+        base.filter = pymunk.ShapeFilter(group=_PENDULUM_GROUP)
+        base.colour = (120, 120, 120)
+        space.add(base)
+
+    def joint_separation(self) -> float:
+        """Largest distance between the two anchors of a pivot joint (solver drift), m."""
+        return links.joint_separation(self._joints)
+
+    def system_energy(self) -> float:
+        """Kinetic plus potential energy of the pymunk bodies (J, zero at the base height)."""
+        total = 0.0
+        for body in self._bodies:
+            total += 0.5 * body.mass * body.velocity.dot(body.velocity) + 0.5 * body.moment * body.angular_velocity**2
+            total += body.mass * self.params.g * body.position.y
+        return float(total)
+
+    def get_state(self) -> np.ndarray:
+        lower, upper = self._bodies
+        return np.array([lower.angle, upper.angle - lower.angle,
+                         lower.angular_velocity, upper.angular_velocity - lower.angular_velocity])
+
+    def set_state(self, state: np.ndarray) -> None:
+        state = np.asarray(state, dtype=np.float64)
+        q, qd = state[:2], state[2:]
+        centres = model.link_centres(q, self.params)
+        velocities, rates = model.link_velocities(q, qd, self.params)
+        for body, r, v, angle, rate in zip(self._bodies, centres, velocities, (q[0], q[0] + q[1]), rates):
+            links.set_rod_state(self.space, body, r, v, angle, rate)
+
+    def _apply_forces(self, action: np.ndarray) -> None:
+        for body, torque in zip(self._bodies, model.body_torques(action)):
+            body.torque = float(torque)
+
+    def _view_centre(self) -> tuple[float, float]:
+        return (0.0, 0.0)
+
+
+__all__ = ["DoublePendulumEnv", "TASKS"]
