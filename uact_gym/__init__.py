@@ -13,7 +13,10 @@ ENV_IDS: dict[str, str] = {
     "UAct/Unicycle-v0": "uact_gym.envs.unicycle:UnicycleEnv",
     "UAct/HeavyTop-v0": "uact_gym.envs.heavy_top:HeavyTopEnv",
     "UAct/Diver-v0": "uact_gym.envs.diver:DiverEnv",
+    "UAct/DoublePendulum-v0": "uact_gym.envs.double_pendulum:DoublePendulumEnv",
     "UAct/2kPi-v0": "uact_gym.envs.two_k_pi:TwoKPiEnv",
+    "UAct/CartPendulumSync-v0": "uact_gym.envs.cart_pendulum_sync:CartPendulumSyncEnv",
+    "UAct/SphericalPendulum-v0": "uact_gym.envs.spherical_pendulum:SphericalPendulumEnv",
 }
 
 for _env_id, _entry_point in ENV_IDS.items():
