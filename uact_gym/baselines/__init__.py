@@ -24,7 +24,10 @@ _FACTORIES: dict[str, str] = {
     "unicycle_sliding_mode": "uact_gym.baselines.sliding_mode:make_unicycle_controller",
     "heavy_top_controlled_lagrangian": "uact_gym.baselines.controlled_lagrangian:make_heavy_top_controller",
     "diver_computed_torque": "uact_gym.baselines.computed_torque:make_diver_controller",
+    "double_pendulum_computed_torque": "uact_gym.baselines.computed_torque:make_double_pendulum_controller",
     "two_k_pi_flatness_tracking": "uact_gym.baselines.flatness_tracking:make_two_k_pi_controller",
+    "cart_pendulum_sync_transverse": "uact_gym.baselines.orbital_stabilization:make_cart_pendulum_sync_controller",
+    "spherical_pendulum_transverse": "uact_gym.baselines.orbital_stabilization:make_spherical_pendulum_controller",
 }
 
 
