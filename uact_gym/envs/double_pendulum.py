@@ -90,7 +90,7 @@ class DoublePendulumEnv(PymunkEnv):
     | ``frequency`` | π | Ω, rad/s (period 2 s) |
     | ``phase`` | (0, π) | ψ, rad (out of phase) |
     | ``initial_angle`` | 0.1 | start spread, rad |
-    | ``max_torque`` | 150.0 | N·m (the reference peaks at ≈ 65 N·m stabilising, ≈ 45 N·m tracking) |
+    | ``max_torque`` | 150.0 | N·m (the reference's start transient from up to 0.1 rad off peaks at ≤ 108 N·m over 20 seeds; tracking then needs ≈ 16 N·m) |
     | ``fall_angle`` | π/2 | rad |
     | ``control_period`` | 0.01 | s |
     | ``substeps`` | 10 | pymunk steps per control period |
