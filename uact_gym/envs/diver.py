@@ -57,8 +57,9 @@ class DiverEnv(PymunkEnv):
 
     Coordinates: y horizontal, z up; angles counter-clockwise. θ is the absolute angle of the
     trunk from the upward vertical; the joint angles are φ₁ = θ − θ₁ and φ₃ = θ₃ − θ
-    (turning angles from feet to hands; both positive folds the body into a "C" open
-    toward −θ̂, φ₁ = φ₃ = 2π/3 closes a triangle).
+    (turning angles from feet to hands). Both positive bring the feet and the hands toward
+    the trunk's side ``(−cos θ, −sin θ)`` (−y when upright), the way a positive spin θ̇ turns
+    the head: a forward pike; φ₁ = φ₃ = 2π/3 closes an equilateral triangle (equal links).
 
     Task ``"profile"`` (default): follow the shape profile φ_d(t) = A sin²(π t / t_f) on both
     joints (amplitudes ``profile_amplitude``). Task ``"entry"``: reach the commanded entry
