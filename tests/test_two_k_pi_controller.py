@@ -1,0 +1,126 @@
+"""The paper's two-level tracking controller in ``UAct/2kPi-v0`` (spec, "What must hold"):
+it swings the pendulum up from the lower equilibrium through the free-fall singularity and
+holds the upright with S back at O — from rest, with a few degrees of initial tilt in and
+out of the swing plane, with sensing at the robot's 4 ms period (the env's default
+control period), through its own speed loop under torque actuation, and against a push.
+Also: the two printed readings the spec corrects make it fail, and the reference
+feed-forward is needed. Tolerances are ≈ 3–4× the measured values (in comments)."""
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import uact_gym  # noqa: F401  (registers the ids)
+from uact_gym import baselines
+
+#: the robot's measurement period, s (paper §6); the env's default control period
+ROBOT_SENSING_PERIOD = 0.004
+
+
+def run(task="swingup", tilt_deg=(0.0, 0.0), push=None, controller_options=None, **env_kwargs):
+    """One closed-loop episode; returns time, tilt from upright, |S − O|, |H − H^r|, max
+    joint speed (arrays), the failure (or None) and the env."""
+    env = gym.make("UAct/2kPi-v0", task=task, **env_kwargs).unwrapped
+    controller = baselines.make(env, **(controller_options or {}))
+    options = {"state": env.start_state(math.radians(tilt_deg[0]), math.radians(tilt_deg[1]), upright=task == "stabilize")}
+    if push is not None:
+        options["push"] = push
+    obs, info = env.reset(seed=0, options=options)
+    controller.reset()
+    rows = [[0.0, *(info["metrics"][k] for k in ("tilt", "s_distance", "centre_error", "joint_speed"))]]
+    terminated = truncated = False
+    while not (terminated or truncated):
+        action, _ = controller.predict(obs)
+        obs, _, terminated, truncated, info = env.step(action)
+        if "metrics" in info:
+            rows.append([info["time"], *(info["metrics"][k] for k in ("tilt", "s_distance", "centre_error", "joint_speed"))])
+    rows = np.array(rows)
+    return {"t": rows[:, 0], "tilt": rows[:, 1], "s": rows[:, 2], "centre": rows[:, 3], "speed": rows[:, 4],
+            "failure": info.get("failure"), "env": env}
+
+
+@pytest.fixture(scope="module")
+def swingup():
+    return run(control_period=ROBOT_SENSING_PERIOD)
+
+
+def assert_swings_up_and_holds(result, peak_hold_tilt_deg=2.0):
+    env = result["env"]
+    T = env.schedule.swing.T
+    t, tilt, s = result["t"], result["tilt"], result["s"]
+    assert result["failure"] is None
+    assert t[-1] == pytest.approx(env.episode_time)
+    assert tilt[0] > math.radians(170)                                # started hanging
+    hold = t >= T
+    assert np.degrees(tilt[hold].max()) < peak_hold_tilt_deg         # measured 0.45–0.8°
+    assert np.degrees(tilt[-1]) < 0.05                               # measured ≤ 0.002°
+    assert s[t >= T + 1.75].max() < 0.01                             # measured ≤ 3.1 mm
+    assert s[-1] < 0.003                                             # measured ≤ 1 mm
+    assert result["centre"].max() < 0.12                             # |H − H^r|, measured 3.3–4.5 cm
+    assert result["speed"].max() < env.params.max_joint_speed        # measured ≈ 5 rad/s
+
+
+def test_swingup_from_rest_crosses_the_singularity_and_holds_the_upright(swingup):
+    assert_swings_up_and_holds(swingup)
+    # the swing passes through the horizontal near t_c (the free-fall crossing)
+    env = swingup["env"]
+    near_tc = np.abs(swingup["t"] - env.schedule.swing.t_c) < 0.05
+    assert np.all(np.abs(np.degrees(swingup["tilt"][near_tc]) - 90) < 45)
+
+
+@pytest.mark.parametrize("tilt_deg", [(3.0, 0.0), (-3.0, 0.0), (0.0, 3.0), (3.0, -3.0)],
+                         ids=["in_plane", "in_plane_back", "out_of_plane", "both"])
+def test_swingup_with_initial_tilt_in_and_out_of_plane(tilt_deg):
+    assert_swings_up_and_holds(run(tilt_deg=tilt_deg, control_period=ROBOT_SENSING_PERIOD))
+
+
+def test_swingup_under_torque_actuation_through_the_controllers_own_speed_loop():
+    assert_swings_up_and_holds(run(actuation="torque", control_period=ROBOT_SENSING_PERIOD))
+
+
+def test_stabilize_recovers_from_a_push_on_the_pendulum():
+    # 0.6 N·(1, 1, 0) for 20 ms at the centre of mass: an impulse of 0.017 N·s
+    result = run(task="stabilize", push={"time": 0.5, "force": (0.6, 0.6, 0.0), "duration": 0.02})
+    t, tilt, s = result["t"], result["tilt"], result["s"]
+    assert result["failure"] is None
+    assert np.degrees(tilt[t < 0.5].max()) < 0.1          # held before the push
+    assert np.degrees(tilt.max()) > 2.0                   # the push tilts it (measured 3.5°)
+    assert s.max() < 0.15                                 # S moves to catch it (measured 6.7 cm)
+    assert np.degrees(tilt[-1]) < 0.1 and s[-1] < 0.005   # and it comes back (measured 0.005°, 0.05 mm)
+
+
+def test_cycle_rises_holds_and_falls_back_to_hanging():
+    result = run(task="cycle", control_period=ROBOT_SENSING_PERIOD)
+    env = result["env"]
+    t, tilt, s = result["t"], result["tilt"], result["s"]
+    start, end = env.hold_window
+    assert result["failure"] is None
+    assert np.degrees(tilt[(t >= start) & (t < end)].max()) < 2.0     # held upright (measured 0.54°)
+    assert np.degrees(tilt[-1]) > 178.0 and s[-1] < 0.01              # hanging again, S at O (measured 179.98°, 0.8 mm)
+
+
+def test_printed_position_sign_of_eq7_drives_the_hold_away():
+    result = run(task="stabilize", push={"time": 0.5, "force": (0.6, 0.6, 0.0), "duration": 0.02},
+                 controller_options={"printed_position_sign": True})
+    assert result["failure"] is not None        # measured: elbow limit at 2.7 s
+    assert result["s"].max() > 0.2
+
+
+def test_printed_lambda1_term_fails_the_swingup():
+    result = run(controller_options={"printed_lambda1": True})
+    assert result["failure"] is not None        # measured: leaves the workspace at 0.32 s
+    assert result["t"][-1] < result["env"].schedule.swing.T
+
+
+def test_without_the_reference_feedforward_the_tracking_error_reaches_the_papers_size():
+    # the paper: without the feed-forward the errors reach ~16 cm; here 14.5 cm before the
+    # elbow hits its limit, against 3.8 cm with it
+    result = run(controller_options={"feedforward": False})
+    assert result["centre"].max() > 0.10
+
+
+def test_swingup_also_works_at_the_robots_12_ms_manipulator_control_period():
+    # the paper's manipulator control period (§6); measured: peak hold tilt 0.89°, |H − H^r| 6.1 cm
+    assert_swings_up_and_holds(run(control_period=0.012))
