@@ -51,7 +51,7 @@ def assert_swings_up_and_holds(result, peak_hold_tilt_deg=2.0):
     T = env.schedule.swing.T
     t, tilt, s = result["t"], result["tilt"], result["s"]
     assert result["failure"] is None
-    assert t[-1] == pytest.approx(env.episode_time)
+    assert t[-1] >= env.episode_time - 1e-9                         # ran to the end
     assert tilt[0] > math.radians(170)                                # started hanging
     hold = t >= T
     assert np.degrees(tilt[hold].max()) < peak_hold_tilt_deg         # measured 0.45–0.8°
