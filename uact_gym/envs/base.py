@@ -132,6 +132,8 @@ class UActEnv(gym.Env, EzPickle):
         self._steps += 1
         self.time = self._steps * self.control_period
         state = self.get_state()
+        if self._sim_diverged():
+            state = np.full_like(state, np.nan)
         failure = None if np.all(np.isfinite(state)) else "non-finite simulator state"
         if failure is None:
             failure = self._failure(state)
@@ -192,6 +194,10 @@ class UActEnv(gym.Env, EzPickle):
     def _build_sim(self) -> None:
         """(Re)build the simulator scene from ``self.params``."""
         raise NotImplementedError
+
+    def _sim_diverged(self) -> bool:
+        """True when the engine reports that the last step went numerically wrong."""
+        return False
 
     def _reset_sim(self) -> None:
         """Clear every simulator-internal memory (solver warm starts, caches) so that the

@@ -310,12 +310,9 @@ class HeavyTopEnv(MujocoSimEnv):
         self._ball_qvel = int(m.jnt_dofadr[m.joint("pivot").id])
         self._rotor_qpos = [int(m.jnt_qposadr[m.joint(n).id]) for n in ("rotor1", "rotor2")]
         self._rotor_qvel = [int(m.jnt_dofadr[m.joint(n).id]) for n in ("rotor1", "rotor2")]
-        self._diverged = False
 
     def get_state(self) -> np.ndarray:
         d = self.data
-        if self._diverged:
-            return np.full(len(self.state_names), np.nan)
         return np.concatenate([
             d.qpos[self._ball_qpos:self._ball_qpos + 4],
             d.qvel[self._ball_qvel:self._ball_qvel + 3],
@@ -333,24 +330,7 @@ class HeavyTopEnv(MujocoSimEnv):
         d.qpos[self._rotor_qpos] = state[model.ROTOR_ANGLE]
         d.qvel[self._rotor_qvel] = state[model.ROTOR_RATE]
         d.ctrl[:] = 0.0
-        self._diverged = not np.all(np.isfinite(state))
-        if not self._diverged:
-            mujoco.mj_forward(self.model, self.data)
-
-    def _advance(self, action: np.ndarray) -> None:
-        # MuJoCo silently resets the data when it meets a non-finite state; report a
-        # divergence instead, so that the base terminates the episode with a failure
-        if self._diverged:
-            return
-        warnings_before = self._bad_state_warnings()
-        super()._advance(action)
-        if self._bad_state_warnings() != warnings_before:
-            self._diverged = True
-
-    def _bad_state_warnings(self) -> int:
-        w = self.data.warning
-        return sum(int(w[k].number) for k in (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
-                                              mujoco.mjtWarning.mjWARN_BADQACC))
+        mujoco.mj_forward(self.model, self.data)
 
 
 __all__ = ["HeavyTopEnv"]

@@ -24,6 +24,9 @@ from uact_gym.envs.base import UActEnv, check_choice
 from uact_gym.models._params import check_value, POSITIVE
 
 
+_BAD_STATE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQACC)
+
+
 class MujocoSimEnv(UActEnv):
     """MuJoCo engine base. Args as :class:`UActEnv`, plus ``timestep`` (physics step, s;
     ``control_period`` must be a whole multiple of it) and ``integrator`` (MuJoCo's name:
@@ -41,6 +44,7 @@ class MujocoSimEnv(UActEnv):
         self.data: mujoco.MjData | None = None
         self._renderer = None
         self._pending_push: np.ndarray | None = None
+        self._diverged = False
         control_period = kwargs["control_period"]
         ratio = control_period / self.timestep
         if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-6:
@@ -61,6 +65,7 @@ class MujocoSimEnv(UActEnv):
         self.model = model
         self.data = mujoco.MjData(model)
         self._pending_push = None
+        self._diverged = False
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
@@ -69,8 +74,25 @@ class MujocoSimEnv(UActEnv):
     def _reset_sim(self) -> None:
         mujoco.mj_resetData(self.model, self.data)
         self._pending_push = None
+        self._diverged = False
+
+    def _sim_diverged(self) -> bool:
+        return self._diverged
+
+    def _bad_state_warnings(self) -> int:
+        warning = self.data.warning
+        return sum(int(warning[k].number) for k in _BAD_STATE_WARNINGS)
 
     def _advance(self, action: np.ndarray) -> None:
+        # MuJoCo silently resets the data when it meets a non-finite or huge state; its
+        # warning counters are how we learn of it (the base then ends the episode)
+        if self._diverged:
+            return
+        warnings_before = self._bad_state_warnings()
+        self._step_physics(action)
+        self._diverged = self._bad_state_warnings() != warnings_before
+
+    def _step_physics(self, action: np.ndarray) -> None:
         self._set_control(action)
         steps = self.frame_skip
         if self._pending_push is not None:

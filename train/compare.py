@@ -1,0 +1,134 @@
+"""The README's comparison: every env's reference controller against its shipped agents.
+
+    python train/compare.py --episodes 10 --readme
+
+For each registered env with at least one agent in ``train/agents/<env>/``, runs the
+analytic controller and each agent on the same seeds and reports: success rate, the env's
+first task metric, mean peak effort (as a fraction of the action bound), success under
+the standard perturbation (every physical parameter ×U(0.9, 1.1) per episode, unknown to
+the policy, plus Gaussian action noise of 5 % of the bound), µs per action and the agent's
+training cost. Writes ``docs/comparison.md`` and ``docs/comparison.png``; with
+``--readme`` also replaces the table between the comparison markers in ``README.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+import uact_gym
+from uact_gym.evaluation.policies import load_policy
+from uact_gym.evaluation.rollout import run_episode
+from uact_gym.evaluation.summary import episode_row
+from uact_gym.wrappers import ActionNoise, RandomizeParams
+
+ROOT = Path(__file__).resolve().parents[1]
+AGENTS = ROOT / "train" / "agents"
+PARAM_SPREAD = (0.9, 1.1)
+ACTION_NOISE = 0.05
+MARKERS = ("<!-- comparison:start -->", "<!-- comparison:end -->")
+
+
+def perturbed(env: gym.Env) -> gym.Env:
+    nominal = env.unwrapped.nominal_params
+    names = [n for n in nominal.field_names() if isinstance(getattr(nominal, n), float) and getattr(nominal, n) > 0]
+    return ActionNoise(RandomizeParams(env, {n: PARAM_SPREAD for n in names}), std=ACTION_NOISE)
+
+
+def measure(env_id: str, policy_name: str, seeds: list[int]) -> dict[str, float]:
+    env = gym.make(env_id)
+    policy = load_policy(policy_name, env)
+    base = env.unwrapped
+    metric, how = next(iter(base.metric_reductions.items()))
+    how = how if isinstance(how, str) else how[0]
+    nominal = [run_episode(env, policy, seed=s, env_id=env_id) for s in seeds]
+    rows = [episode_row(e, base.metric_reductions) for e in nominal]
+    shaken = perturbed(gym.make(env_id))
+    robust = [run_episode(shaken, policy, seed=s, env_id=env_id) for s in seeds]
+    bound = base.action_space.high.astype(np.float64)
+    return {
+        "success": float(np.mean([e.success for e in nominal])),
+        "metric_name": f"{metric} ({how})",
+        "metric": float(np.nanmean([r[f"{metric} ({how})"] for r in rows])),
+        "effort": float(np.mean([np.max(e.peak_effort / bound) for e in nominal])),
+        "robust_success": float(np.mean([e.success for e in robust])),
+        "return": float(np.mean([e.episode_return for e in nominal])),
+        "us_per_action": float(1e6 * np.mean([e.seconds_per_action for e in nominal])),
+    }
+
+
+def training_cost(env_id: str, algo: str) -> str:
+    meta_path = AGENTS / env_id.replace("/", "_") / f"{algo}.json"
+    meta = json.loads(meta_path.read_text())
+    return f"{meta['timesteps'] / 1e3:.0f} k steps, {meta['wall_clock_s'] / 60:.0f} min"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--episodes", type=int, default=10)
+    parser.add_argument("--seed", type=int, default=1000, help="first seed (unseen in training and in the agents' scores)")
+    parser.add_argument("--readme", action="store_true", help="rewrite the table in README.md")
+    args = parser.parse_args()
+    seeds = list(range(args.seed, args.seed + args.episodes))
+    lines = [
+        f"| env | policy | success | task metric | peak effort / bound | success, perturbed | µs / action | training |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    results = {}
+    for env_id in sorted(uact_gym.ENV_IDS):
+        folder = AGENTS / env_id.replace("/", "_")
+        algos = sorted(p.stem for p in folder.glob("*.zip")) if folder.is_dir() else []
+        if not algos:
+            continue
+        for name in ["analytic"] + algos:
+            r = measure(env_id, name, seeds)
+            results[(env_id, name)] = r
+            cost = "—" if name == "analytic" else training_cost(env_id, name)
+            lines.append(
+                f"| `{env_id}` | {name} | {100 * r['success']:.0f} % | {r['metric_name']} = {r['metric']:.3g} | "
+                f"{r['effort']:.2f} | {100 * r['robust_success']:.0f} % | {r['us_per_action']:.0f} | {cost} |"
+            )
+    table = "\n".join(lines)
+    note = (f"\n\n{args.episodes} episodes per row on seeds {seeds[0]}–{seeds[-1]}; perturbed: every physical "
+            f"parameter ×U{PARAM_SPREAD} per episode and action noise {ACTION_NOISE:.0%} of the bound. "
+            "Produced by `python train/compare.py --readme`.\n")
+    docs = ROOT / "docs"
+    docs.mkdir(exist_ok=True)
+    (docs / "comparison.md").write_text(table + note)
+    plot(results, docs / "comparison.png")
+    if args.readme:
+        readme = (ROOT / "README.md").read_text()
+        start, end = readme.index(MARKERS[0]) + len(MARKERS[0]), readme.index(MARKERS[1])
+        (ROOT / "README.md").write_text(readme[:start] + "\n" + table + note + readme[end:])
+    print(table + note)
+
+
+def plot(results: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    envs = sorted({env for env, _ in results})
+    policies = sorted({name for _, name in results}, key=lambda n: (n != "analytic", n))
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.5))
+    width = 0.8 / len(policies)
+    for k, name in enumerate(policies):
+        x = np.arange(len(envs)) + k * width
+        for ax, key in zip(axes, ("success", "robust_success")):
+            ax.bar(x, [results.get((e, name), {}).get(key, np.nan) for e in envs], width, label=name)
+    for ax, title in zip(axes, ("success (nominal)", "success (perturbed)")):
+        ax.set_xticks(np.arange(len(envs)) + 0.4 - width / 2, [e.split("/")[1] for e in envs], rotation=20, fontsize=8)
+        ax.set_ylim(0, 1.05)
+        ax.set_title(title)
+    axes[0].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+
+
+if __name__ == "__main__":
+    main()
