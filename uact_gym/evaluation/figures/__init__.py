@@ -14,6 +14,7 @@ from typing import Callable
 _MODULES: dict[str, str] = {
     "UAct/Diver-v0": "uact_gym.evaluation.figures.diver",
     "UAct/HeavyTop-v0": "uact_gym.evaluation.figures.heavy_top",
+    "UAct/2kPi-v0": "uact_gym.evaluation.figures.two_k_pi",
 }
 
 _REGISTRY: dict[str, list[tuple[str, Callable, bool]]] = {}
