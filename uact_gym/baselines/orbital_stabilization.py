@@ -1,0 +1,100 @@
+"""Reference controllers of ``UAct/CartPendulumSync-v0`` and ``UAct/SphericalPendulum-v0``.
+
+Shiriaev, Freidovich, Gusev (ACC 2009 / IEEE TAC 2010): transverse linearization along the
+orbit of the virtual holonomic constraints and periodic LQR (the machinery is
+:mod:`uact_gym.baselines.transverse`). The slides give neither constraints nor weights;
+the ones here are those of the specs (``systems/cart_pendulum_sync.md``,
+``systems/spherical_pendulum.md``), verified in the tests:
+
+* cart-pendulums: ``x⊥ = [δI, y_x1..N, y_θ2..N, ẏ…]``,
+  ``Q = diag(50, 1·N, 10·(N−1), 1·N, 1·(N−1))``, ``R = I_N``;
+* spherical pendulum: ``x⊥ = [δI, y_x1, y_x2, ε₂, ẏ…]``, ``Q = diag(50, 1, 1, 10, 1, 1, 1)``,
+  ``R = I₂``.
+
+The design (linearization, Riccati, Floquet) is cached per (params, orbit, weights).
+"""
+
+from __future__ import annotations
+
+import functools
+from typing import Any, Sequence
+
+import numpy as np
+
+from uact_gym.baselines.transverse import OrbitalStabilizer, TransverseDesign, design
+from uact_gym.models import cart_pendulum, spherical_pendulum
+
+#: weights of the spec (state order as in the module docstring)
+I_WEIGHT = 50.0
+SYNC_ANGLE_WEIGHT = 10.0
+OUT_OF_PLANE_WEIGHT = 10.0
+#: orbit samples of the linearization and gain tables
+N_SAMPLES = 256
+
+
+def cart_pendulum_weights(n_carts: int) -> tuple[np.ndarray, np.ndarray]:
+    """The spec's ``(Q, R)`` for ``n_carts`` systems."""
+    n = n_carts
+    q = [I_WEIGHT] + [1.0] * n + [SYNC_ANGLE_WEIGHT] * (n - 1) + [1.0] * n + [1.0] * (n - 1)
+    return np.diag(q), np.eye(n)
+
+
+def spherical_pendulum_weights() -> tuple[np.ndarray, np.ndarray]:
+    """The spec's ``(Q, R)``."""
+    return np.diag([I_WEIGHT, 1.0, 1.0, OUT_OF_PLANE_WEIGHT, 1.0, 1.0, 1.0]), np.eye(2)
+
+
+def _weights(Q: Sequence[float] | None, R: Sequence[float] | None, default: tuple[np.ndarray, np.ndarray]) -> tuple[tuple, tuple]:
+    """Diagonals as hashable tuples (``Q``/``R`` overrides are given as their diagonals)."""
+    q = np.diag(default[0]) if Q is None else np.asarray(Q, float)
+    r = np.diag(default[1]) if R is None else np.asarray(R, float)
+    return tuple(q.tolist()), tuple(r.tolist())
+
+
+@functools.lru_cache(maxsize=32)
+def cart_pendulum_design(params: cart_pendulum.Params, n_carts: int, amplitude: float, period: float,
+                         Q: tuple, R: tuple, n_samples: int = N_SAMPLES) -> TransverseDesign:
+    """Cached transverse design of the synchronised cart-pendulums (``Q``, ``R`` diagonals)."""
+    orbit = cart_pendulum.sync_orbit(params, n_carts, amplitude, period)
+    return design(orbit, np.diag(Q), np.diag(R), n_samples)
+
+
+@functools.lru_cache(maxsize=32)
+def spherical_pendulum_design(params: spherical_pendulum.Params, amplitude: float, period: float,
+                              Q: tuple, R: tuple, n_samples: int = N_SAMPLES) -> TransverseDesign:
+    """Cached transverse design of the planar spherical-pendulum orbit (``Q``, ``R`` diagonals)."""
+    orbit = spherical_pendulum.planar_orbit(params, amplitude, period)
+    return design(orbit, np.diag(Q), np.diag(R), n_samples)
+
+
+def make_cart_pendulum_sync_controller(env: Any, params: cart_pendulum.Params, *, Q: Sequence[float] | None = None,
+                                       R: Sequence[float] | None = None, hold_compensation: bool = True,
+                                       n_samples: int = N_SAMPLES) -> OrbitalStabilizer:
+    """Factory for ``UAct/CartPendulumSync-v0``; reads ``env.n_carts``, ``env.amplitude``,
+    ``env.period``. ``Q``, ``R``: diagonals overriding the spec's weights."""
+    n = int(env.n_carts)
+    q, r = _weights(Q, R, cart_pendulum_weights(n))
+    plan = cart_pendulum_design(params, n, float(env.amplitude), float(env.period), q, r, int(n_samples))
+    return OrbitalStabilizer(plan, env.observation_space.shape[0], env.action_space.low, env.action_space.high,
+                             hold_compensation=hold_compensation)
+
+
+def make_spherical_pendulum_controller(env: Any, params: spherical_pendulum.Params, *, Q: Sequence[float] | None = None,
+                                       R: Sequence[float] | None = None, hold_compensation: bool = True,
+                                       n_samples: int = N_SAMPLES) -> OrbitalStabilizer:
+    """Factory for ``UAct/SphericalPendulum-v0``; reads ``env.amplitude``, ``env.period``.
+    ``Q``, ``R``: diagonals overriding the spec's weights."""
+    q, r = _weights(Q, R, spherical_pendulum_weights())
+    plan = spherical_pendulum_design(params, float(env.amplitude), float(env.period), q, r, int(n_samples))
+    return OrbitalStabilizer(plan, env.observation_space.shape[0], env.action_space.low, env.action_space.high,
+                             hold_compensation=hold_compensation)
+
+
+__all__ = [
+    "cart_pendulum_weights",
+    "spherical_pendulum_weights",
+    "cart_pendulum_design",
+    "spherical_pendulum_design",
+    "make_cart_pendulum_sync_controller",
+    "make_spherical_pendulum_controller",
+]
