@@ -57,8 +57,8 @@ PAPER_TAU2 = 0.225
 PAPER_TAU3 = 0.675
 #: reference samples beyond the episode kept in the table, s (the last segment rests)
 _TABLE_MARGIN = 1.0
-#: observation layout of ``UAct/2kPi-v0``
-_Q, _QD, _U, _UD, _T = slice(0, 3), slice(3, 6), slice(6, 9), slice(9, 12), 12
+#: observation layout of ``UAct/2kPi-v0``: θ (0–2), θ̇ (3–5), u (6–8), u̇ (9–11), time (12)
+_T = 12
 
 
 class FlatnessTrackingController(ReferenceController):
@@ -143,12 +143,9 @@ class FlatnessTrackingController(ReferenceController):
             u_dot_r = u_dot_r + self._lam1_sd[:, None] * ref.u + (np.sign(s_dot) * a1)[:, None] * ref.A_H
         ff = self.eps * ref.A_S if self.feedforward else np.zeros_like(ref.A_S)
         # one row per control instant: (H^r, V_H^r, u^r, u̇^r, ε a_S^r, m(a_C^r − g), λ₁ṡ, λ₂ṡ, ṡ/τ₃, ṡ)
-        self._rows = [
-            (ref.H[k], ref.V_H[k], ref.u[k], u_dot_r[k], ff[k], load[k],
-             float(self._lam1_sd[k]), float(self._lam2_sd[k]), float(self.position_sign * self._pos_gain[k]),
-             float(s_dot[k]))
-            for k in range(times.size)
-        ]
+        table = np.column_stack([ref.H, ref.V_H, ref.u, u_dot_r, ff, load, self._lam1_sd, self._lam2_sd,
+                                 self.position_sign * self._pos_gain, s_dot])
+        self._rows = [tuple(row) for row in table.tolist()]
         self.reference = ref
         self._n = times.size
         self._inv_gains = None if self.gains is None else 1.0 / self.gains
@@ -159,36 +156,51 @@ class FlatnessTrackingController(ReferenceController):
         self.zeta = 1.0
 
     def act(self, observation: np.ndarray) -> np.ndarray:
-        p, l_H = self.params, self.l_H
-        o = np.asarray(observation, dtype=np.float64)
-        q, qd = o[_Q], o[_QD]
-        u, ud = o[_U], o[_UD]
-        u = u / math.sqrt(u @ u)                    # float32 observations: renormalise
-        ud = ud - (ud @ u) * u
-        k = min(max(int(round(o[_T] / self.dt)), 0), self._n - 1)
-        H_r, V_H_r, u_r, u_dot_r, ff, load, lam1_sd, lam2_sd, pos_gain, s_dot = self._rows[k]
-        q_list = q.tolist()
-        S, V_S, J, Jdqd = model.arm_kinematics(q_list, qd.tolist(), p)
-        H = S + l_H * u
-        V_H = V_S + l_H * ud
-        # (6)-(7): Ξṡ_r, then w and W⊥
+        # plain floats throughout: numpy's per-operation overhead on 3-vectors would cost
+        # several times the arithmetic (the per-call target is ≤ 50 µs)
+        p, l_H, dt = self.params, self.l_H, self.dt
+        o = np.asarray(observation, dtype=np.float64).tolist()
+        q, qd = o[0:3], o[3:6]
+        ux, uy, uz = o[6:9]
+        n = 1.0 / math.sqrt(ux * ux + uy * uy + uz * uz)       # float32 observations: renormalise
+        ux, uy, uz = ux * n, uy * n, uz * n
+        dx, dy, dz = o[9:12]
+        along = dx * ux + dy * uy + dz * uz
+        dx, dy, dz = dx - along * ux, dy - along * uy, dz - along * uz
+        k = min(max(int(round(o[_T] / dt)), 0), self._n - 1)
+        (Hrx, Hry, Hrz, Vrx, Vry, Vrz, urx, ury, urz, wrx, wry, wrz, fx, fy, fz, Fx, Fy, Fz,
+         lam1_sd, lam2_sd, pos_gain, s_dot) = self._rows[k]
+        S, V_S, J, Jdqd = model.arm_kinematics(q, qd, p)
+        # measured oscillation centre H = S + l_H u, V_H = V_S + l_H u̇
+        Hx, Hy, Hz = S[0] + l_H * ux, S[1] + l_H * uy, S[2] + l_H * uz
+        Vx, Vy, Vz = V_S[0] + l_H * dx, V_S[1] + l_H * dy, V_S[2] + l_H * dz
+        # (6)-(7): Ξṡ_r = u̇^r + λ₁ṡ(ζu − u^r) + λ₂ṡ(V_H − V_H^r − (ṡ/τ₃)(H − H^r))
         zeta = self.zeta
-        xi_sd = u_dot_r + lam1_sd * (zeta * u - u_r) + lam2_sd * (V_H - V_H_r - pos_gain * (H - H_r))
-        along = float(u @ xi_sd)
-        W = xi_sd - along * u                       # W⊥
-        V_H_perp = V_H - float(V_H @ u) * u
-        V = self.xi * u + V_H_perp - l_H * W
+        Xx = wrx + lam1_sd * (zeta * ux - urx) + lam2_sd * (Vx - Vrx - pos_gain * (Hx - Hrx))
+        Xy = wry + lam1_sd * (zeta * uy - ury) + lam2_sd * (Vy - Vry - pos_gain * (Hy - Hry))
+        Xz = wrz + lam1_sd * (zeta * uz - urz) + lam2_sd * (Vz - Vrz - pos_gain * (Hz - Hrz))
+        x_along = Xx * ux + Xy * uy + Xz * uz
+        Wx, Wy, Wz = Xx - x_along * ux, Xy - x_along * uy, Xz - x_along * uz      # W⊥
+        v_along = Vx * ux + Vy * uy + Vz * uz
+        Px, Py, Pz = Vx - v_along * ux, Vy - v_along * uy, Vz - v_along * uz      # V_H⊥
+        # V = ξu + V_H⊥ − l_H W⊥
+        xi = self.xi
+        V = [xi * ux + Px - l_H * Wx, xi * uy + Py - l_H * Wy, xi * uz + Pz - l_H * Wz]
         # dynamic feedback states: ξ̇ = g·u + V_H⊥·W⊥ − l_H w, ζ̇ = u·Ξṡ_r; −l_H w = ζṡ_r
-        self.xi += self.dt * (float(self.g_vec @ u) + float(V_H_perp @ W) + zeta * s_dot)
-        self.zeta += self.dt * along
+        self.xi = xi + dt * (-p.g * uz + Px * Wx + Py * Wy + Pz * Wz + zeta * s_dot)
+        self.zeta = zeta + dt * x_along
         # low level: θ̇ˢᵖ = J⁻¹(V + ε(a_S^r − J̇θ̇)) (+ K⁻¹Jᵀ m(a_C^r − g))
         if self.feedforward:
-            V = V + ff - self.eps * Jdqd
-        qd_sp = model.arm_inverse_velocity(q_list, V.tolist(), p)
+            eps = self.eps
+            V = [V[0] + fx - eps * Jdqd[0], V[1] + fy - eps * Jdqd[1], V[2] + fz - eps * Jdqd[2]]
+        qd_sp = model.arm_inverse_velocity(q, V, p)
         if self.load_feedforward:
-            qd_sp = qd_sp + (load @ J) * self._inv_gains
+            J0, J1, J2 = J
+            qd_sp += self._inv_gains * np.array([J0[0] * Fx + J1[0] * Fy + J2[0] * Fz,
+                                                 J0[1] * Fx + J1[1] * Fy + J2[1] * Fz,
+                                                 J0[2] * Fx + J1[2] * Fy + J2[2] * Fz])
         if self.actuation == "torque":
-            return self.gains * (qd_sp - qd)
+            return self.gains * (qd_sp - np.asarray(qd))
         return qd_sp
 
 

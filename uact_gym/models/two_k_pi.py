@@ -239,10 +239,11 @@ def arm_jacobian_dot_qdot(q: np.ndarray, q_dot: np.ndarray, params: Params) -> n
     return np.array([rho_dd * c1 - coriolis * s1, rho_dd * s1 + coriolis * c1, z_dd])
 
 
-def arm_kinematics(q, q_dot, params: Params) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(S, V_S, J, J̇q̇) at once — the same as :func:`arm_forward`, ``J @ q_dot``,
-    :func:`arm_jacobian` and :func:`arm_jacobian_dot_qdot`, sharing the trigonometry (for
-    controllers called at every sample). ``q``, ``q_dot`` (3,) in rad, rad/s."""
+def arm_kinematics(q, q_dot, params: Params) -> tuple[tuple, tuple, tuple, tuple]:
+    """(S, V_S, J, J̇q̇) at once, as plain tuples of floats (J as three rows) — the same as
+    :func:`arm_forward`, ``J @ q_dot``, :func:`arm_jacobian` and
+    :func:`arm_jacobian_dot_qdot`, sharing the trigonometry and skipping numpy (for the
+    controller called at every sample). ``q``, ``q_dot`` (3,) in rad, rad/s."""
     t1, t2, t3 = q
     w1, w2, w3 = q_dot
     w23 = w2 + w3
@@ -253,13 +254,13 @@ def arm_kinematics(q, q_dot, params: Params) -> tuple[np.ndarray, np.ndarray, np
     z = L2 * s2 + L3 * s23
     rho_dot = -z * w2 - L3 * s23 * w3
     z_dot = rho * w2 + L3 * c23 * w3
-    J = np.array([[-rho * s1, -z * c1, -L3 * s23 * c1], [rho * c1, -z * s1, -L3 * s23 * s1], [0.0, rho, L3 * c23]])
-    S = np.array([rho * c1 - params.shoulder_offset, rho * s1, z])
-    V_S = np.array([rho_dot * c1 - rho * s1 * w1, rho_dot * s1 + rho * c1 * w1, z_dot])
+    J = ((-rho * s1, -z * c1, -L3 * s23 * c1), (rho * c1, -z * s1, -L3 * s23 * s1), (0.0, rho, L3 * c23))
+    S = (rho * c1 - params.shoulder_offset, rho * s1, z)
+    V_S = (rho_dot * c1 - rho * s1 * w1, rho_dot * s1 + rho * c1 * w1, z_dot)
     rho_dd = -L2 * c2 * w2**2 - L3 * c23 * w23**2 - rho * w1**2
     z_dd = -L2 * s2 * w2**2 - L3 * s23 * w23**2
     coriolis = 2.0 * rho_dot * w1
-    Jdqd = np.array([rho_dd * c1 - coriolis * s1, rho_dd * s1 + coriolis * c1, z_dd])
+    Jdqd = (rho_dd * c1 - coriolis * s1, rho_dd * s1 + coriolis * c1, z_dd)
     return S, V_S, J, Jdqd
 
 
