@@ -134,11 +134,17 @@ class TwoKPiEnv(MujocoSimEnv):
     | ``position_scale`` | 0.1 | |S − O| giving a position reward of 0.3 e⁻¹, m |
     | ``success_tilt``, ``success_distance`` | 0.1, 0.05 | success thresholds, rad, m |
     | ``control_period`` | 0.004 | s (the robot's measurement period) |
-    | ``timestep`` | 0.001 | MuJoCo step, s (RK4) |
+    | ``timestep`` | 0.001 | MuJoCo step, s (RK4; halving it changes the swing-up's metrics by < 1e-8) |
     | ``episode_time`` | ``None`` | s; ``None``: 4 s (``swingup``, ``stabilize``), 2T + ``hold_time`` + 1.5 s (``cycle``) |
     | physical parameters | see ``models.two_k_pi.Params`` | arm lengths, masses, drive inertia, speed-loop time, limits, ``g`` … |
 
     ``gymnasium.make("UAct/2kPi-v0", task="cycle", actuation="torque", tip_mass=0.06)``
+
+    Public attributes the reference controller reads: ``task``, ``hold_time``,
+    ``actuation``, ``control_period``, ``episode_time``, ``speed_loop_gains`` (K, N·m·s/rad);
+    also ``schedule`` (the paper's reference for the task,
+    ``models.two_k_pi.ReferenceSchedule``), ``hold_window`` ([start, end) of the upright
+    hold, s), :meth:`start_state` and :meth:`target_direction`.
 
     ## Version History
 
