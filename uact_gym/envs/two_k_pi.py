@@ -120,7 +120,8 @@ class TwoKPiEnv(MujocoSimEnv):
 
     Reset options beyond ``params``/``state``: ``push = {"time": s, "force": (Fx, Fy, Fz) N,
     "duration": s}`` applies that force at the pendulum's centre of mass (MuJoCo
-    ``xfrc_applied``) during [time, time + duration) of the episode.
+    ``xfrc_applied``) during [time, time + duration) of the episode; ``apply_impulse`` (the
+    MuJoCo base's) pushes the pendulum at any step.
 
     ## Arguments
 
@@ -159,6 +160,8 @@ class TwoKPiEnv(MujocoSimEnv):
     metric_reductions = {"tilt": "final", "s_distance": "final", "hold_tilt": "max", "hold_s_distance": "max",
                          "centre_error": "max", "joint_speed": "max"}
     log_scale_metrics = ("hold_tilt",)
+    #: the body ``apply_impulse`` (and the push wrappers) act on
+    push_body = "pendulum"
 
     _ARM_JOINTS = ("yaw", "shoulder", "elbow")
     _CARDAN_JOINTS = ("cardan_alpha", "cardan_beta")
