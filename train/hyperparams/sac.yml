@@ -108,3 +108,21 @@ UAct/2kPi-v0:
     - gymnasium.wrappers.RescaleAction:
         min_action: -1.0
         max_action: 1.0
+
+UAct/DoublePendulum-v0:
+  n_timesteps: !!float 1e5
+  policy: 'MlpPolicy'
+  learning_rate: !!float 7.3e-4
+  buffer_size: 300000
+  batch_size: 256
+  ent_coef: 'auto'
+  gamma: 0.99
+  tau: 0.01
+  train_freq: 8
+  gradient_steps: 8
+  learning_starts: 5000
+  policy_kwargs: "dict(net_arch=[64, 64])"
+  env_wrapper:
+    - gymnasium.wrappers.RescaleAction:
+        min_action: -1.0
+        max_action: 1.0
