@@ -23,6 +23,8 @@ PARAMS = cp.Params()
 G = PARAMS.g
 #: the spec's value of c for amplitude 0.2 rad and period 5 s ("verified"), m/rad
 SPEC_SLOPE = -7.290409
+#: the spec's weight on δI (its Q = diag(50, 1,1,1, 10,10, 1,1,1, 1,1), R = I)
+SPEC_I_WEIGHT = 50.0
 
 
 @pytest.fixture(scope="module")
@@ -32,7 +34,7 @@ def orbit3():
 
 @pytest.fixture(scope="module")
 def design3(orbit3):
-    Q, R = stab.cart_pendulum_weights(3)
+    Q, R = stab.cart_pendulum_weights(3, i_weight=SPEC_I_WEIGHT)
     return stab.cart_pendulum_design(PARAMS, 3, 0.2, 5.0, tuple(np.diag(Q)), tuple(np.diag(R)))
 
 
@@ -124,8 +126,9 @@ def test_amplitude_of_reduced_orbit_through_a_state(orbit3, curved_orbit):
     assert abs(orbit3.amplitude_of(0.2, 0.0) - 0.2) < 1e-9
     for orbit in (orbit3, curved_orbit):
         for z0 in ([0.1, 0.2], [-0.15, 0.05]):
-            sol = solve_ivp(orbit.reduced.rhs, (0.0, 12.0), z0, rtol=1e-11, atol=1e-12, max_step=1e-3)
-            assert abs(orbit.amplitude_of(*z0) - 0.5 * np.ptp(sol.y[0])) < 1e-6
+            # dense samples every 1 ms: a turning point is missed by at most θ̈·(0.5 ms)²/2 < 1e-6
+            sol = solve_ivp(orbit.reduced.rhs, (0.0, 12.0), z0, rtol=1e-11, atol=1e-12, dense_output=True)
+            assert abs(orbit.amplitude_of(*z0) - 0.5 * np.ptp(sol.sol(np.linspace(0, 12, 12001))[0])) < 1e-6
 
 
 def test_I_rate_identity_holds_off_the_orbit(curved_orbit):

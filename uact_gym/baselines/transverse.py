@@ -35,6 +35,7 @@ from typing import Callable
 import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.interpolate import CubicSpline
+from scipy.linalg.lapack import dgesv as _solve, dposv as _solve_spd
 
 from uact_gym.baselines.base import ReferenceController
 from uact_gym.models.orbits import VHCOrbit
@@ -79,12 +80,17 @@ class FeedbackTransform:
         _, dphi, ddphi = self.orbit.constraint.evaluate(q[self.k])
         rhs = self._rhs
         rhs[:, self.m] = self.system.bias(q, qd)
-        sol = np.linalg.solve(self.system.mass_matrix(q), rhs)  # [M⁻¹B, M⁻¹h]
+        # LAPACK directly: numpy's solve costs ~4 µs of overhead per call at these sizes
+        _, sol, info = _solve_spd(self.system.mass_matrix(q), rhs)  # [M⁻¹B, M⁻¹h]
+        if info != 0:
+            raise np.linalg.LinAlgError(f"mass matrix not positive definite at q = {q}")
         a, k = self.actuated, self.k
-        dphi_a = dphi[a]
-        coupling = sol[a] - np.outer(dphi_a, sol[k])
+        coupling = sol[a] - dphi[a][:, None] * sol[k]
         target = v + ddphi[a] * (theta_dot * theta_dot) + coupling[:, self.m]
-        return np.linalg.solve(coupling[:, : self.m], target)
+        _, _, u, info = _solve(coupling[:, : self.m], target)
+        if info != 0:
+            raise np.linalg.LinAlgError(f"feedback transform singular (α = 0?) at q = {q}")
+        return u
 
 
 def transverse_rate(orbit: VHCOrbit, feedback: FeedbackTransform, state: np.ndarray, v: np.ndarray) -> np.ndarray:

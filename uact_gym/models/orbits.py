@@ -378,8 +378,17 @@ class VHCOrbit:
         self._F = _Hermite(grid, weight * J, weight * (slopes[0] + slopes[1] * J))
         # the amplitude's two branches: F falls to its minimum (the reduced dynamics'
         # centre) and rises on the other side
-        self._F_bottom = int(np.argmin(self._F.values))
-        self._beta_vanishes = bool(np.all(B == 0.0))
+        bottom = int(np.argmin(self._F.values))
+        self._F_bottom = bottom
+        # inverse tables θ_a(level) of both branches on one uniform level grid (linear
+        # guess for amplitude_of, refined by Newton steps on the Hermite interpolant)
+        top = min(self._F.values[-1], self._F.values[0])
+        levels = np.linspace(self._F.values[bottom], top, self.n_table)
+        right = np.interp(levels, self._F.values[bottom:], grid[bottom:])
+        left = np.interp(levels, self._F.values[bottom::-1], grid[bottom::-1])
+        self._level_lo, self._level_step = float(levels[0]), float(levels[1] - levels[0])
+        self._inverse = (right.tolist(), left.tolist())
+        self._last_state: bytes | None = None
 
     @property
     def theta_range(self) -> tuple[float, float]:
@@ -411,12 +420,16 @@ class VHCOrbit:
         Equals :attr:`amplitude` on the target orbit; 0 below the centre's level; limited
         to the table range."""
         level = self.reduced_invariant(theta, theta_dot)
-        F, b = self._F, self._F_bottom
-        if level <= F.values[b]:
+        x = (level - self._level_lo) / self._level_step
+        if x <= 0.0:
             return 0.0
+        last = self.n_table - 1
+        i = min(int(x), last - 1)
+        f = min(x - i, 1.0)
+        F = self._F
         ends = []
-        for branch in (slice(b, None), slice(b, None, -1)):
-            theta_a = float(np.interp(level, F.values[branch], F.grid[branch]))
+        for branch in self._inverse:
+            theta_a = (1.0 - f) * branch[i] + f * branch[i + 1]
             for _ in range(_NEWTON_STEPS):  # refine the linear inverse on the Hermite interpolant
                 slope = F.slope(theta_a)
                 if slope == 0.0:
@@ -430,6 +443,9 @@ class VHCOrbit:
         """``x⊥ = [I, y, ẏ]``, shape ``(2n − 1,)``, for a state ``s = [q, q̇]`` (step 4):
         ``y = q_E − φ_E(θ)``, ``ẏ = q̇_E − φ′_E(θ) θ̇``; zero exactly on the orbit."""
         s = np.asarray(state, float)
+        key = s.tobytes()
+        if key == self._last_state:  # the envs ask twice per step (reward, metrics)
+            return self._last_transverse.copy()
         q, qd = s[: self.n], s[self.n :]
         theta, theta_dot = q[self.generator], qd[self.generator]
         phi, dphi, _ = self.constraint.evaluate(theta)
@@ -437,6 +453,7 @@ class VHCOrbit:
         out[0] = self.conserved_quantity(theta, theta_dot)
         out[1 : self.n] = q[self.others] - phi[self.others]
         out[self.n :] = qd[self.others] - dphi[self.others] * theta_dot
+        self._last_state, self._last_transverse = key, out.copy()
         return out
 
     def orbit_distance(self, state: np.ndarray) -> float:

@@ -1,0 +1,292 @@
+"""``UAct/CartPendulumSync-v0``: N identical cart-pendulums oscillating in synchrony about
+the upright (Shiriaev, Freidovich, Gusev, ACC 2009, slides 28–29), in pymunk."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pymunk
+
+from uact_gym.envs.base import split_params
+from uact_gym.envs.pymunk_base import PymunkEnv
+from uact_gym.models import cart_pendulum as model
+from uact_gym.models._params import Bound, NONNEGATIVE, POSITIVE, check_value
+
+#: drawing sizes relative to the rod length l (the dynamics do not depend on them)
+_CART_SIZE = (0.3, 0.12)
+_BOB_RADIUS = 0.06
+_TRACK_SPACING = 1.6
+#: the groove is this much longer than the documented track, so the episode ends (cart
+#: left its track) before the groove's end could act as a stop
+_GROOVE_MARGIN = 1.25
+#: no two shapes of the scene ever collide: the systems share nothing physically
+_NO_COLLISIONS = pymunk.ShapeFilter(group=1)
+
+
+class CartPendulumSyncEnv(PymunkEnv):
+    """
+    ## Description
+
+    ``n_carts`` identical cart-pendulums, each a cart of mass ``M`` on its own horizontal
+    track carrying a point bob of mass ``m`` on a massless rod of length ``l``
+    (A. Shiriaev, L. Freidovich, S. Gusev, *Transverse linearization for controlled
+    mechanical systems with several passive degrees of freedom*, ACC 2009 / IEEE TAC 2010).
+    The systems share nothing physically (in pymunk no shape collides with another); the
+    task is to make all pendulums oscillate **in synchrony** about their upright
+    equilibria on the target orbit of amplitude ``amplitude`` and period ``period``: the
+    periodic solution of the virtual holonomic constraints ``x_i = c θ₁``, ``θ_i = θ₁``
+    (``uact_gym.models.cart_pendulum.sync_orbit``; ``c ≈ −7.29`` m/rad for the defaults).
+
+    pymunk simulates each cart as a body of infinite moment held on its track by a
+    ``GrooveJoint`` and each bob as a small disc of mass ``m`` joined to the cart centre
+    by a ``PinJoint`` of length ``l`` (a massless rod; the pin acts at the disc's centre,
+    so the disc's own rotation is decoupled). θ_i is measured from the upward vertical,
+    positive with the bob on the cart's +x side.
+
+    ## Action Space
+
+    | Num | Action | Min | Max | Unit |
+    |-----|--------|-----|-----|------|
+    | i   | horizontal force on cart i+1 | -force_limit | force_limit | N |
+
+    ## Observation Space
+
+    ``4 N`` float32 entries, the state: ``[x_1..x_N, θ_1..θ_N, ẋ_1..ẋ_N, θ̇_1..θ̇_N]``.
+
+    | Num | Observation | Unit |
+    |-----|-------------|------|
+    | 0..N−1 | cart positions x_i on their tracks | m |
+    | N..2N−1 | pendulum angles θ_i from the upward vertical | rad |
+    | 2N..3N−1 | cart velocities | m/s |
+    | 3N..4N−1 | pendulum rates | rad/s |
+
+    ``info["state"]`` is the same vector in float64.
+
+    ## Rewards
+
+    ``exp(−d / distance_scale) − force_cost · mean((u_i / force_limit)²)`` per step, in
+    ``[−force_cost, 1]``, with ``d`` the orbit distance ``‖x⊥‖₂`` of the transverse
+    coordinates ``x⊥ = [I, y, ẏ]`` of the target orbit (``I`` the conserved quantity of the
+    reduced dynamics, rad²/s²; ``y = [x_i − c θ₁, θ_j − θ₁]``, m and rad; ``ẏ``): zero
+    exactly on the synchronous orbit. Terms in ``info["reward_terms"]``.
+
+    ``info["metrics"]``: ``orbit_distance`` (d), ``sync_error`` (max_i θ_i − min_i θ_i,
+    rad), ``amplitude`` (mean over pendulums of the amplitude of the reduced-dynamics
+    orbit through (θ_i, θ̇_i), rad; equals ``amplitude`` on the target), ``phase`` (orbit
+    time of the state's Poincaré section over the period, in [0, 1)).
+
+    ## Starting State
+
+    θ_i ~ U(±angle_spread), θ̇_i ~ U(±rate_spread), x_i ~ U(±position_spread), ẋ_i = 0,
+    independently for each system.
+
+    ## Episode End
+
+    Terminated when a pendulum leans beyond ``max_angle`` (``info["failure"] =
+    "pendulum fell"``), a cart leaves its track |x_i| > ``track_half_length`` ("cart left
+    its track") or the simulation diverges. Truncated after ``episode_time``.
+    ``info["is_success"]``: orbit distance below ``success_distance``.
+
+    ## Arguments
+
+    | Argument | Default | Meaning |
+    |---|---|---|
+    | ``n_carts`` | 3 | number N of cart-pendulums |
+    | ``amplitude`` | 0.2 | amplitude of the target oscillation, rad |
+    | ``period`` | 5.0 | period of the target oscillation, s |
+    | ``force_limit`` | 10.0 | bound on each cart force, N (the reference peaks at ≤ 6.5 N from the default spread) |
+    | ``angle_spread``, ``rate_spread``, ``position_spread`` | 0.1, 0.1, 0.1 | start spread, rad, rad/s, m |
+    | ``max_angle`` | 0.8 | |θ_i| beyond which a pendulum has fallen, rad |
+    | ``track_half_length`` | 4.0 | m |
+    | ``distance_scale`` | 0.1 | orbit distance giving reward e⁻¹ |
+    | ``force_cost`` | 0.05 | weight of the force term |
+    | ``success_distance`` | 0.02 | orbit distance counted as success |
+    | ``control_period`` | 0.01 | s |
+    | ``substeps`` | 20 | pymunk steps per control period (0.5 ms: pymunk's first-order step leaves an orbit-distance floor ≈ 16·step/s, ≈ 8e-3) |
+    | ``episode_time`` | 20.0 | s (four periods) |
+    | physical parameters | see ``models.cart_pendulum.Params`` | ``M, m, l, g`` |
+
+    ``gymnasium.make("UAct/CartPendulumSync-v0", n_carts=5, amplitude=0.15, m=0.5)``
+
+    ## Version History
+
+    * v0: initial version.
+    """
+
+    params_cls = model.Params
+    reference_controller = "cart_pendulum_sync_transverse"
+    metric_reductions = {"orbit_distance": "final", "sync_error": "final", "amplitude": "final", "phase": "final"}
+    log_scale_metrics = ("orbit_distance", "sync_error")
+
+    def __init__(
+        self,
+        *,
+        n_carts: int = 3,
+        amplitude: float = 0.2,
+        period: float = 5.0,
+        force_limit: float = 10.0,
+        angle_spread: float = 0.1,
+        rate_spread: float = 0.1,
+        position_spread: float = 0.1,
+        max_angle: float = 0.8,
+        track_half_length: float = 4.0,
+        distance_scale: float = 0.1,
+        force_cost: float = 0.05,
+        success_distance: float = 0.02,
+        control_period: float = 0.01,
+        substeps: int = 20,
+        solver_iterations: int = 30,
+        episode_time: float = 20.0,
+        render_mode: str | None = None,
+        render_size: tuple[int, int] = (480, 360),
+        **params: Any,
+    ):
+        self.n_carts = int(check_value("n_carts", n_carts, Bound(low=1, low_open=False)))
+        if self.n_carts != n_carts:
+            raise ValueError(f"n_carts must be an integer, got {n_carts!r}")
+        self.amplitude = check_value("amplitude", amplitude, Bound(0.0, np.pi / 2))
+        self.period = check_value("period", period, POSITIVE)
+        self.force_limit = check_value("force_limit", force_limit, POSITIVE)
+        self.max_angle = check_value("max_angle", max_angle, Bound(self.amplitude, np.pi / 2))
+        self.angle_spread = check_value("angle_spread", angle_spread, Bound(0.0, self.max_angle, low_open=False))
+        self.rate_spread = check_value("rate_spread", rate_spread, NONNEGATIVE)
+        self.track_half_length = check_value("track_half_length", track_half_length, POSITIVE)
+        self.position_spread = check_value("position_spread", position_spread, Bound(0.0, self.track_half_length, low_open=False))
+        self.distance_scale = check_value("distance_scale", distance_scale, POSITIVE)
+        self.force_cost = check_value("force_cost", force_cost, NONNEGATIVE)
+        self.success_distance = check_value("success_distance", success_distance, POSITIVE)
+        n = self.n_carts
+        self.state_names = tuple(f"x_{i}" for i in range(1, n + 1)) + tuple(f"theta_{i}" for i in range(1, n + 1)) + tuple(
+            f"x_dot_{i}" for i in range(1, n + 1)) + tuple(f"theta_dot_{i}" for i in range(1, n + 1))
+        self.action_names = tuple(f"force_{i}" for i in range(1, n + 1))
+        kwargs = dict(
+            n_carts=n_carts, amplitude=amplitude, period=period, force_limit=force_limit, angle_spread=angle_spread,
+            rate_spread=rate_spread, position_spread=position_spread, max_angle=max_angle,
+            track_half_length=track_half_length, distance_scale=distance_scale, force_cost=force_cost,
+            success_distance=success_distance, control_period=control_period, substeps=substeps,
+            solver_iterations=solver_iterations, episode_time=episode_time, render_mode=render_mode,
+            render_size=render_size,
+        )
+        self.orbit = None
+        super().__init__(
+            substeps=substeps, solver_iterations=solver_iterations, control_period=control_period,
+            episode_time=episode_time, render_mode=render_mode, render_size=render_size,
+            params=split_params(model.Params, params), ezpickle_kwargs=dict(kwargs, **params),
+        )
+        self._update_orbit()
+        l = self.nominal_params.l
+        self.view_extent = (-self.track_half_length, self.track_half_length, -(n - 1) * _TRACK_SPACING * l - 0.4 * l, 1.3 * l)
+
+    def _update_orbit(self) -> None:
+        """The target orbit of the current params (cached in ``models``)."""
+        self.orbit = model.sync_orbit(self.params, self.n_carts, self.amplitude, self.period)
+
+    def _on_reset(self, options) -> None:
+        self._update_orbit()
+
+    # ------------------------------------------------------------------ task
+    def _action_bound(self) -> np.ndarray:
+        return np.full(self.n_carts, self.force_limit)
+
+    def _initial_state(self) -> np.ndarray:
+        n, rng = self.n_carts, self.np_random
+        return np.concatenate([
+            rng.uniform(-self.position_spread, self.position_spread, n),
+            rng.uniform(-self.angle_spread, self.angle_spread, n),
+            np.zeros(n),
+            rng.uniform(-self.rate_spread, self.rate_spread, n),
+        ])
+
+    def _observation(self, state: np.ndarray) -> np.ndarray:
+        return np.asarray(state, dtype=np.float32)
+
+    def _reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
+        terms = {
+            "orbit": float(np.exp(-self.orbit.orbit_distance(state) / self.distance_scale)),
+            "force": -self.force_cost * float(np.mean((action / self.force_limit) ** 2)),
+        }
+        return float(sum(terms.values())), terms
+
+    def _metrics(self, state: np.ndarray) -> dict[str, float]:
+        if self.orbit is None:  # observation-space sizing in the base constructor
+            return {}
+        n = self.n_carts
+        theta, theta_dot = state[n : 2 * n], state[3 * n :]
+        return {
+            "orbit_distance": self.orbit.orbit_distance(state),
+            "sync_error": float(np.max(theta) - np.min(theta)),
+            "amplitude": float(np.mean([self.orbit.amplitude_of(a, b) for a, b in zip(theta, theta_dot)])),
+            "phase": self.orbit.project(state) / self.orbit.period,
+        }
+
+    def _failure(self, state: np.ndarray) -> str | None:
+        n = self.n_carts
+        if np.any(np.abs(state[n : 2 * n]) > self.max_angle):
+            return "pendulum fell"
+        if np.any(np.abs(state[:n]) > self.track_half_length):
+            return "cart left its track"
+        return None
+
+    def _is_success(self, state: np.ndarray) -> bool:
+        return self.orbit is not None and self.orbit.orbit_distance(state) < self.success_distance
+
+    # ------------------------------------------------------------------ pymunk scene
+    def _track_height(self, i: int) -> float:
+        return -i * _TRACK_SPACING * self.params.l
+
+    def _build_space(self, space: pymunk.Space) -> None:
+        p = self.params
+        space.gravity = (0.0, -p.g)
+        groove = _GROOVE_MARGIN * self.track_half_length
+        self.carts, self.bobs = [], []
+        for i in range(self.n_carts):
+            y = self._track_height(i)
+            track = pymunk.Segment(space.static_body, (-self.track_half_length, y), (self.track_half_length, y), 0.01 * p.l)
+            track.colour = (150, 150, 150)
+            cart = pymunk.Body(p.M, float("inf"))  # slides, never turns
+            cart.position = (0.0, y)
+            box = pymunk.Poly.create_box(cart, (_CART_SIZE[0] * p.l, _CART_SIZE[1] * p.l))
+            bob = pymunk.Body(p.m, 0.5 * p.m * (_BOB_RADIUS * p.l) ** 2)
+            bob.position = (0.0, y + p.l)
+            disc = pymunk.Circle(bob, _BOB_RADIUS * p.l)
+            for shape in (track, box, disc):
+                shape.filter = _NO_COLLISIONS
+            rail = pymunk.GrooveJoint(space.static_body, cart, (-groove, y), (groove, y), (0.0, 0.0))
+            rod = pymunk.PinJoint(cart, bob, (0.0, 0.0), (0.0, 0.0))
+            space.add(track, cart, box, bob, disc, rail, rod)
+            self.carts.append(cart)
+            self.bobs.append(bob)
+
+    def _apply_forces(self, action: np.ndarray) -> None:
+        for cart, force in zip(self.carts, action):
+            cart.apply_force_at_local_point((float(force), 0.0), (0.0, 0.0))
+
+    def get_state(self) -> np.ndarray:
+        n = self.n_carts
+        state = np.empty(4 * n)
+        for i, (cart, bob) in enumerate(zip(self.carts, self.bobs)):
+            rx, ry = bob.position - cart.position
+            vx, vy = bob.velocity - cart.velocity
+            state[i] = cart.position.x
+            state[n + i] = np.arctan2(rx, ry)
+            state[2 * n + i] = cart.velocity.x
+            state[3 * n + i] = (vx * ry - vy * rx) / (rx * rx + ry * ry)
+        return state
+
+    def set_state(self, state: np.ndarray) -> None:
+        n, l = self.n_carts, self.params.l
+        for i, (cart, bob) in enumerate(zip(self.carts, self.bobs)):
+            x, theta, x_dot, theta_dot = (float(state[j * n + i]) for j in range(4))
+            cart.position = (x, self._track_height(i))
+            cart.velocity = (x_dot, 0.0)
+            bob.position = (x + l * np.sin(theta), self._track_height(i) + l * np.cos(theta))
+            bob.velocity = (x_dot + l * theta_dot * np.cos(theta), -l * theta_dot * np.sin(theta))
+            bob.angle, bob.angular_velocity = 0.0, 0.0
+
+    def _draw_extras(self, draw, to_pixels) -> None:
+        for cart, bob in zip(self.carts, self.bobs):
+            draw.line([to_pixels(*cart.position), to_pixels(*bob.position)], fill=(60, 60, 60), width=2)
+
+
+__all__ = ["CartPendulumSyncEnv"]

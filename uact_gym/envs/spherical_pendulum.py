@@ -1,0 +1,280 @@
+"""``UAct/SphericalPendulum-v0``: a spherical pendulum on a puck brought to planar oscillations
+about the upright (Shiriaev, Freidovich, Gusev, ACC 2009, slide 27), in MuJoCo."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from uact_gym.envs.base import split_params
+from uact_gym.envs.mujoco_base import MujocoSimEnv
+from uact_gym.models import spherical_pendulum as model
+from uact_gym.models._params import Bound, NONNEGATIVE, POSITIVE, check_value
+
+#: the bob is a solid sphere of this radius (relative to l); its own rotational inertia
+#: (2/5) m r² = 3.6e-4 m l² is the only departure from the point-bob model
+BOB_RADIUS = 0.03
+#: visual sizes relative to l (the puck's geometry does not enter the dynamics: it only slides)
+_PUCK_RADIUS, _PUCK_HALF_HEIGHT, _ROD_RADIUS = 0.15, 0.03, 0.008
+
+
+class SphericalPendulumEnv(MujocoSimEnv):
+    """
+    ## Description
+
+    A puck of mass ``M`` slides without friction on the horizontal plane under two
+    horizontal forces; a point-like bob of mass ``m`` on a massless rod of length ``l``
+    is attached to it by a two-axis (Cardan) joint (A. Shiriaev, L. Freidovich, S. Gusev,
+    *Transverse linearization for controlled mechanical systems with several passive
+    degrees of freedom*, ACC 2009 / IEEE TAC 2010). The task: exponentially orbitally
+    stable oscillations of the pendulum **about the upright**, in the vertical x₁–z plane,
+    with amplitude ``amplitude`` and period ``period`` — the periodic solution of the
+    virtual holonomic constraints ``x₁ = c ε₁``, ``x₂ = 0``, ``ε₂ = 0``
+    (``uact_gym.models.spherical_pendulum.planar_orbit``; ``c ≈ −7.29`` m/rad for the
+    defaults). Two of the four degrees of freedom (ε₁, ε₂) are passive.
+
+    MuJoCo model: a puck body on two slide joints (x₁ along x, x₂ along y) and a pendulum
+    body on two hinges in the same body, ε₁ about y then ε₂ about the rotated −x axis, so
+    the bob direction is ``(sin ε₁ cos ε₂, sin ε₂, cos ε₁ cos ε₂)`` as in the model; the
+    bob is a sphere of radius ``0.03 l`` (the only departure from a point mass), the rod
+    massless. Nothing collides.
+
+    ## Action Space
+
+    | Num | Action | Min | Max | Unit |
+    |-----|--------|-----|-----|------|
+    | 0   | force u₁ on the puck along x | -force_limit | force_limit | N |
+    | 1   | force u₂ on the puck along y | -force_limit | force_limit | N |
+
+    ## Observation Space
+
+    | Num | Observation | Unit |
+    |-----|-------------|------|
+    | 0, 1 | puck position x₁, x₂ | m |
+    | 2   | ε₁, tilt towards +x (the swing angle) | rad |
+    | 3   | ε₂, tilt out of the swing plane (towards +y) | rad |
+    | 4..7 | their rates ẋ₁, ẋ₂, ε̇₁, ε̇₂ | m/s, rad/s |
+
+    ``info["state"]``: the same 8 values in float64 (``q = [x₁, x₂, ε₁, ε₂]``, then ``q̇``).
+
+    ## Rewards
+
+    ``exp(−d / distance_scale) − force_cost · mean((u / force_limit)²)`` per step, in
+    ``[−force_cost, 1]``, ``d = ‖x⊥‖₂`` the orbit distance of the transverse coordinates
+    ``x⊥ = [I, x₁ − c ε₁, x₂, ε₂, their rates]`` (zero exactly on the target orbit).
+    ``info["metrics"]``: ``orbit_distance`` (d), ``amplitude`` (of ε₁ on the reduced
+    orbit through (ε₁, ε̇₁), rad), ``out_of_plane`` (|ε₂|, rad), ``phase`` (orbit time of
+    the state's Poincaré section over the period, in [0, 1)).
+
+    ## Starting State
+
+    ε₁ ~ U(±angle_spread), ε₂ ~ U(±out_of_plane_spread), ε̇₁, ε̇₂ ~ U(±rate_spread),
+    x₁, x₂ ~ U(±position_spread), ẋ₁ = ẋ₂ = 0.
+
+    ## Episode End
+
+    Terminated when |ε₁| or |ε₂| exceeds ``max_tilt`` ("pendulum fell"), the puck leaves
+    the square |x₁|, |x₂| ≤ ``arena_half_size`` ("puck left the arena") or the simulation
+    diverges. Truncated after ``episode_time``. ``info["is_success"]``: orbit distance
+    below ``success_distance``.
+
+    ## Arguments
+
+    | Argument | Default | Meaning |
+    |---|---|---|
+    | ``amplitude`` | 0.2 | amplitude of the target swing, rad |
+    | ``period`` | 5.0 | its period, s |
+    | ``force_limit`` | 10.0 | bound on each force, N |
+    | ``angle_spread``, ``out_of_plane_spread``, ``rate_spread``, ``position_spread`` | 0.25, 0.08, 0.1, 0.3 | start spread, rad, rad, rad/s, m |
+    | ``max_tilt`` | 0.8 | rad |
+    | ``arena_half_size`` | 4.0 | m |
+    | ``distance_scale`` | 0.1 | orbit distance giving reward e⁻¹ |
+    | ``force_cost`` | 0.05 | |
+    | ``success_distance`` | 0.02 | |
+    | ``control_period`` | 0.01 | s |
+    | ``timestep`` | 0.002 | MuJoCo step (RK4), s |
+    | ``episode_time`` | 20.0 | s |
+    | physical parameters | see ``models.spherical_pendulum.Params`` | ``M, m, l, g`` |
+
+    ``gymnasium.make("UAct/SphericalPendulum-v0", amplitude=0.15, period=4.0, M=2.0)``
+
+    ## Version History
+
+    * v0: initial version.
+    """
+
+    params_cls = model.Params
+    state_names = ("x1", "x2", "eps1", "eps2", "x1_dot", "x2_dot", "eps1_dot", "eps2_dot")
+    action_names = ("force_x1", "force_x2")
+    reference_controller = "spherical_pendulum_transverse"
+    metric_reductions = {"orbit_distance": "final", "amplitude": "final", "out_of_plane": "final", "phase": "final"}
+    log_scale_metrics = ("orbit_distance", "out_of_plane")
+    default_camera_config = {"distance": 5.0, "elevation": -15.0, "azimuth": 90.0, "lookat": np.array([0.0, 0.0, 0.5])}
+
+    def __init__(
+        self,
+        *,
+        amplitude: float = 0.2,
+        period: float = 5.0,
+        force_limit: float = 10.0,
+        angle_spread: float = 0.25,
+        out_of_plane_spread: float = 0.08,
+        rate_spread: float = 0.1,
+        position_spread: float = 0.3,
+        max_tilt: float = 0.8,
+        arena_half_size: float = 4.0,
+        distance_scale: float = 0.1,
+        force_cost: float = 0.05,
+        success_distance: float = 0.02,
+        control_period: float = 0.01,
+        timestep: float = 0.002,
+        episode_time: float = 20.0,
+        render_mode: str | None = None,
+        render_size: tuple[int, int] = (480, 360),
+        **params: Any,
+    ):
+        self.amplitude = check_value("amplitude", amplitude, Bound(0.0, np.pi / 2))
+        self.period = check_value("period", period, POSITIVE)
+        self.force_limit = check_value("force_limit", force_limit, POSITIVE)
+        self.max_tilt = check_value("max_tilt", max_tilt, Bound(self.amplitude, np.pi / 2))
+        self.angle_spread = check_value("angle_spread", angle_spread, Bound(0.0, self.max_tilt, low_open=False))
+        self.out_of_plane_spread = check_value("out_of_plane_spread", out_of_plane_spread, Bound(0.0, self.max_tilt, low_open=False))
+        self.rate_spread = check_value("rate_spread", rate_spread, NONNEGATIVE)
+        self.arena_half_size = check_value("arena_half_size", arena_half_size, POSITIVE)
+        self.position_spread = check_value("position_spread", position_spread, Bound(0.0, self.arena_half_size, low_open=False))
+        self.distance_scale = check_value("distance_scale", distance_scale, POSITIVE)
+        self.force_cost = check_value("force_cost", force_cost, NONNEGATIVE)
+        self.success_distance = check_value("success_distance", success_distance, POSITIVE)
+        self.orbit = None
+        kwargs = dict(
+            amplitude=amplitude, period=period, force_limit=force_limit, angle_spread=angle_spread,
+            out_of_plane_spread=out_of_plane_spread, rate_spread=rate_spread, position_spread=position_spread,
+            max_tilt=max_tilt, arena_half_size=arena_half_size, distance_scale=distance_scale, force_cost=force_cost,
+            success_distance=success_distance, control_period=control_period, timestep=timestep,
+            episode_time=episode_time, render_mode=render_mode, render_size=render_size,
+        )
+        super().__init__(
+            timestep=timestep, control_period=control_period, episode_time=episode_time, render_mode=render_mode,
+            render_size=render_size, params=split_params(model.Params, params), ezpickle_kwargs=dict(kwargs, **params),
+        )
+        self._update_orbit()
+
+    def _update_orbit(self) -> None:
+        self.orbit = model.planar_orbit(self.params, self.amplitude, self.period)
+
+    def _on_reset(self, options) -> None:
+        self._update_orbit()
+
+    # ------------------------------------------------------------------ task
+    def _action_bound(self) -> np.ndarray:
+        return np.full(2, self.force_limit)
+
+    def _initial_state(self) -> np.ndarray:
+        rng = self.np_random
+        return np.array([
+            rng.uniform(-self.position_spread, self.position_spread),
+            rng.uniform(-self.position_spread, self.position_spread),
+            rng.uniform(-self.angle_spread, self.angle_spread),
+            rng.uniform(-self.out_of_plane_spread, self.out_of_plane_spread),
+            0.0,
+            0.0,
+            rng.uniform(-self.rate_spread, self.rate_spread),
+            rng.uniform(-self.rate_spread, self.rate_spread),
+        ])
+
+    def _observation(self, state: np.ndarray) -> np.ndarray:
+        return np.asarray(state, dtype=np.float32)
+
+    def _reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
+        terms = {
+            "orbit": float(np.exp(-self.orbit.orbit_distance(state) / self.distance_scale)),
+            "force": -self.force_cost * float(np.mean((action / self.force_limit) ** 2)),
+        }
+        return float(sum(terms.values())), terms
+
+    def _metrics(self, state: np.ndarray) -> dict[str, float]:
+        if self.orbit is None:
+            return {}
+        return {
+            "orbit_distance": self.orbit.orbit_distance(state),
+            "amplitude": self.orbit.amplitude_of(state[2], state[6]),
+            "out_of_plane": abs(float(state[3])),
+            "phase": self.orbit.project(state) / self.orbit.period,
+        }
+
+    def _failure(self, state: np.ndarray) -> str | None:
+        if max(abs(state[2]), abs(state[3])) > self.max_tilt:
+            return "pendulum fell"
+        if max(abs(state[0]), abs(state[1])) > self.arena_half_size:
+            return "puck left the arena"
+        return None
+
+    def _is_success(self, state: np.ndarray) -> bool:
+        return self.orbit is not None and self.orbit.orbit_distance(state) < self.success_distance
+
+    # ------------------------------------------------------------------ MuJoCo scene
+    def _model_xml(self) -> str:
+        p = self.params
+        l = p.l
+        bob_inertia = 0.4 * p.m * (BOB_RADIUS * l) ** 2
+        puck_r, puck_h = _PUCK_RADIUS * l, _PUCK_HALF_HEIGHT * l
+        puck_inertia = (p.M * (3 * puck_r**2 + 4 * puck_h**2) / 12, p.M * (3 * puck_r**2 + 4 * puck_h**2) / 12, p.M * puck_r**2 / 2)
+        arena = self.arena_half_size
+        width, height = self.render_size
+
+        def vec(v) -> str:
+            return " ".join(f"{float(x):.17g}" for x in v)
+
+        return f"""
+<mujoco model="spherical_pendulum_on_puck">
+  <compiler angle="radian" autolimits="true"/>
+  <option gravity="0 0 {-p.g:.17g}"/>
+  <visual>
+    <global offwidth="{max(width, 640)}" offheight="{max(height, 480)}"/>
+    <headlight ambient="0.35 0.35 0.35" diffuse="0.6 0.6 0.6"/>
+  </visual>
+  <asset>
+    <texture name="grid" type="2d" builtin="checker" rgb1="0.85 0.85 0.82" rgb2="0.7 0.7 0.68" width="256" height="256"/>
+    <material name="grid" texture="grid" texrepeat="8 8"/>
+  </asset>
+  <default>
+    <geom contype="0" conaffinity="0" mass="0"/>
+    <joint damping="0" armature="0" frictionloss="0"/>
+  </default>
+  <worldbody>
+    <light pos="0 -1 6" dir="0 0.15 -1" directional="true" diffuse="0.5 0.5 0.5"/>
+    <geom name="floor" type="plane" pos="{vec((0, 0, -puck_h))}" size="{vec((arena, arena, 0.1))}" material="grid"/>
+    <body name="puck">
+      <joint name="x1" type="slide" axis="1 0 0"/>
+      <joint name="x2" type="slide" axis="0 1 0"/>
+      <inertial pos="0 0 0" mass="{p.M:.17g}" diaginertia="{vec(puck_inertia)}"/>
+      <geom name="puck" type="cylinder" size="{vec((puck_r, puck_h))}" rgba="0.25 0.35 0.6 1"/>
+      <body name="pendulum">
+        <joint name="eps1" type="hinge" axis="0 1 0"/>
+        <joint name="eps2" type="hinge" axis="-1 0 0"/>
+        <inertial pos="{vec((0, 0, l))}" mass="{p.m:.17g}" diaginertia="{vec((bob_inertia,) * 3)}"/>
+        <geom name="rod" type="capsule" fromto="{vec((0, 0, 0, 0, 0, l))}" size="{_ROD_RADIUS * l:.17g}" rgba="0.3 0.3 0.3 1"/>
+        <geom name="bob" type="sphere" pos="{vec((0, 0, l))}" size="{BOB_RADIUS * l:.17g}" rgba="0.8 0.3 0.15 1"/>
+      </body>
+    </body>
+  </worldbody>
+  <actuator>
+    <motor name="force_x1" joint="x1" gear="1" ctrlrange="{-self.force_limit:.17g} {self.force_limit:.17g}"/>
+    <motor name="force_x2" joint="x2" gear="1" ctrlrange="{-self.force_limit:.17g} {self.force_limit:.17g}"/>
+  </actuator>
+</mujoco>
+"""
+
+    def get_state(self) -> np.ndarray:
+        return np.concatenate([self.data.qpos, self.data.qvel]).astype(np.float64)
+
+    def set_state(self, state: np.ndarray) -> None:
+        self.data.qpos[:] = state[:4]
+        self.data.qvel[:] = state[4:]
+        self.data.ctrl[:] = 0.0
+        mujoco.mj_forward(self.model, self.data)
+
+
+__all__ = ["SphericalPendulumEnv", "BOB_RADIUS"]
