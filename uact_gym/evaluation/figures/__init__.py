@@ -15,6 +15,8 @@ _MODULES: dict[str, str] = {
     "UAct/Diver-v0": "uact_gym.evaluation.figures.diver",
     "UAct/HeavyTop-v0": "uact_gym.evaluation.figures.heavy_top",
     "UAct/2kPi-v0": "uact_gym.evaluation.figures.two_k_pi",
+    "UAct/CartPendulumSync-v0": "uact_gym.evaluation.figures.orbital",
+    "UAct/SphericalPendulum-v0": "uact_gym.evaluation.figures.orbital",
 }
 
 _REGISTRY: dict[str, list[tuple[str, Callable, bool]]] = {}
