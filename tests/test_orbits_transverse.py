@@ -17,7 +17,7 @@ from scipy.integrate import quad, solve_ivp
 from uact_gym.baselines import orbital_stabilization as stab
 from uact_gym.baselines import transverse
 from uact_gym.models import cart_pendulum as cp
-from uact_gym.models.orbits import ReducedDynamics, VHCOrbit, VirtualConstraint
+from uact_gym.models.orbits import VHCOrbit, VirtualConstraint
 
 PARAMS = cp.Params()
 G = PARAMS.g

@@ -75,7 +75,7 @@ def main() -> None:
     args = parser.parse_args()
     seeds = list(range(args.seed, args.seed + args.episodes))
     lines = [
-        f"| env | policy | success | task metric | peak effort / bound | success, perturbed | µs / action | training |",
+        "| env | policy | success | task metric | peak effort / bound | success, perturbed | µs / action | training |",
         "|---|---|---|---|---|---|---|---|",
     ]
     results = {}

@@ -28,6 +28,7 @@ are truncated after ``episode_time`` seconds of simulated time.
 
 from __future__ import annotations
 
+import functools
 from typing import Any, ClassVar, Mapping
 
 import gymnasium as gym
@@ -61,6 +62,22 @@ class UActEnv(gym.Env, EzPickle):
     #: metrics the evaluator plots on a log scale
     log_scale_metrics: ClassVar[tuple[str, ...]] = ()
 
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        """Record the arguments of the outermost constructor call for pickling (EzPickle:
+        an env is pickled as the call that made it), so no system module repeats them."""
+        super().__init_subclass__(**kwargs)
+        init = cls.__dict__.get("__init__")
+        if init is None:
+            return
+
+        @functools.wraps(init)
+        def recording_init(self, *args: Any, **init_kwargs: Any) -> None:
+            if not hasattr(self, "_ezpickle_kwargs"):
+                EzPickle.__init__(self, *args, **init_kwargs)
+            init(self, *args, **init_kwargs)
+
+        cls.__init__ = recording_init
+
     def __init__(
         self,
         *,
@@ -69,9 +86,7 @@ class UActEnv(gym.Env, EzPickle):
         render_mode: str | None = None,
         render_size: tuple[int, int] = (480, 360),
         params: Mapping[str, Any] | None = None,
-        ezpickle_kwargs: Mapping[str, Any] | None = None,
     ):
-        EzPickle.__init__(self, **dict(ezpickle_kwargs or {}))
         self.control_period = check_value("control_period", control_period, POSITIVE)
         self.episode_time = check_value("episode_time", episode_time, POSITIVE)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:

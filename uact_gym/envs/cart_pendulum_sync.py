@@ -9,6 +9,7 @@ import numpy as np
 import pymunk
 
 from uact_gym.envs.base import split_params
+from uact_gym.envs.orbit_task import OrbitTask
 from uact_gym.envs.pymunk_base import PymunkEnv
 from uact_gym.models import cart_pendulum as model
 from uact_gym.models._params import Bound, NONNEGATIVE, POSITIVE, check_value
@@ -24,7 +25,7 @@ _GROOVE_MARGIN = 1.25
 _NO_COLLISIONS = pymunk.ShapeFilter(group=1)
 
 
-class CartPendulumSyncEnv(PymunkEnv):
+class CartPendulumSyncEnv(OrbitTask, PymunkEnv):
     """
     ## Description
 
@@ -160,19 +161,11 @@ class CartPendulumSyncEnv(PymunkEnv):
         self.state_names = tuple(f"x_{i}" for i in range(1, n + 1)) + tuple(f"theta_{i}" for i in range(1, n + 1)) + tuple(
             f"x_dot_{i}" for i in range(1, n + 1)) + tuple(f"theta_dot_{i}" for i in range(1, n + 1))
         self.action_names = tuple(f"force_{i}" for i in range(1, n + 1))
-        kwargs = dict(
-            n_carts=n_carts, amplitude=amplitude, period=period, force_limit=force_limit, angle_spread=angle_spread,
-            rate_spread=rate_spread, position_spread=position_spread, max_angle=max_angle,
-            track_half_length=track_half_length, distance_scale=distance_scale, force_cost=force_cost,
-            success_distance=success_distance, control_period=control_period, substeps=substeps,
-            solver_iterations=solver_iterations, episode_time=episode_time, render_mode=render_mode,
-            render_size=render_size,
-        )
         self.orbit = None
         super().__init__(
             substeps=substeps, solver_iterations=solver_iterations, control_period=control_period,
             episode_time=episode_time, render_mode=render_mode, render_size=render_size,
-            params=split_params(model.Params, params), ezpickle_kwargs=dict(kwargs, **params),
+            params=split_params(model.Params, params),
         )
         self._update_orbit()
         l = self.nominal_params.l
@@ -201,23 +194,15 @@ class CartPendulumSyncEnv(PymunkEnv):
     def _observation(self, state: np.ndarray) -> np.ndarray:
         return np.asarray(state, dtype=np.float32)
 
-    def _reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
-        terms = {
-            "orbit": float(np.exp(-self.orbit.orbit_distance(state) / self.distance_scale)),
-            "force": -self.force_cost * float(np.mean((action / self.force_limit) ** 2)),
-        }
-        return float(sum(terms.values())), terms
-
     def _metrics(self, state: np.ndarray) -> dict[str, float]:
         if self.orbit is None:  # observation-space sizing in the base constructor
             return {}
         n = self.n_carts
         theta, theta_dot = state[n : 2 * n], state[3 * n :]
         return {
-            "orbit_distance": self.orbit.orbit_distance(state),
+            **self._orbit_metrics(state),
             "sync_error": float(np.max(theta) - np.min(theta)),
             "amplitude": float(np.mean([self.orbit.amplitude_of(a, b) for a, b in zip(theta, theta_dot)])),
-            "phase": self.orbit.project(state) / self.orbit.period,
         }
 
     def _failure(self, state: np.ndarray) -> str | None:
@@ -227,9 +212,6 @@ class CartPendulumSyncEnv(PymunkEnv):
         if np.any(np.abs(state[:n]) > self.track_half_length):
             return "cart left its track"
         return None
-
-    def _is_success(self, state: np.ndarray) -> bool:
-        return self.orbit is not None and self.orbit.orbit_distance(state) < self.success_distance
 
     # ------------------------------------------------------------------ pymunk scene
     def _track_height(self, i: int) -> float:

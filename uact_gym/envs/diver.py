@@ -214,13 +214,6 @@ class DiverEnv(PymunkEnv):
             render_mode=render_mode,
             render_size=render_size,
             params=split_params(model.Params, params),
-            ezpickle_kwargs=dict(
-                task=task, t_f=t_f, takeoff_spin=takeoff_spin, takeoff_velocity=takeoff_velocity,
-                profile_amplitude=profile_amplitude, entry_angle=entry_angle, max_torque=max_torque,
-                joint_limit=joint_limit, reset_noise_scale=reset_noise_scale,
-                control_period=control_period, substeps=substeps, solver_iterations=solver_iterations,
-                episode_time=episode_time, render_mode=render_mode, render_size=render_size, **params,
-            ),
         )
 
     @staticmethod

@@ -145,12 +145,6 @@ class DoublePendulumEnv(PymunkEnv):
             substeps=substeps, solver_iterations=solver_iterations, control_period=control_period,
             episode_time=episode_time, render_mode=render_mode, render_size=render_size,
             params=split_params(model.Params, params),
-            ezpickle_kwargs=dict(
-                task=task, amplitude=amplitude, frequency=frequency, phase=phase, initial_angle=initial_angle,
-                max_torque=max_torque, fall_angle=fall_angle, control_period=control_period, substeps=substeps,
-                solver_iterations=solver_iterations, episode_time=episode_time, render_mode=render_mode,
-                render_size=render_size, **params,
-            ),
         )
 
     @staticmethod

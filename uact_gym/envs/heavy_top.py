@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 
 from uact_gym.envs.base import split_params
-from uact_gym.envs.mujoco_base import MujocoSimEnv
+from uact_gym.envs.mujoco_base import MujocoSimEnv, mjcf_vector
 from uact_gym.models import heavy_top as model
 from uact_gym.models._params import Bound, POSITIVE, check_value
 
@@ -22,7 +22,6 @@ EFFORT_WEIGHT = 0.1
 VISUAL_ROTOR_RADIUS = 0.7
 VISUAL_CROWN_RADIUS = 1.5
 #: MuJoCo's default offscreen framebuffer, pixels (enlarged when render_size asks for more)
-_DEFAULT_OFFSCREEN = (640, 480)
 
 
 class HeavyTopEnv(MujocoSimEnv):
@@ -160,12 +159,6 @@ class HeavyTopEnv(MujocoSimEnv):
             render_mode=render_mode,
             render_size=render_size,
             params=split_params(model.Params, params),
-            ezpickle_kwargs=dict(
-                tilt_range=tilt_range, spin_fraction=spin_fraction, max_torque=max_torque,
-                max_rotor_speed=max_rotor_speed, fall_angle=fall_angle, success_tilt=success_tilt,
-                tilt_scale=tilt_scale, control_period=control_period, timestep=timestep,
-                episode_time=episode_time, render_mode=render_mode, render_size=render_size, **params,
-            ),
         )
 
     # ------------------------------------------------------------------ task
@@ -250,50 +243,34 @@ class HeavyTopEnv(MujocoSimEnv):
         # crown at the centre of mass, two rotor disks inside the crown's radius
         rotor_radius = [VISUAL_ROTOR_RADIUS * h, VISUAL_ROTOR_RADIUS * h]
         crown = VISUAL_CROWN_RADIUS * h
-        width = max(self.render_size[0], _DEFAULT_OFFSCREEN[0])
-        height = max(self.render_size[1], _DEFAULT_OFFSCREEN[1])
 
-        def vec(v) -> str:
-            return " ".join(f"{float(x):.17g}" for x in v)
 
-        return f"""
-<mujoco model="heavy_top">
-  <compiler angle="radian" autolimits="true"/>
-  <option gravity="0 0 {-p.g:.17g}"/>
-  <visual>
-    <global offwidth="{width}" offheight="{height}"/>
-    <headlight ambient="0.35 0.35 0.35" diffuse="0.6 0.6 0.6"/>
-  </visual>
-  <asset>
-    <texture name="grid" type="2d" builtin="checker" rgb1="0.85 0.85 0.82" rgb2="0.7 0.7 0.68" width="256" height="256"/>
-    <material name="grid" texture="grid" texrepeat="8 8"/>
-    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.95 0.95 1" rgb2="0.6 0.7 0.85" width="64" height="64"/>
-  </asset>
+        return self._mjcf_preamble("heavy_top", p.g) + f"""
   <default>
     <geom contype="0" conaffinity="0" mass="0"/>
   </default>
   <worldbody>
-    <light pos="{vec((0.5 * h, -h, 12 * h))}" dir="0 0.1 -1" directional="true" diffuse="0.5 0.5 0.5"/>
-    <geom name="floor" type="plane" pos="{vec((0, 0, -3 * h))}" size="{vec((8 * h, 8 * h, 0.1 * h))}" material="grid"/>
-    <geom name="pedestal" type="cylinder" fromto="{vec((0, 0, -3 * h, 0, 0, -0.12 * h))}" size="{0.12 * h:.17g}" rgba="0.35 0.35 0.4 1"/>
+    <light pos="{mjcf_vector((0.5 * h, -h, 12 * h))}" dir="0 0.1 -1" directional="true" diffuse="0.5 0.5 0.5"/>
+    <geom name="floor" type="plane" pos="{mjcf_vector((0, 0, -3 * h))}" size="{mjcf_vector((8 * h, 8 * h, 0.1 * h))}" material="grid"/>
+    <geom name="pedestal" type="cylinder" fromto="{mjcf_vector((0, 0, -3 * h, 0, 0, -0.12 * h))}" size="{0.12 * h:.17g}" rgba="0.35 0.35 0.4 1"/>
     <geom name="pivot" type="sphere" size="{0.1 * h:.17g}" rgba="0.2 0.2 0.2 1"/>
     <body name="top">
       <joint name="pivot" type="ball" damping="0" armature="0" frictionloss="0"/>
-      <inertial pos="{vec(top.pos)}" mass="{top.mass:.17g}" diaginertia="{vec(top.inertia)}"/>
-      <geom name="spindle" type="capsule" fromto="{vec((0, 0, 0, 0, 0, 2.2 * h))}" size="{0.06 * h:.17g}" rgba="0.85 0.55 0.15 1"/>
-      <geom name="crown" type="cylinder" pos="{vec((0, 0, h))}" size="{vec((crown, 0.03 * h))}" rgba="0.85 0.55 0.15 0.45"/>
-      <geom name="cap" type="sphere" pos="{vec((0, 0, 2.2 * h))}" size="{0.12 * h:.17g}" rgba="0.8 0.2 0.15 1"/>
-      <body name="rotor1" pos="{vec(r1.pos)}">
+      <inertial pos="{mjcf_vector(top.pos)}" mass="{top.mass:.17g}" diaginertia="{mjcf_vector(top.inertia)}"/>
+      <geom name="spindle" type="capsule" fromto="{mjcf_vector((0, 0, 0, 0, 0, 2.2 * h))}" size="{0.06 * h:.17g}" rgba="0.85 0.55 0.15 1"/>
+      <geom name="crown" type="cylinder" pos="{mjcf_vector((0, 0, h))}" size="{mjcf_vector((crown, 0.03 * h))}" rgba="0.85 0.55 0.15 0.45"/>
+      <geom name="cap" type="sphere" pos="{mjcf_vector((0, 0, 2.2 * h))}" size="{0.12 * h:.17g}" rgba="0.8 0.2 0.15 1"/>
+      <body name="rotor1" pos="{mjcf_vector(r1.pos)}">
         <joint name="rotor1" type="hinge" axis="1 0 0" damping="0" armature="0" frictionloss="0"/>
-        <inertial pos="0 0 0" mass="{r1.mass:.17g}" diaginertia="{vec(r1.inertia)}"/>
-        <geom name="rotor1_disk" type="cylinder" zaxis="1 0 0" size="{vec((rotor_radius[0], 0.04 * h))}" rgba="0.2 0.4 0.8 0.9"/>
-        <geom name="rotor1_mark" type="box" pos="{vec((0, 0, 0.6 * rotor_radius[0]))}" size="{vec((0.05 * h, 0.1 * h, 0.4 * rotor_radius[0]))}" rgba="0.95 0.95 0.95 1"/>
+        <inertial pos="0 0 0" mass="{r1.mass:.17g}" diaginertia="{mjcf_vector(r1.inertia)}"/>
+        <geom name="rotor1_disk" type="cylinder" zaxis="1 0 0" size="{mjcf_vector((rotor_radius[0], 0.04 * h))}" rgba="0.2 0.4 0.8 0.9"/>
+        <geom name="rotor1_mark" type="box" pos="{mjcf_vector((0, 0, 0.6 * rotor_radius[0]))}" size="{mjcf_vector((0.05 * h, 0.1 * h, 0.4 * rotor_radius[0]))}" rgba="0.95 0.95 0.95 1"/>
       </body>
-      <body name="rotor2" pos="{vec(r2.pos)}">
+      <body name="rotor2" pos="{mjcf_vector(r2.pos)}">
         <joint name="rotor2" type="hinge" axis="0 1 0" damping="0" armature="0" frictionloss="0"/>
-        <inertial pos="0 0 0" mass="{r2.mass:.17g}" diaginertia="{vec(r2.inertia)}"/>
-        <geom name="rotor2_disk" type="cylinder" zaxis="0 1 0" size="{vec((rotor_radius[1], 0.04 * h))}" rgba="0.2 0.7 0.35 0.9"/>
-        <geom name="rotor2_mark" type="box" pos="{vec((0, 0, 0.6 * rotor_radius[1]))}" size="{vec((0.1 * h, 0.05 * h, 0.4 * rotor_radius[1]))}" rgba="0.95 0.95 0.95 1"/>
+        <inertial pos="0 0 0" mass="{r2.mass:.17g}" diaginertia="{mjcf_vector(r2.inertia)}"/>
+        <geom name="rotor2_disk" type="cylinder" zaxis="0 1 0" size="{mjcf_vector((rotor_radius[1], 0.04 * h))}" rgba="0.2 0.7 0.35 0.9"/>
+        <geom name="rotor2_mark" type="box" pos="{mjcf_vector((0, 0, 0.6 * rotor_radius[1]))}" size="{mjcf_vector((0.1 * h, 0.05 * h, 0.4 * rotor_radius[1]))}" rgba="0.95 0.95 0.95 1"/>
       </body>
     </body>
   </worldbody>

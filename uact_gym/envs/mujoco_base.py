@@ -24,6 +24,20 @@ from uact_gym.envs.base import UActEnv, check_choice
 from uact_gym.models._params import check_value, POSITIVE
 
 
+#: smallest offscreen buffer compiled into every model (pixels), so default renders fit
+MIN_OFFSCREEN = (640, 480)
+
+
+def mjcf_float(value: float) -> str:
+    """A float for MJCF text, exact to the last bit."""
+    return f"{float(value):.17g}"
+
+
+def mjcf_vector(values) -> str:
+    """A vector for MJCF text (space separated, exact)."""
+    return " ".join(mjcf_float(v) for v in values)
+
+
 _BAD_STATE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQACC)
 
 
@@ -121,6 +135,26 @@ class MujocoSimEnv(UActEnv):
     def _model_xml(self) -> str:
         """MJCF text of the system, built from ``self.params``."""
         raise NotImplementedError
+
+    def _mjcf_preamble(self, name: str, gravity: float, extra_assets: str = "", skybox: bool = True) -> str:
+        """The part of every model before ``<default>``/``<worldbody>``: compiler, gravity
+        along −z (m/s²), an offscreen buffer large enough for ``render_size``, a headlight,
+        the checker floor material ``grid`` and a sky. ``extra_assets``: more asset lines."""
+        width, height = (max(a, b) for a, b in zip(self.render_size, MIN_OFFSCREEN))
+        sky = ('    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.95 0.95 1" rgb2="0.6 0.7 0.85" '
+               'width="64" height="64"/>\n') if skybox else ""
+        return f"""
+<mujoco model="{name}">
+  <compiler angle="radian" autolimits="true"/>
+  <option gravity="0 0 {mjcf_float(-gravity)}"/>
+  <visual>
+    <global offwidth="{width}" offheight="{height}"/>
+    <headlight ambient="0.35 0.35 0.35" diffuse="0.6 0.6 0.6"/>
+  </visual>
+  <asset>
+    <texture name="grid" type="2d" builtin="checker" rgb1="0.85 0.85 0.82" rgb2="0.7 0.7 0.68" width="256" height="256"/>
+    <material name="grid" texture="grid" texrepeat="8 8"/>
+{sky}{extra_assets}  </asset>"""
 
     def _on_model_built(self) -> None:
         """Look up ids (joints, bodies, actuators) after each (re)build."""

@@ -9,7 +9,7 @@ action on every substep. Rendering draws every shape of the space offscreen with
 
 from __future__ import annotations
 
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 import pymunk

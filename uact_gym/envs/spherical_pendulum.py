@@ -9,7 +9,8 @@ import mujoco
 import numpy as np
 
 from uact_gym.envs.base import split_params
-from uact_gym.envs.mujoco_base import MujocoSimEnv
+from uact_gym.envs.orbit_task import OrbitTask
+from uact_gym.envs.mujoco_base import MujocoSimEnv, mjcf_vector
 from uact_gym.models import spherical_pendulum as model
 from uact_gym.models._params import Bound, NONNEGATIVE, POSITIVE, check_value
 
@@ -20,7 +21,7 @@ BOB_RADIUS = 0.03
 _PUCK_RADIUS, _PUCK_HALF_HEIGHT, _ROD_RADIUS = 0.15, 0.03, 0.008
 
 
-class SphericalPendulumEnv(MujocoSimEnv):
+class SphericalPendulumEnv(OrbitTask, MujocoSimEnv):
     """
     ## Description
 
@@ -148,16 +149,9 @@ class SphericalPendulumEnv(MujocoSimEnv):
         self.force_cost = check_value("force_cost", force_cost, NONNEGATIVE)
         self.success_distance = check_value("success_distance", success_distance, POSITIVE)
         self.orbit = None
-        kwargs = dict(
-            amplitude=amplitude, period=period, force_limit=force_limit, angle_spread=angle_spread,
-            out_of_plane_spread=out_of_plane_spread, rate_spread=rate_spread, position_spread=position_spread,
-            max_tilt=max_tilt, arena_half_size=arena_half_size, distance_scale=distance_scale, force_cost=force_cost,
-            success_distance=success_distance, control_period=control_period, timestep=timestep,
-            episode_time=episode_time, render_mode=render_mode, render_size=render_size,
-        )
         super().__init__(
             timestep=timestep, control_period=control_period, episode_time=episode_time, render_mode=render_mode,
-            render_size=render_size, params=split_params(model.Params, params), ezpickle_kwargs=dict(kwargs, **params),
+            render_size=render_size, params=split_params(model.Params, params),
         )
         self._update_orbit()
 
@@ -187,21 +181,13 @@ class SphericalPendulumEnv(MujocoSimEnv):
     def _observation(self, state: np.ndarray) -> np.ndarray:
         return np.asarray(state, dtype=np.float32)
 
-    def _reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
-        terms = {
-            "orbit": float(np.exp(-self.orbit.orbit_distance(state) / self.distance_scale)),
-            "force": -self.force_cost * float(np.mean((action / self.force_limit) ** 2)),
-        }
-        return float(sum(terms.values())), terms
-
     def _metrics(self, state: np.ndarray) -> dict[str, float]:
         if self.orbit is None:
             return {}
         return {
-            "orbit_distance": self.orbit.orbit_distance(state),
+            **self._orbit_metrics(state),
             "amplitude": self.orbit.amplitude_of(state[2], state[6]),
             "out_of_plane": abs(float(state[3])),
-            "phase": self.orbit.project(state) / self.orbit.period,
         }
 
     def _failure(self, state: np.ndarray) -> str | None:
@@ -211,9 +197,6 @@ class SphericalPendulumEnv(MujocoSimEnv):
             return "puck left the arena"
         return None
 
-    def _is_success(self, state: np.ndarray) -> bool:
-        return self.orbit is not None and self.orbit.orbit_distance(state) < self.success_distance
-
     # ------------------------------------------------------------------ MuJoCo scene
     def _model_xml(self) -> str:
         p = self.params
@@ -222,41 +205,27 @@ class SphericalPendulumEnv(MujocoSimEnv):
         puck_r, puck_h = _PUCK_RADIUS * l, _PUCK_HALF_HEIGHT * l
         puck_inertia = (p.M * (3 * puck_r**2 + 4 * puck_h**2) / 12, p.M * (3 * puck_r**2 + 4 * puck_h**2) / 12, p.M * puck_r**2 / 2)
         arena = self.arena_half_size
-        width, height = self.render_size
 
-        def vec(v) -> str:
-            return " ".join(f"{float(x):.17g}" for x in v)
 
-        return f"""
-<mujoco model="spherical_pendulum_on_puck">
-  <compiler angle="radian" autolimits="true"/>
-  <option gravity="0 0 {-p.g:.17g}"/>
-  <visual>
-    <global offwidth="{max(width, 640)}" offheight="{max(height, 480)}"/>
-    <headlight ambient="0.35 0.35 0.35" diffuse="0.6 0.6 0.6"/>
-  </visual>
-  <asset>
-    <texture name="grid" type="2d" builtin="checker" rgb1="0.85 0.85 0.82" rgb2="0.7 0.7 0.68" width="256" height="256"/>
-    <material name="grid" texture="grid" texrepeat="8 8"/>
-  </asset>
+        return self._mjcf_preamble("spherical_pendulum_on_puck", p.g, skybox=False) + f"""
   <default>
     <geom contype="0" conaffinity="0" mass="0"/>
     <joint damping="0" armature="0" frictionloss="0"/>
   </default>
   <worldbody>
     <light pos="0 -1 6" dir="0 0.15 -1" directional="true" diffuse="0.5 0.5 0.5"/>
-    <geom name="floor" type="plane" pos="{vec((0, 0, -puck_h))}" size="{vec((arena, arena, 0.1))}" material="grid"/>
+    <geom name="floor" type="plane" pos="{mjcf_vector((0, 0, -puck_h))}" size="{mjcf_vector((arena, arena, 0.1))}" material="grid"/>
     <body name="puck">
       <joint name="x1" type="slide" axis="1 0 0"/>
       <joint name="x2" type="slide" axis="0 1 0"/>
-      <inertial pos="0 0 0" mass="{p.M:.17g}" diaginertia="{vec(puck_inertia)}"/>
-      <geom name="puck" type="cylinder" size="{vec((puck_r, puck_h))}" rgba="0.25 0.35 0.6 1"/>
+      <inertial pos="0 0 0" mass="{p.M:.17g}" diaginertia="{mjcf_vector(puck_inertia)}"/>
+      <geom name="puck" type="cylinder" size="{mjcf_vector((puck_r, puck_h))}" rgba="0.25 0.35 0.6 1"/>
       <body name="pendulum">
         <joint name="eps1" type="hinge" axis="0 1 0"/>
         <joint name="eps2" type="hinge" axis="-1 0 0"/>
-        <inertial pos="{vec((0, 0, l))}" mass="{p.m:.17g}" diaginertia="{vec((bob_inertia,) * 3)}"/>
-        <geom name="rod" type="capsule" fromto="{vec((0, 0, 0, 0, 0, l))}" size="{_ROD_RADIUS * l:.17g}" rgba="0.3 0.3 0.3 1"/>
-        <geom name="bob" type="sphere" pos="{vec((0, 0, l))}" size="{BOB_RADIUS * l:.17g}" rgba="0.8 0.3 0.15 1"/>
+        <inertial pos="{mjcf_vector((0, 0, l))}" mass="{p.m:.17g}" diaginertia="{mjcf_vector((bob_inertia,) * 3)}"/>
+        <geom name="rod" type="capsule" fromto="{mjcf_vector((0, 0, 0, 0, 0, l))}" size="{_ROD_RADIUS * l:.17g}" rgba="0.3 0.3 0.3 1"/>
+        <geom name="bob" type="sphere" pos="{mjcf_vector((0, 0, l))}" size="{BOB_RADIUS * l:.17g}" rgba="0.8 0.3 0.15 1"/>
       </body>
     </body>
   </worldbody>

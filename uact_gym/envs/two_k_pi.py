@@ -10,7 +10,7 @@ import mujoco
 import numpy as np
 
 from uact_gym.envs.base import check_choice, split_params
-from uact_gym.envs.mujoco_base import MujocoSimEnv
+from uact_gym.envs.mujoco_base import MujocoSimEnv, mjcf_vector
 from uact_gym.models import two_k_pi as model
 from uact_gym.models._params import Bound, NONNEGATIVE, POSITIVE, check_value
 
@@ -35,7 +35,6 @@ _LINK_AXIAL_FRACTION = 1e-3
 _ROD_RADIUS = 0.006
 _TIP_RADIUS = 0.022
 _LINK_RADIUS = 0.028
-_DEFAULT_OFFSCREEN = (640, 480)
 
 
 class TwoKPiEnv(MujocoSimEnv):
@@ -206,12 +205,6 @@ class TwoKPiEnv(MujocoSimEnv):
             render_mode=render_mode,
             render_size=render_size,
             params=checked,
-            ezpickle_kwargs=dict(
-                task=task, actuation=actuation, hold_time=hold_time, initial_tilt=initial_tilt,
-                workspace_radius=workspace_radius, position_scale=position_scale, success_tilt=success_tilt,
-                success_distance=success_distance, control_period=control_period, timestep=timestep,
-                episode_time=episode_time, render_mode=render_mode, render_size=render_size, **params,
-            ),
         )
         self._build_sim()  # now, so that ``speed_loop_gains`` exist before the first reset
 
@@ -334,17 +327,13 @@ class TwoKPiEnv(MujocoSimEnv):
         L2, L3, L = p.upper_arm_length, p.forearm_length, p.rod_length
         q0 = p.nominal_arm_angles
         pitch0 = float(q0[1] + q0[2])
-        width = max(self.render_size[0], _DEFAULT_OFFSCREEN[0])
-        height = max(self.render_size[1], _DEFAULT_OFFSCREEN[1])
         ranges = p.joint_ranges
         floor = -p.shoulder_height
 
-        def vec(v) -> str:
-            return " ".join(f"{float(x):.17g}" for x in v)
 
         def rod_inertia(mass: float, length: float) -> str:
             transverse = mass * length**2 / 12.0
-            return vec((_LINK_AXIAL_FRACTION * transverse, transverse, transverse))
+            return mjcf_vector((_LINK_AXIAL_FRACTION * transverse, transverse, transverse))
 
         base_h = p.shoulder_height
         base_izz = 0.5 * p.base_mass * p.base_radius**2
@@ -357,55 +346,43 @@ class TwoKPiEnv(MujocoSimEnv):
             actuators = "\n".join(
                 f'    <motor name="{j}" joint="{j}" gear="1" ctrlrange="{-p.max_joint_torque:.17g} {p.max_joint_torque:.17g}"/>'
                 for j in self._ARM_JOINTS)
-        return f"""
-<mujoco model="two_k_pi">
-  <compiler angle="radian" autolimits="true"/>
-  <option gravity="0 0 {-p.g:.17g}"/>
-  <visual>
-    <global offwidth="{width}" offheight="{height}"/>
-    <headlight ambient="0.35 0.35 0.35" diffuse="0.55 0.55 0.55"/>
-  </visual>
-  <asset>
-    <texture name="grid" type="2d" builtin="checker" rgb1="0.86 0.86 0.83" rgb2="0.72 0.72 0.7" width="256" height="256"/>
-    <material name="grid" texture="grid" texrepeat="6 6"/>
-    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.96 0.96 1" rgb2="0.62 0.72 0.86" width="64" height="64"/>
-    <material name="arm" rgba="0.25 0.32 0.45 1"/>
-    <material name="joint" rgba="0.12 0.12 0.14 1"/>
-    <material name="rod" rgba="0.9 0.55 0.12 1"/>
-    <material name="tip" rgba="0.8 0.15 0.12 1"/>
-  </asset>
+        return self._mjcf_preamble("two_k_pi", p.g, extra_assets=(
+            '    <material name="arm" rgba="0.25 0.32 0.45 1"/>\n'
+            '    <material name="joint" rgba="0.12 0.12 0.14 1"/>\n'
+            '    <material name="rod" rgba="0.9 0.55 0.12 1"/>\n'
+            '    <material name="tip" rgba="0.8 0.15 0.12 1"/>\n')) + f"""
   <default>
     <geom contype="0" conaffinity="0" mass="0"/>
     <joint damping="0" frictionloss="0"/>
   </default>
   <worldbody>
     <light pos="0.3 -1.2 2.0" dir="-0.15 0.5 -1" directional="true" diffuse="0.5 0.5 0.5"/>
-    <geom name="floor" type="plane" pos="{vec((0, 0, floor))}" size="2 2 0.1" material="grid"/>
+    <geom name="floor" type="plane" pos="{mjcf_vector((0, 0, floor))}" size="2 2 0.1" material="grid"/>
     <site name="O" pos="0 0 0" size="0.012" rgba="0.1 0.7 0.2 0.8"/>
-    <body name="base" pos="{vec((-p.shoulder_offset, 0, 0))}" gravcomp="1">
-      <joint name="yaw" type="hinge" axis="0 0 1" range="{vec(ranges[0])}" armature="{p.drive_inertia:.17g}"/>
-      <inertial pos="{vec((0, 0, -base_h / 2))}" mass="{p.base_mass:.17g}" diaginertia="{vec((base_ixx, base_ixx, base_izz))}"/>
-      <geom name="base" type="cylinder" fromto="{vec((0, 0, floor, 0, 0, -0.04))}" size="{p.base_radius:.17g}" material="arm"/>
+    <body name="base" pos="{mjcf_vector((-p.shoulder_offset, 0, 0))}" gravcomp="1">
+      <joint name="yaw" type="hinge" axis="0 0 1" range="{mjcf_vector(ranges[0])}" armature="{p.drive_inertia:.17g}"/>
+      <inertial pos="{mjcf_vector((0, 0, -base_h / 2))}" mass="{p.base_mass:.17g}" diaginertia="{mjcf_vector((base_ixx, base_ixx, base_izz))}"/>
+      <geom name="base" type="cylinder" fromto="{mjcf_vector((0, 0, floor, 0, 0, -0.04))}" size="{p.base_radius:.17g}" material="arm"/>
       <geom name="shoulder" type="sphere" size="0.042" material="joint"/>
       <body name="upper_arm" gravcomp="1">
-        <joint name="shoulder" type="hinge" axis="0 -1 0" range="{vec(ranges[1])}" armature="{p.drive_inertia:.17g}"/>
-        <inertial pos="{vec((L2 / 2, 0, 0))}" mass="{p.upper_arm_mass:.17g}" diaginertia="{rod_inertia(p.upper_arm_mass, L2)}"/>
-        <geom name="upper_arm" type="capsule" fromto="{vec((0, 0, 0, L2, 0, 0))}" size="{_LINK_RADIUS}" material="arm"/>
-        <body name="forearm" pos="{vec((L2, 0, 0))}" gravcomp="1">
-          <joint name="elbow" type="hinge" axis="0 -1 0" range="{vec(ranges[2])}" armature="{p.drive_inertia:.17g}"/>
-          <inertial pos="{vec((L3 / 2, 0, 0))}" mass="{p.forearm_mass:.17g}" diaginertia="{rod_inertia(p.forearm_mass, L3)}"/>
+        <joint name="shoulder" type="hinge" axis="0 -1 0" range="{mjcf_vector(ranges[1])}" armature="{p.drive_inertia:.17g}"/>
+        <inertial pos="{mjcf_vector((L2 / 2, 0, 0))}" mass="{p.upper_arm_mass:.17g}" diaginertia="{rod_inertia(p.upper_arm_mass, L2)}"/>
+        <geom name="upper_arm" type="capsule" fromto="{mjcf_vector((0, 0, 0, L2, 0, 0))}" size="{_LINK_RADIUS}" material="arm"/>
+        <body name="forearm" pos="{mjcf_vector((L2, 0, 0))}" gravcomp="1">
+          <joint name="elbow" type="hinge" axis="0 -1 0" range="{mjcf_vector(ranges[2])}" armature="{p.drive_inertia:.17g}"/>
+          <inertial pos="{mjcf_vector((L3 / 2, 0, 0))}" mass="{p.forearm_mass:.17g}" diaginertia="{rod_inertia(p.forearm_mass, L3)}"/>
           <geom name="elbow" type="sphere" size="0.034" material="joint"/>
-          <geom name="forearm" type="capsule" fromto="{vec((0, 0, 0, L3, 0, 0))}" size="{0.8 * _LINK_RADIUS}" material="arm"/>
-          <body name="pendulum" pos="{vec((L3, 0, 0))}" axisangle="{vec((0, 1, 0, pitch0))}">
+          <geom name="forearm" type="capsule" fromto="{mjcf_vector((0, 0, 0, L3, 0, 0))}" size="{0.8 * _LINK_RADIUS}" material="arm"/>
+          <body name="pendulum" pos="{mjcf_vector((L3, 0, 0))}" axisangle="{mjcf_vector((0, 1, 0, pitch0))}">
             <joint name="cardan_alpha" type="hinge" axis="0 1 0"/>
             <joint name="cardan_beta" type="hinge" axis="1 0 0"/>
-            <inertial pos="{vec((0, 0, -p.l_C))}" mass="{p.pendulum_mass:.17g}" diaginertia="{vec((p.I_C, p.I_C, ROD_AXIAL_INERTIA))}"/>
+            <inertial pos="{mjcf_vector((0, 0, -p.l_C))}" mass="{p.pendulum_mass:.17g}" diaginertia="{mjcf_vector((p.I_C, p.I_C, ROD_AXIAL_INERTIA))}"/>
             <geom name="cardan" type="sphere" size="0.016" material="joint"/>
-            <geom name="rod" type="capsule" fromto="{vec((0, 0, 0, 0, 0, -L))}" size="{_ROD_RADIUS}" material="rod"/>
-            <geom name="tip" type="sphere" pos="{vec((0, 0, -L))}" size="{_TIP_RADIUS}" material="tip"/>
+            <geom name="rod" type="capsule" fromto="{mjcf_vector((0, 0, 0, 0, 0, -L))}" size="{_ROD_RADIUS}" material="rod"/>
+            <geom name="tip" type="sphere" pos="{mjcf_vector((0, 0, -L))}" size="{_TIP_RADIUS}" material="tip"/>
             <site name="S" pos="0 0 0" size="0.005"/>
-            <site name="H" pos="{vec((0, 0, -p.l_H))}" size="0.009" rgba="0.2 0.5 0.95 1"/>
-            <site name="tip" pos="{vec((0, 0, -L))}" size="0.005"/>
+            <site name="H" pos="{mjcf_vector((0, 0, -p.l_H))}" size="0.009" rgba="0.2 0.5 0.95 1"/>
+            <site name="tip" pos="{mjcf_vector((0, 0, -L))}" size="0.005"/>
           </body>
         </body>
       </body>

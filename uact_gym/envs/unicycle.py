@@ -147,13 +147,6 @@ class UnicycleEnv(PymunkEnv):
             render_mode=render_mode,
             render_size=render_size,
             params=split_params(model.Params, params),
-            ezpickle_kwargs=dict(
-                scenario=scenario, wheel_speed_command=wheel_speed_command, speed_schedule=speed_schedule,
-                max_torque=max_torque, fall_angle=fall_angle, initial_lean=initial_lean,
-                initial_rate=initial_rate, speed_scale=speed_scale, control_period=control_period,
-                substeps=substeps, solver_iterations=solver_iterations, episode_time=episode_time, render_mode=render_mode,
-                render_size=render_size, **params,
-            ),
         )
 
     @staticmethod

@@ -16,13 +16,11 @@ import argparse
 import ast
 import csv
 import json
-import os
 import sys
 from pathlib import Path
 from typing import Any, Sequence
 
 import gymnasium as gym
-import numpy as np
 
 import uact_gym
 from uact_gym.evaluation import figures, plots
