@@ -185,12 +185,16 @@ class HeavyTopEnv(MujocoSimEnv):
         spin = self.np_random.uniform(0.0, self.max_initial_spin)
         return self.start_state(tilt, direction, spin)
 
-    @staticmethod
-    def _gamma(state: np.ndarray) -> np.ndarray:
+    def _gamma(self, state: np.ndarray) -> np.ndarray:
+        # observation, reward, metrics, failure and success all need Γ of the same state
+        # array within one step: compute it once per array
+        cached = getattr(self, "_gamma_cache", None)
+        if cached is not None and cached[0] is state:
+            return cached[1]
         q = state[model.QUAT]
-        if not np.any(q):  # the all-zero vector the base uses to size the observation
-            return np.array([0.0, 0.0, 1.0])
-        return model.gamma_from_quaternion(q)
+        gamma = model.gamma_from_quaternion(q) if np.any(q) else np.array([0.0, 0.0, 1.0])  # zeros: sizing call
+        self._gamma_cache = (state, gamma)
+        return gamma
 
     def _observation(self, state: np.ndarray) -> np.ndarray:
         return np.concatenate([state[model.OMEGA], self._gamma(state), state[model.ROTOR_RATE]]).astype(np.float32)

@@ -212,8 +212,11 @@ def quaternion_to_matrix(q: np.ndarray) -> np.ndarray:
 
 
 def gamma_from_quaternion(q: np.ndarray) -> np.ndarray:
-    """Γ = Rᵀ e_z: the upward unit vertical in the body frame, (3,)."""
-    return quaternion_to_matrix(q)[2].copy()
+    """Γ = Rᵀ e_z: the upward unit vertical in the body frame, (3,) — the third row of
+    ``quaternion_to_matrix(q)``, computed alone (it runs several times per env step)."""
+    w, x, y, z = (float(c) for c in q)
+    scale = 2.0 / (w * w + x * x + y * y + z * z)  # normalises q on the way
+    return np.array([scale * (x * z - w * y), scale * (y * z + w * x), 1.0 - scale * (x * x + y * y)])
 
 
 def tilt_quaternion(tilt: float, direction: float, yaw: float = 0.0) -> np.ndarray:
