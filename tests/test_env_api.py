@@ -179,3 +179,26 @@ def test_reference_controller_follows_sb3_predict_signature(env_id):
     assert batch.shape == (2,) + env.action_space.shape
     with pytest.raises(ValueError):
         controller.predict(np.full_like(obs, np.nan))
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_every_physical_parameter_is_a_make_kwarg(env_id):
+    nominal = gym.make(env_id).unwrapped.nominal_params
+    for name in nominal.field_names():
+        value = getattr(nominal, name)
+        env = gym.make(env_id, **{name: value}).unwrapped
+        assert getattr(env.params, name) == value
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_class_docstring_has_gymnasium_sections(env_id):
+    doc = type(gym.make(env_id).unwrapped).__doc__
+    for section in ("Description", "Action Space", "Observation Space", "Rewards", "Starting State",
+                    "Episode End", "Arguments", "Version History"):
+        assert f"## {section}" in doc, section
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_render_fps_matches_control_period(env_id):
+    env = gym.make(env_id).unwrapped
+    assert env.metadata["render_fps"] == round(1.0 / env.control_period)
