@@ -66,8 +66,9 @@ class CartPendulumSyncEnv(OrbitTask, PymunkEnv):
 
     ## Rewards
 
-    ``exp(−d / distance_scale) − force_cost · mean((u_i / force_limit)²)`` per step, in
-    ``[−force_cost, 1]``, with ``d`` the orbit distance ``‖x⊥‖₂`` of the transverse
+    ``0.3 (1 − mean((θ_i / max_angle)²)) + 0.7 exp(−d / distance_scale) − force_cost ·
+    mean((u_i / force_limit)²)`` per step, in ``[−force_cost, 1]`` (the first term rewards
+    staying up at all, the second being on the orbit), with ``d`` the orbit distance ``‖x⊥‖₂`` of the transverse
     coordinates ``x⊥ = [I, y, ẏ]`` of the target orbit (``I`` the conserved quantity of the
     reduced dynamics, rad²/s²; ``y = [x_i − c θ₁, θ_j − θ₁]``, m and rad; ``ẏ``): zero
     exactly on the synchronous orbit. Terms in ``info["reward_terms"]``.
@@ -204,6 +205,10 @@ class CartPendulumSyncEnv(OrbitTask, PymunkEnv):
             "sync_error": float(np.max(theta) - np.min(theta)),
             "amplitude": float(np.mean([self.orbit.amplitude_of(a, b) for a, b in zip(theta, theta_dot)])),
         }
+
+    def _tilt_fraction(self, state: np.ndarray) -> float:
+        n = self.n_carts
+        return float(np.mean((state[n : 2 * n] / self.max_angle) ** 2))
 
     def _failure(self, state: np.ndarray) -> str | None:
         n = self.n_carts

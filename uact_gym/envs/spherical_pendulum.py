@@ -62,8 +62,9 @@ class SphericalPendulumEnv(OrbitTask, MujocoSimEnv):
 
     ## Rewards
 
-    ``exp(−d / distance_scale) − force_cost · mean((u / force_limit)²)`` per step, in
-    ``[−force_cost, 1]``, ``d = ‖x⊥‖₂`` the orbit distance of the transverse coordinates
+    ``0.3 (1 − (tilt / max_tilt)²) + 0.7 exp(−d / distance_scale) − force_cost ·
+    mean((u / force_limit)²)`` per step, in ``[−force_cost, 1]`` (tilt = max(|ε₁|, |ε₂|);
+    the first term rewards staying up at all, the second being on the orbit), ``d = ‖x⊥‖₂`` the orbit distance of the transverse coordinates
     ``x⊥ = [I, x₁ − c ε₁, x₂, ε₂, their rates]`` (zero exactly on the target orbit).
     ``info["metrics"]``: ``orbit_distance`` (d), ``amplitude`` (of ε₁ on the reduced
     orbit through (ε₁, ε̇₁), rad), ``out_of_plane`` (|ε₂|, rad), ``phase`` (orbit time of
@@ -189,6 +190,9 @@ class SphericalPendulumEnv(OrbitTask, MujocoSimEnv):
             "amplitude": self.orbit.amplitude_of(state[2], state[6]),
             "out_of_plane": abs(float(state[3])),
         }
+
+    def _tilt_fraction(self, state: np.ndarray) -> float:
+        return (max(abs(state[2]), abs(state[3])) / self.max_tilt) ** 2
 
     def _failure(self, state: np.ndarray) -> str | None:
         if max(abs(state[2]), abs(state[3])) > self.max_tilt:
