@@ -31,6 +31,8 @@ def test_short_training_checkpoints_resumes_and_scores(tmp_path):
     assert list((tmp_path / "tb").iterdir())  # TensorBoard logs
     second = trainer.train(trainer.parse_args(common + ["--timesteps", "4096", "--resume"]))
     assert second["resumed_from"] == 2048 and second["timesteps"] == 4096
+    assert [x["to_timesteps"] for x in second["sessions"]] == [2048, 4096]  # both runs are accounted for
+    assert second["wall_clock_s"] == pytest.approx(sum(x["wall_clock_s"] for x in second["sessions"]))
     meta = json.loads((tmp_path / "meta.json").read_text())
     assert np.isfinite(meta["score"]["mean_return"]) and meta["command"].startswith("python")
 

@@ -163,10 +163,15 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     wall = time.perf_counter() - tic
     model.save(out / "model.zip")
     score = score_agent(out / "model.zip", args.env, env_kwargs, args.algo, seeds=range(args.seed + 20_000, args.seed + 20_000 + args.eval_episodes))
+    command = "python " + " ".join(shlex.quote(a) for a in sys.argv)
+    # a resumed run continues the earlier runs in this folder: their commands and time count
+    earlier = json.loads((out / "meta.json").read_text()).get("sessions", []) if resumed_from and (out / "meta.json").exists() else []
+    sessions = earlier + [{"command": command, "from_timesteps": resumed_from or 0,
+                           "to_timesteps": int(model.num_timesteps), "wall_clock_s": round(wall, 1)}]
     meta = {
         "env_id": args.env, "algo": args.algo, "seed": args.seed, "timesteps": int(model.num_timesteps),
-        "wall_clock_s": round(wall, 1), "resumed_from": resumed_from,
-        "command": "python " + " ".join(shlex.quote(a) for a in sys.argv),
+        "wall_clock_s": round(sum(x["wall_clock_s"] for x in sessions), 1), "resumed_from": resumed_from,
+        "command": command, "sessions": sessions,
         "env_kwargs": env_kwargs, "hyperparams": entry, "threads": args.threads,
         "score": score,
         "machine": f"{platform.machine()} {platform.processor() or ''}".strip(),
