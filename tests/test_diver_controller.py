@@ -89,6 +89,20 @@ def test_computed_torque_produces_the_commanded_joint_accelerations():
         np.testing.assert_allclose(model.accelerations(q, qd, tau, p)[3:], v, atol=1e-9)
 
 
+def test_computed_torque_does_not_depend_on_the_order_of_the_coordinates():
+    """Listing the coordinates so that neither the actuated nor the unactuated ones are
+    contiguous (the index-array path) gives the same torques as the model's order (1e-9 N·m)."""
+    p = model.Params()
+    order = np.array([3, 0, 2, 4, 1])  # new coordinate j is old coordinate order[j]
+    actuated = tuple(int(np.flatnonzero(order == k)[0]) for k in model.ACTUATED)  # (0, 3)
+    rng = np.random.default_rng(8)
+    for _ in range(5):
+        q, qd, v = rng.uniform(-2, 2, 5), rng.uniform(-3, 3, 5), rng.normal(size=2)
+        M, h = model.mass_matrix_and_bias(q, qd, p)
+        permuted = computed_torque(M[np.ix_(order, order)], h[order], actuated, v)
+        np.testing.assert_allclose(permuted, computed_torque(M, h, model.ACTUATED, v), rtol=0, atol=1e-9)
+
+
 def test_tracking_recovers_from_a_perturbed_take_off():
     episode, env = fly(reset_noise_scale=0.02)
     errors = episode.metrics["tracking_error"]

@@ -70,6 +70,18 @@ def test_bias_matches_sympy_lagrangian_for_unequal_links(sympy_lagrangian):
         np.testing.assert_allclose(model.bias(q, qd, UNEQUAL), expected, atol=ROUNDOFF)
 
 
+def test_closed_form_dynamics_equals_the_reference_mass_matrix_and_bias():
+    """The controllers' fast path (``ClosedFormDynamics``) gives the M and h of
+    ``mass_matrix_and_bias`` at random states, for equal and unequal links (to round-off)."""
+    for p in (model.Params(), UNEQUAL):
+        fast = model.ClosedFormDynamics(p)
+        for q, qd in random_states(20, seed=6):
+            M, h = model.mass_matrix_and_bias(q, qd, p)
+            M_fast, h_fast = fast.mass_matrix_and_bias(q, qd)
+            np.testing.assert_allclose(M_fast, M, rtol=0, atol=ROUNDOFF)
+            np.testing.assert_allclose(h_fast, h, rtol=0, atol=ROUNDOFF)
+
+
 def test_equal_link_rotational_mass_matrix_is_the_lectures():
     p = model.Params()
     mL2 = p.m1 * p.L1**2

@@ -16,7 +16,7 @@ callable and a reference; the factories below configure it for each env.
 from __future__ import annotations
 
 import functools
-from typing import Any, Callable
+from typing import Any, Callable, NamedTuple
 
 import numpy as np
 
@@ -48,19 +48,49 @@ def computed_torque(M: np.ndarray, h: np.ndarray, actuated: tuple[int, ...], v: 
         actuated: indices of the actuated coordinates (``Q`` is ``τ`` there, 0 elsewhere).
         v: commanded accelerations of the actuated coordinates (n_a,).
     """
-    a, u = _split(len(h), tuple(actuated))
-    M_a = M[a]  # rows of the actuated coordinates
-    if not len(u):
-        return M_a[:, a] @ v + h[a]
-    M_u = M[u]
-    qdd_u = -np.linalg.solve(M_u[:, u], M_u[:, a] @ v + h[u])
-    return M_a[:, u] @ qdd_u + M_a[:, a] @ v + h[a]
+    s = _split(len(h), tuple(actuated))
+    if s.u is None:
+        return M[s.aa] @ v + h[s.a]
+    qdd_u = -np.linalg.solve(M[s.uu], M[s.ua] @ v + h[s.u])
+    return M[s.au] @ qdd_u + M[s.aa] @ v + h[s.a]
+
+
+class _Split(NamedTuple):
+    """Indices of the actuated (a) and unactuated (u) coordinates and of the blocks of M
+    (``M[aa]`` is M_aa, ...): slices where the coordinates are contiguous (views, no copies);
+    the unactuated ones are ``None`` when every coordinate is actuated."""
+
+    a: slice | np.ndarray
+    u: slice | np.ndarray | None
+    aa: tuple
+    au: tuple | None
+    ua: tuple | None
+    uu: tuple | None
 
 
 @functools.lru_cache(maxsize=None)
-def _split(n: int, actuated: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
-    """Index arrays of the actuated and unactuated coordinates among ``n``."""
-    return np.array(actuated, dtype=int), np.array([i for i in range(n) if i not in actuated], dtype=int)
+def _split(n: int, actuated: tuple[int, ...]) -> _Split:
+    """The index structure of :func:`computed_torque` for ``actuated`` among ``n``, built once."""
+    a = _index(actuated)
+    unactuated = tuple(i for i in range(n) if i not in actuated)
+    if not unactuated:
+        return _Split(a, None, _block(a, a, n), None, None, None)
+    u = _index(unactuated)
+    return _Split(a, u, _block(a, a, n), _block(a, u, n), _block(u, a, n), _block(u, u, n))
+
+
+def _index(coords: tuple[int, ...]) -> slice | np.ndarray:
+    """``coords`` as a slice where they are contiguous and increasing, else an index array."""
+    if coords == tuple(range(coords[0], coords[-1] + 1)):
+        return slice(coords[0], coords[-1] + 1)
+    return np.array(coords, dtype=int)
+
+
+def _block(rows: slice | np.ndarray, cols: slice | np.ndarray, n: int) -> tuple:
+    """Index of the block ``M[rows][:, cols]`` of an (n, n) matrix."""
+    if isinstance(rows, slice) and isinstance(cols, slice):
+        return rows, cols
+    return np.ix_(np.arange(n)[rows], np.arange(n)[cols])
 
 
 class ComputedTorqueController(ReferenceController):
@@ -90,7 +120,7 @@ class ComputedTorqueController(ReferenceController):
     ):
         super().__init__(observation_dim, action_low, action_high)
         self.dynamics, self.actuated = dynamics, tuple(actuated)
-        self._actuated_index = np.array(self.actuated, dtype=int)
+        self._actuated_index = _index(self.actuated)
         self.decode, self.reference = decode, reference
         self.zeta, self.omega = float(zeta), float(omega)
 
@@ -130,12 +160,9 @@ class DiverController(ComputedTorqueController):
             unit = np.array([diver_model.rotation_under_profile(1.0, self.t_f, s * self.amplitude, params) for s in self._scales])
             self._per_momentum, self._offset = unit - zero, -zero
 
-        def dynamics(q, qd):
-            return diver_model.mass_matrix_and_bias(q, qd, params)
-
         super().__init__(
-            dynamics=dynamics, actuated=diver_model.ACTUATED, decode=self._decode,
-            reference=self._reference, zeta=zeta, omega=omega,
+            dynamics=diver_model.ClosedFormDynamics(params).mass_matrix_and_bias,  # the einsum reference's fast twin
+            actuated=diver_model.ACTUATED, decode=self._decode, reference=self._reference, zeta=zeta, omega=omega,
             observation_dim=env.observation_space.shape[0],
             action_low=env.action_space.low, action_high=env.action_space.high,
         )

@@ -28,6 +28,7 @@ eliminated.
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Callable, ClassVar, Mapping
 
 import numpy as np
@@ -231,6 +232,67 @@ def mass_matrix_and_bias(q: np.ndarray, qd: np.ndarray, p: Params) -> tuple[np.n
     return M, np.einsum("iak,ia->k", mJ, acceleration)
 
 
+class ClosedFormDynamics:
+    """:func:`mass_matrix_and_bias` for one ``Params``, written out in closed form with the
+    constants computed once: the fast path for controllers (``tests/test_diver_model.py``
+    checks that it agrees with the reference above to round-off).
+
+    With the lever arms ``c`` of :func:`_lever_arms`, ``wₖ = Σᵢ mᵢcᵢₖ`` and
+    ``Wₖₗ = Σᵢ mᵢcᵢₖcᵢₗ``, and since ``e′(θₖ)·e′(θₗ) = cos(θₖ − θₗ)``,
+    ``e′(θₖ)·e(θₗ) = sin(θₗ − θₖ)`` (e′ = de/dα), the sums over the links become
+
+        M_tt = m I,   M_tr = Σₖ wₖ e′(θₖ) aₖ,   M_rr = Aᵀ R A,  Rₖₗ = Wₖₗ cos(θₖ − θₗ) + Iₖ δₖₗ,
+        h_t = −Σₖ wₖ θ̇ₖ² e(θₖ) + m g ẑ,   h_r = Aᵀ ρ,  ρₖ = −Σₗ Wₖₗ θ̇ₗ² sin(θₗ − θₖ) − g wₖ sin θₖ,
+
+    for t = (y₂, z₂), r = (θ, φ₁, φ₃), m the total mass and ``A = ∂(θ₁, θ₂, θ₃)/∂(θ, φ₁, φ₃)``
+    (rows aₖ; columns (1, 1, 1), (−1, 0, 0), (0, 0, 1)). No link has a lever arm along both
+    θ₁ and θ₃, so ``W₁₃ = 0``; and ``θ₁ − θ₂ = −φ₁``, ``θ₃ − θ₂ = φ₃``.
+    """
+
+    def __init__(self, p: Params):
+        c, m = _lever_arms(p), p.masses
+        W = c.T @ (m[:, None] * c)
+        self.w1, self.w2, self.w3 = (m @ c).tolist()
+        self.W12, self.W23 = float(W[0, 1]), float(W[1, 2])
+        self.R11, self.R22, self.R33 = (np.diag(W) + p.inertias).tolist()  # cos 0 = 1 on the diagonal
+        self.total_mass, self.g = p.total_mass, float(p.g)
+
+    def mass_matrix_and_bias(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(M(q), h(q, q̇))``, (5, 5) and (5,), as :func:`mass_matrix_and_bias`."""
+        _, _, theta, phi1, phi3 = np.asarray(q, dtype=np.float64).tolist()
+        _, _, theta_dot, phi1_dot, phi3_dot = np.asarray(qd, dtype=np.float64).tolist()
+        w1, w2, w3, W12, W23, g = self.w1, self.w2, self.w3, self.W12, self.W23, self.g
+        th1, th3 = theta - phi1, theta + phi3
+        s1, c1, s2, c2, s3, c3 = math.sin(th1), math.cos(th1), math.sin(theta), math.cos(theta), math.sin(th3), math.cos(th3)
+        sp1, cp1, sp3, cp3 = math.sin(phi1), math.cos(phi1), math.sin(phi3), math.cos(phi3)
+        # rotation block: R in the link angles, then Aᵀ R A
+        R11, R22, R33, R12, R23 = self.R11, self.R22, self.R33, W12 * cp1, W23 * cp3
+        M_tt, M_tp1, M_tp3 = R11 + R22 + R33 + 2.0 * (R12 + R23), -(R11 + R12), R23 + R33
+        # translation–rotation block: e′(θₖ) = (−cos θₖ, −sin θₖ)
+        y_t, z_t = -(w1 * c1 + w2 * c2 + w3 * c3), -(w1 * s1 + w2 * s2 + w3 * s3)
+        m = self.total_mass
+        M = np.array([
+            [m, 0.0, y_t, w1 * c1, -w3 * c3],
+            [0.0, m, z_t, w1 * s1, -w3 * s3],
+            [y_t, z_t, M_tt, M_tp1, M_tp3],
+            [w1 * c1, w1 * s1, M_tp1, R11, 0.0],
+            [-w3 * c3, -w3 * s3, M_tp3, 0.0, R33],
+        ])
+        # bias, with the link rates θ̇ₖ
+        v1, v2, v3 = (theta_dot - phi1_dot) ** 2, theta_dot**2, (theta_dot + phi3_dot) ** 2
+        rho1 = -W12 * v2 * sp1 - g * w1 * s1
+        rho2 = W12 * v1 * sp1 - W23 * v3 * sp3 - g * w2 * s2
+        rho3 = W23 * v2 * sp3 - g * w3 * s3
+        h = np.array([
+            w1 * v1 * s1 + w2 * v2 * s2 + w3 * v3 * s3,
+            m * g - (w1 * v1 * c1 + w2 * v2 * c2 + w3 * v3 * c3),
+            rho1 + rho2 + rho3,
+            -rho1,
+            rho3,
+        ])
+        return M, h
+
+
 def generalized_force(tau: np.ndarray) -> np.ndarray:
     """``Q = (0, 0, 0, τ₁, τ₃)`` (5,) from the joint torques ``(τ₁, τ₃)`` in N·m."""
     Q = np.zeros(N_Q)
@@ -290,9 +352,9 @@ def sine_squared_profile(t: float, t_f: float, amplitude: np.ndarray) -> tuple[n
     A = np.asarray(amplitude, dtype=np.float64)
     if t < 0.0 or t > t_f:
         return np.zeros_like(A), np.zeros_like(A), np.zeros_like(A)
-    w = np.pi / t_f
-    s, c = np.sin(w * t), np.cos(w * t)
-    return A * s * s, A * w * 2.0 * s * c, A * 2.0 * w * w * (c * c - s * s)
+    w = math.pi / t_f
+    s, c = math.sin(w * t), math.cos(w * t)
+    return A * (s * s), A * (2.0 * w * s * c), A * (2.0 * w * w * (c * c - s * s))
 
 
 def rotation_under_profile(
@@ -317,7 +379,8 @@ def rotation_under_profile(
 __all__ = [
     "Params", "TOUCH_ANGLE", "UNACTUATED", "ACTUATED", "direction", "link_angles", "link_centres",
     "link_jacobians", "link_velocities", "joint_positions", "feet_hands_gap", "centre_of_mass",
-    "centre_of_mass_velocity", "angular_momentum", "mass_matrix", "bias", "mass_matrix_and_bias", "generalized_force",
+    "centre_of_mass_velocity", "angular_momentum", "mass_matrix", "bias", "mass_matrix_and_bias", "ClosedFormDynamics",
+    "generalized_force",
     "body_torques", "accelerations", "rhs", "rotational_mass_matrix", "sine_squared_profile",
     "rotation_under_profile",
 ]
