@@ -131,6 +131,44 @@ def test_amplitude_of_reduced_orbit_through_a_state(orbit3, curved_orbit):
             assert abs(orbit.amplitude_of(*z0) - 0.5 * np.ptp(sol.sol(np.linspace(0, 12, 12001))[0])) < 1e-6
 
 
+def _amplitude_as_computed_before(orbit, theta, theta_dot):
+    """``VHCOrbit.amplitude_of`` as it was before the per-pendulum fast path (0a432ac: separate
+    value and slope evaluations of the Hermite interpolant, e^B always applied), kept as the
+    reference."""
+    level = math.exp(orbit._B(theta)) * (theta_dot * theta_dot + orbit._J(theta))
+    x = (level - orbit._level_lo) / orbit._level_step
+    if x <= 0.0:
+        return 0.0
+    last = orbit.n_table - 1
+    i = min(int(x), last - 1)
+    f = min(x - i, 1.0)
+    ends = []
+    for branch in orbit._inverse:
+        theta_a = (1.0 - f) * branch[i] + f * branch[i + 1]
+        for _ in range(2):
+            slope = orbit._F.value_and_slope(theta_a)[1]
+            if slope == 0.0:
+                break
+            theta_a -= (orbit._F(theta_a) - level) / slope
+        ends.append(theta_a)
+    return 0.5 * (ends[0] - ends[1])
+
+
+def test_amplitudes_of_pendulums_equal_the_reference_computation_to_round_off(orbit3, curved_orbit):
+    """The vectorised amplitude (the cart env's metric) equals the computation it replaced at
+    random states (from near the centre to beyond the table) for β = 0 and β ≠ 0, to
+    1e-15 rad: the same arithmetic, so any larger gap is a changed formula."""
+    rng = np.random.default_rng(11)
+    theta, theta_dot = rng.uniform(-1.0, 1.0, 400), rng.uniform(-2.0, 2.0, 400)
+    theta_dot[:50] = 0.0  # at rest: at, inside and outside the table's turning points
+    theta[:10] = np.linspace(-1e-3, 1e-3, 10)  # at rest by the centre: amplitude ~ 0
+    for orbit in (orbit3, curved_orbit):
+        expected = [_amplitude_as_computed_before(orbit, a, b) for a, b in zip(theta, theta_dot)]
+        assert min(expected) < 1e-3 and max(expected) > 0.5  # the sample reaches both ends
+        np.testing.assert_allclose(orbit.amplitudes_of(theta, theta_dot), expected, rtol=0, atol=1e-15)
+        np.testing.assert_allclose([orbit.amplitude_of(a, b) for a, b in zip(theta, theta_dot)], expected, rtol=0, atol=1e-15)
+
+
 def test_I_rate_identity_holds_off_the_orbit(curved_orbit):
     """dI/dt = (2θ̇/α)(w − β I), w = α θ̈ + β θ̇² + γ (spec step 3), for arbitrary states and
     forces: the transverse vector field's I-row against a finite difference of I along the

@@ -199,11 +199,11 @@ class CartPendulumSyncEnv(OrbitTask, PymunkEnv):
         if self.orbit is None:  # observation-space sizing in the base constructor
             return {}
         n = self.n_carts
-        theta, theta_dot = state[n : 2 * n], state[3 * n :]
+        theta = state[n : 2 * n].tolist()  # plain floats: n is small, NumPy's per-call cost dominates
         return {
             **self._orbit_metrics(state),
-            "sync_error": float(np.max(theta) - np.min(theta)),
-            "amplitude": float(np.mean([self.orbit.amplitude_of(a, b) for a, b in zip(theta, theta_dot)])),
+            "sync_error": max(theta) - min(theta),
+            "amplitude": sum(self.orbit.amplitudes_of(theta, state[3 * n :])) / n,
         }
 
     def _tilt_fraction(self, state: np.ndarray) -> float:

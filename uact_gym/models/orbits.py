@@ -250,16 +250,21 @@ class _Hermite:
         v, d = self._v, self._d
         return (2 * f3 - 3 * f2 + 1) * v[i] + (f3 - 2 * f2 + f) * d[i] + (3 * f2 - 2 * f3) * v[i + 1] + (f3 - f2) * d[i + 1]
 
-    def slope(self, x: float) -> float:
-        """Derivative of the interpolant (0 outside the grid)."""
+    def value_and_slope(self, x: float) -> tuple[float, float]:
+        """The interpolant and its derivative at x (the derivative is 0 outside the grid)."""
         u = (x - self._lo) / self._step
-        if u <= 0.0 or u >= self._last:
-            return 0.0
+        if u <= 0.0:
+            return self._v[0], 0.0
+        if u >= self._last:
+            return self._v[self._last], 0.0
         i = int(u)
         f = u - i
         f2 = f * f
+        f3 = f2 * f
         v, d = self._v, self._d
-        return ((6 * f2 - 6 * f) * (v[i] - v[i + 1]) + (3 * f2 - 4 * f + 1) * d[i] + (3 * f2 - 2 * f) * d[i + 1]) / self._step
+        value = (2 * f3 - 3 * f2 + 1) * v[i] + (f3 - 2 * f2 + f) * d[i] + (3 * f2 - 2 * f3) * v[i + 1] + (f3 - f2) * d[i + 1]
+        slope = ((6 * f2 - 6 * f) * (v[i] - v[i + 1]) + (3 * f2 - 4 * f + 1) * d[i] + (3 * f2 - 2 * f) * d[i + 1]) / self._step
+        return value, slope
 
 
 class VHCOrbit:
@@ -374,6 +379,8 @@ class VHCOrbit:
         weight = np.exp(B)
         self._J = _Hermite(grid, J, slopes[0])
         self._B = _Hermite(grid, B, slopes[1])
+        # β ≡ 0 (both systems here): B and its interpolant vanish identically, e^B = 1 exactly
+        self._beta_free = not (np.any(B) or np.any(slopes[1]))
         # F = e^B J = Γ − θ̇₀², F′ = e^B 2γ/α: the invariant's value at rest (turning points)
         self._F = _Hermite(grid, weight * J, weight * (slopes[0] + slopes[1] * J))
         # the amplitude's two branches: F falls to its minimum (the reduced dynamics'
@@ -412,6 +419,8 @@ class VHCOrbit:
     def reduced_invariant(self, theta: float, theta_dot: float) -> float:
         """``e^{B(θ)} I(θ, θ̇)``, ``B = ∫_{θ₀}^{θ} 2β/α``: constant along every solution of
         the reduced dynamics (``= I`` when β ≡ 0), zero on the orbit."""
+        if self._beta_free:
+            return self.conserved_quantity(theta, theta_dot)
         return math.exp(self._B(theta)) * self.conserved_quantity(theta, theta_dot)
 
     def amplitude_of(self, theta: float, theta_dot: float) -> float:
@@ -419,7 +428,16 @@ class VHCOrbit:
         ``(θ, θ̇)``: its turning points solve ``e^{B(θ_a)} J(θ_a) = e^{B(θ)} I(θ, θ̇)``.
         Equals :attr:`amplitude` on the target orbit; 0 below the centre's level; limited
         to the table range."""
-        level = self.reduced_invariant(theta, theta_dot)
+        return self._amplitude_at(self.reduced_invariant(float(theta), float(theta_dot)))
+
+    def amplitudes_of(self, theta: Sequence[float], theta_dot: Sequence[float]) -> list[float]:
+        """:meth:`amplitude_of` of several states ``(θ_i, θ̇_i)`` (rad, rad/s), e.g. one per
+        pendulum; plain floats throughout (NumPy scalars would triple the cost)."""
+        thetas, rates = np.asarray(theta, dtype=float).tolist(), np.asarray(theta_dot, dtype=float).tolist()
+        return [self._amplitude_at(self.reduced_invariant(a, b)) for a, b in zip(thetas, rates)]
+
+    def _amplitude_at(self, level: float) -> float:
+        """Half the distance between the two turning points ``F(θ_a) = level``."""
         x = (level - self._level_lo) / self._level_step
         if x <= 0.0:
             return 0.0
@@ -431,10 +449,10 @@ class VHCOrbit:
         for branch in self._inverse:
             theta_a = (1.0 - f) * branch[i] + f * branch[i + 1]
             for _ in range(_NEWTON_STEPS):  # refine the linear inverse on the Hermite interpolant
-                slope = F.slope(theta_a)
+                value, slope = F.value_and_slope(theta_a)
                 if slope == 0.0:
                     break
-                theta_a -= (F(theta_a) - level) / slope
+                theta_a -= (value - level) / slope
             ends.append(theta_a)
         return 0.5 * (ends[0] - ends[1])
 
