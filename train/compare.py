@@ -67,19 +67,21 @@ def training_cost(env_id: str, algo: str) -> str:
     return f"{meta['timesteps'] / 1e3:.0f} k steps, {meta['wall_clock_s'] / 60:.0f} min"
 
 
-def main() -> None:
+def main(argv=None) -> str:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--episodes", type=int, default=10)
     parser.add_argument("--seed", type=int, default=1000, help="first seed (unseen in training and in the agents' scores)")
     parser.add_argument("--readme", action="store_true", help="rewrite the table in README.md")
-    args = parser.parse_args()
+    parser.add_argument("--env", action="append", default=None, help="only these env ids (repeatable)")
+    parser.add_argument("--out", default=str(ROOT / "docs"), help="folder for comparison.md and comparison.png")
+    args = parser.parse_args(argv)
     seeds = list(range(args.seed, args.seed + args.episodes))
     lines = [
         "| env | policy | success | task metric | peak effort / bound | success, perturbed | µs / action | training |",
         "|---|---|---|---|---|---|---|---|",
     ]
     results = {}
-    for env_id in sorted(uact_gym.ENV_IDS):
+    for env_id in sorted(args.env or uact_gym.ENV_IDS):
         folder = AGENTS / env_id.replace("/", "_")
         algos = sorted(p.stem for p in folder.glob("*.zip")) if folder.is_dir() else []
         if not algos:
@@ -96,8 +98,8 @@ def main() -> None:
     note = (f"\n\n{args.episodes} episodes per row on seeds {seeds[0]}–{seeds[-1]}; perturbed: every physical "
             f"parameter ×U{PARAM_SPREAD} per episode and action noise {ACTION_NOISE:.0%} of the bound. "
             "Produced by `python train/compare.py --readme`.\n")
-    docs = ROOT / "docs"
-    docs.mkdir(exist_ok=True)
+    docs = Path(args.out)
+    docs.mkdir(parents=True, exist_ok=True)
     (docs / "comparison.md").write_text(table + note)
     plot(results, docs / "comparison.png")
     if args.readme:
@@ -105,6 +107,7 @@ def main() -> None:
         start, end = readme.index(MARKERS[0]) + len(MARKERS[0]), readme.index(MARKERS[1])
         (ROOT / "README.md").write_text(readme[:start] + "\n" + table + note + readme[end:])
     print(table + note)
+    return table
 
 
 def plot(results: dict, path: Path) -> None:
