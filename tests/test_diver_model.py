@@ -82,6 +82,22 @@ def test_closed_form_dynamics_equals_the_reference_mass_matrix_and_bias():
             np.testing.assert_allclose(h_fast, h, rtol=0, atol=ROUNDOFF)
 
 
+def test_env_fast_paths_equal_the_reference_momentum_gap_and_body_torques():
+    """The env's per-step closed forms — angular momentum about the centre of mass
+    (``ClosedFormDynamics.angular_momentum``), the feet–hands gap and the body torques in
+    floats — agree with the reference functions at random states, equal and unequal links
+    (momentum to round-off: a different but exact formula; the others are the same
+    operations, so exactly)."""
+    rng = np.random.default_rng(7)
+    for p in (model.Params(), UNEQUAL):
+        fast = model.ClosedFormDynamics(p)
+        for q, qd in random_states(20, seed=8):
+            assert fast.angular_momentum(q, qd) == pytest.approx(model.angular_momentum(q, qd, p), rel=0, abs=ROUNDOFF)
+            assert model.feet_hands_gap_fast(q.tolist(), tuple(p.lengths.tolist())) == model.feet_hands_gap(q, p)
+        tau = rng.uniform(-300, 300, size=2)
+        assert model.body_torque_values(*tau.tolist()) == tuple(model.body_torques(tau).tolist())
+
+
 def test_equal_link_rotational_mass_matrix_is_the_lectures():
     p = model.Params()
     mL2 = p.m1 * p.L1**2

@@ -129,6 +129,31 @@ def test_reset_params_apply_for_one_episode(env_id):
     assert getattr(env.params, name) == nominal
 
 
+def test_per_state_results_follow_the_state_values_and_the_params():
+    """``envs.base.per_state`` reuses a result for the same state array, unchanged, and the
+    same params only: a copy, a state changed in place or new params recompute it."""
+    from uact_gym.envs.base import per_state
+
+    class Probe:
+        params = object()
+        calls = 0
+
+        @per_state
+        def total(self, state):
+            self.calls += 1
+            return float(state.sum())
+
+    probe, state = Probe(), np.array([1.0, 2.0])
+    assert probe.total(state) == 3.0 and probe.total(state) == 3.0 and probe.calls == 1
+    assert probe.total(state.copy()) == 3.0 and probe.calls == 2
+    state = np.array([1.0, 2.0])
+    probe.total(state)
+    state[0] = 5.0
+    assert probe.total(state) == 7.0 and probe.calls == 4
+    probe.params = object()
+    assert probe.total(state) == 7.0 and probe.calls == 5
+
+
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_observations_are_float32_and_info_carries_state(env_id):
     env = gym.make(env_id)

@@ -163,6 +163,23 @@ def test_schedule_fall_is_the_time_reverse_of_the_rise():
         np.testing.assert_allclose(getattr(fall, name), parity * getattr(rise, name), atol=1e-12, err_msg=name)
 
 
+@pytest.mark.parametrize("task", ["swingup", "stabilize", "cycle"])
+def test_reference_on_the_control_grid_is_its_evaluation_at_those_times(task):
+    """``ReferenceSchedule.on_grid`` (the table the env and the controller look up) holds
+    exactly what ``evaluate`` gives at t = k dt, one instant at a time, and cannot be
+    written to by a user of the table."""
+    schedule = model.ReferenceSchedule.for_task(P, task, 1.0)
+    dt, n = 0.004, 1200
+    grid = schedule.on_grid(dt, n)
+    assert schedule.on_grid(dt, n) is grid
+    for k in range(0, n, 37):
+        point = schedule.evaluate(np.array([k * dt]))
+        for name in model.ReferencePoint._fields:
+            assert np.array_equal(getattr(grid, name)[k], getattr(point, name)[0]), (name, k)
+    with pytest.raises(ValueError):
+        grid.H[0, 0] = 1.0
+
+
 @pytest.mark.parametrize("seed", range(3))
 def test_arm_jacobians_match_finite_differences(seed):
     rng = np.random.default_rng(seed)

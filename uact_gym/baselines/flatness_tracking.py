@@ -126,8 +126,8 @@ class FlatnessTrackingController(ReferenceController):
         self.eps = params.speed_loop_time
         self.g_vec = model.gravity_vector(params)
         # ------------------------------------------------ the reference, tabulated once
-        times = np.arange(int(math.ceil((horizon + _TABLE_MARGIN) / self.dt)) + 1) * self.dt
-        ref = schedule.evaluate(times)
+        self._n = int(math.ceil((horizon + _TABLE_MARGIN) / self.dt)) + 1
+        ref = schedule.on_grid(self.dt, self._n)  # the schedule's own table on the control grid
         s_dot = ref.s_dot
         abs_sd = np.abs(s_dot)
         a1 = 1.0 / self.tau_s[0] + 1.0 / self.tau_s[1]
@@ -147,7 +147,6 @@ class FlatnessTrackingController(ReferenceController):
                                  self.position_sign * self._pos_gain, s_dot])
         self._rows = [tuple(row) for row in table.tolist()]
         self.reference = ref
-        self._n = times.size
         self._inv_gains = None if self.gains is None else 1.0 / self.gains
         self.reset()
 

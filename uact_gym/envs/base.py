@@ -19,6 +19,9 @@ specific to it:
 ``_is_success(state)``     the task's success criterion at the current step
 =========================  ==============================================================
 
+The hooks of one step all receive the same state: a method deriving what several of them
+need (a direction, a distance) is decorated with :func:`per_state` and computed once.
+
 Conventions (see DESIGN.md): physical parameters are constructor kwargs and may be
 replaced for one episode with ``reset(options={"params": {...}})``; actions are clipped to
 their bounds, while NaN/inf or a wrong shape raise ``ValueError``; a diverging simulation
@@ -29,7 +32,7 @@ are truncated after ``episode_time`` seconds of simulated time.
 from __future__ import annotations
 
 import functools
-from typing import Any, ClassVar, Mapping
+from typing import Any, Callable, ClassVar, Mapping
 
 import gymnasium as gym
 import numpy as np
@@ -149,10 +152,11 @@ class UActEnv(gym.Env, EzPickle):
         state = self.get_state()
         if self._sim_diverged():
             state = np.full_like(state, np.nan)
-        failure = None if np.all(np.isfinite(state)) else "non-finite simulator state"
+        finite = bool(np.isfinite(state).all())
+        failure = None if finite else "non-finite simulator state"
         if failure is None:
             failure = self._failure(state)
-        if failure is not None and not np.all(np.isfinite(state)):
+        if failure is not None and not finite:
             obs = self._last_obs
             reward, terms = 0.0, {}
             info = {"time": self.time, "failure": failure, "reward_terms": terms, "is_success": False}
@@ -182,9 +186,10 @@ class UActEnv(gym.Env, EzPickle):
                 a = a.reshape(expected)
             else:
                 raise ValueError(f"action must have shape {expected} ({', '.join(self.action_names)}), got {a.shape}")
-        if not np.all(np.isfinite(a)):
+        if not np.isfinite(a).all():
             raise ValueError(f"action must be finite, got {a}")
-        return np.clip(a, self.action_space.low, self.action_space.high).astype(np.float64)
+        # np.clip's equivalent, a new float64 array, at half its Python overhead
+        return np.minimum(np.maximum(a, self.action_space.low), self.action_space.high)
 
     def _info(self, state: np.ndarray, reward_terms: Mapping[str, float]) -> dict[str, Any]:
         metrics = {k: float(v) for k, v in self._metrics(state).items()}
@@ -253,6 +258,27 @@ class UActEnv(gym.Env, EzPickle):
         return False
 
 
+def per_state(method: Callable[[Any, np.ndarray], Any]) -> Callable[[Any, np.ndarray], Any]:
+    """Decorator for an env method ``f(self, state)`` that derives quantities from one state:
+    within a step, the observation, reward, metrics, failure and success hooks all receive the
+    same state array, so the result is kept for that array (the last one only) and reused
+    while its values and ``self.params`` are unchanged. A new array — the next step's, or a
+    copy — is always recomputed, so the method may also read the simulator the state was
+    just read from. Its result must not be modified by callers (return floats or tuples)."""
+    attr = f"_per_state_{method.__name__}"
+
+    @functools.wraps(method)
+    def cached(self, state: np.ndarray) -> Any:
+        hit = self.__dict__.get(attr)
+        if hit is not None and hit[0] is state and hit[2] is self.params and hit[1] == state.tobytes():
+            return hit[3]
+        value = method(self, state)
+        self.__dict__[attr] = (state, state.tobytes(), self.params, value)  # holding the array keeps its id unique
+        return value
+
+    return cached
+
+
 def split_params(params_cls: type[ModelParams], kwargs: Mapping[str, Any]) -> dict[str, Any]:
     """Validate that every kwarg names a field of ``params_cls``; return them as a dict."""
     unknown = sorted(set(kwargs) - set(params_cls.field_names()))
@@ -270,4 +296,4 @@ def check_choice(name: str, value: Any, choices: tuple) -> Any:
     return value
 
 
-__all__ = ["UActEnv", "split_params", "check_choice", "check_value", "Bound", "POSITIVE"]
+__all__ = ["UActEnv", "per_state", "split_params", "check_choice", "check_value", "Bound", "POSITIVE"]

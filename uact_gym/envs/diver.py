@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-from typing import Any, Mapping, Sequence
+from typing import Any, Mapping, NamedTuple, Sequence
 
 import numpy as np
 import pymunk
 
-from uact_gym.envs.base import check_choice, split_params
+from uact_gym.envs.base import check_choice, per_state, split_params
 from uact_gym.envs import pymunk_links as links
 from uact_gym.envs.pymunk_base import PymunkEnv
 from uact_gym.models import diver as model
@@ -32,6 +32,16 @@ _LINK_DRAW_RADIUS = 0.06
 #: all links share this non-zero shape-filter group: they never collide with each other
 _DIVER_GROUP = 1
 _LINK_COLOURS = ((40, 90, 170), (200, 80, 40), (60, 150, 80))
+
+
+class _Derived(NamedTuple):
+    """What the metrics and the failure test need of one state (and of the bodies it was
+    read from): feet–hands gap (m), angular momentum about the centre of mass (kg·m²/s) and
+    the largest pivot-joint separation (m)."""
+
+    feet_hands_gap: float
+    angular_momentum: float
+    joint_separation: float
 
 
 class DiverEnv(PymunkEnv):
@@ -202,7 +212,10 @@ class DiverEnv(PymunkEnv):
             "episode_time", episode_time, Bound(0.0, self.t_f, high_open=False))
         self._bodies: list[pymunk.Body] = []
         self._joints: list[pymunk.PivotJoint] = []
-        self._torques = np.zeros(2)
+        self._anchors: list = []
+        self._lengths: tuple[float, float, float] = ()
+        self._dynamics: model.ClosedFormDynamics | None = None
+        self._reference_now: tuple = (None, (), ())
         self._theta0 = 0.0
         self._max_tracking_error = 0.0
         self._gap_at_half_time: float | None = None
@@ -248,25 +261,48 @@ class DiverEnv(PymunkEnv):
         self._max_tracking_error = 0.0
         self._gap_at_half_time = None
 
+    def _reference_values(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        """(φ_d, φ̇_d) now as floats (:meth:`reference`): the observation, reward, metrics and
+        success all need them, so they are kept for the current time."""
+        cached = self._reference_now
+        if cached[0] != self.time:
+            phi_d, phi_d_dot, _ = model.sine_squared_profile_values(self.time, self.t_f, self.profile_amplitude)
+            cached = self._reference_now = (self.time, phi_d, phi_d_dot)
+        return cached[1], cached[2]
+
+    @per_state
+    def _derived(self, state: np.ndarray) -> _Derived:
+        # the metrics and the failure test both need these at every step (the separation is
+        # the bodies', read with the state: per_state keeps it for this state array only)
+        return _Derived(model.feet_hands_gap_fast(state[:5].tolist(), self._lengths),
+                        self._dynamics.angular_momentum(state[:5], state[5:]),
+                        links.anchor_separation(self._anchors))
+
     def _observation(self, state: np.ndarray) -> np.ndarray:
-        phi_d, phi_d_dot, _ = self.reference()
-        obs = [self.time, *state[2:5], *state[7:10], *phi_d, *phi_d_dot]
+        phi_d, phi_d_dot = self._reference_values()
+        x = state.tolist()
+        obs = [self.time, *x[2:5], *x[7:10], *phi_d, *phi_d_dot]
         if self.task == "entry":
             obs.append(self.entry_angle)
         return np.array(obs, dtype=np.float32)
 
     def _tracking_error(self, state: np.ndarray) -> float:
-        phi_d, _, _ = self.reference()
-        return float(np.max(np.abs(state[3:5] - phi_d)))
+        (d1, d3), _ = self._reference_values()
+        phi1, phi3 = state[3:5].tolist()
+        return max(abs(phi1 - d1), abs(phi3 - d3))
 
     def _at_end(self) -> bool:
         return self.time >= self.episode_time - 1e-9
 
     def _reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
-        terms = {"effort": EFFORT_WEIGHT * (1.0 - float(np.mean((action / self.max_torque) ** 2)))}
+        r1, r3 = (a / self.max_torque for a in action.tolist())
+        terms = {"effort": EFFORT_WEIGHT * (1.0 - (r1 * r1 + r3 * r3) / 2.0)}
         if self.task == "profile":
-            phi_d, _, _ = self.reference()
-            error2 = float(np.sum((state[3:5] - phi_d) ** 2))
+            (d1, d3), _ = self._reference_values()
+            phi1, phi3 = state[3:5].tolist()
+            e1, e3 = phi1 - d1, phi3 - d3
+            error2 = e1 * e1 + e3 * e3
+            # numpy's exp, not math.exp: the two differ in the last bit now and then
             terms["tracking"] = (1.0 - EFFORT_WEIGHT) * float(np.exp(-error2 / TRACKING_SCALE**2))
         else:
             bonus = 0.0
@@ -278,35 +314,38 @@ class DiverEnv(PymunkEnv):
         return float(sum(terms.values())), terms
 
     def _metrics(self, state: np.ndarray) -> dict[str, float]:
-        q, qd = state[:5], state[5:]
+        derived = self._derived(state)
+        theta = float(state[2])
         error = self._tracking_error(state)
         self._max_tracking_error = max(self._max_tracking_error, error)
-        gap = model.feet_hands_gap(q, self.params)
+        gap = derived.feet_hands_gap
         if self._gap_at_half_time is None and self.time >= self.t_f / 2.0 - 1e-9:
             self._gap_at_half_time = gap
         return {
             "tracking_error": error,
-            "total_rotation": state[2] - self._theta0,
+            "total_rotation": theta - self._theta0,
             "feet_hands_gap": gap,
             "gap_at_half_time": gap if self._gap_at_half_time is None else self._gap_at_half_time,
-            "body_angle": state[2],
-            "entry_error": state[2] - self.entry_angle,
-            "angular_momentum": model.angular_momentum(q, qd, self.params),
-            "joint_separation": self.joint_separation(),
+            "body_angle": theta,
+            "entry_error": theta - self.entry_angle,
+            "angular_momentum": derived.angular_momentum,
+            "joint_separation": derived.joint_separation,
         }
 
     def _failure(self, state: np.ndarray) -> str | None:
-        if np.any(np.abs(state[3:5]) > self.joint_limit):
+        phi1, phi3 = state[3:5].tolist()
+        if abs(phi1) > self.joint_limit or abs(phi3) > self.joint_limit:
             return "joint limit"
-        if self.joint_separation() > MAX_JOINT_SEPARATION * float(np.min(self.params.lengths)):
+        if self._derived(state).joint_separation > MAX_JOINT_SEPARATION * min(self._lengths):
             return "constraint failure"
         return None
 
     def _is_success(self, state: np.ndarray) -> bool:
         if self.task == "profile":
             return max(self._max_tracking_error, self._tracking_error(state)) < SUCCESS_TRACKING_ERROR
-        return (self._at_end() and abs(state[2] - self.entry_angle) < SUCCESS_ENTRY_ERROR
-                and bool(np.all(np.abs(state[3:5]) < SUCCESS_ENTRY_ERROR)))
+        theta, phi1, phi3 = state[2:5].tolist()
+        return (self._at_end() and abs(theta - self.entry_angle) < SUCCESS_ENTRY_ERROR
+                and abs(phi1) < SUCCESS_ENTRY_ERROR and abs(phi3) < SUCCESS_ENTRY_ERROR)
 
     # ------------------------------------------------------------------ pymunk scene
     def _build_space(self, space: pymunk.Space) -> None:
@@ -324,6 +363,9 @@ class DiverEnv(PymunkEnv):
             links.add_pivot(space, legs, trunk, (0.0, p.L1 / 2.0), (0.0, -p.L2 / 2.0)),  # hip
             links.add_pivot(space, trunk, arms, (0.0, p.L2 / 2.0), (0.0, -p.L3 / 2.0)),  # shoulder
         ]
+        self._anchors = links.joint_anchors(self._joints)
+        self._lengths = tuple(p.lengths.tolist())
+        self._dynamics = model.ClosedFormDynamics(p)  # the metrics' angular momentum, in closed form
 
     def joint_separation(self) -> float:
         """Largest distance between the two anchors of a pivot joint (solver drift), m."""
@@ -339,11 +381,11 @@ class DiverEnv(PymunkEnv):
 
     def get_state(self) -> np.ndarray:
         legs, trunk, arms = self._bodies
+        (y, z), (y_dot, z_dot) = trunk.position, trunk.velocity
+        theta, theta_dot = trunk.angle, trunk.angular_velocity
         return np.array([
-            trunk.position.x, trunk.position.y, trunk.angle,
-            trunk.angle - legs.angle, arms.angle - trunk.angle,
-            trunk.velocity.x, trunk.velocity.y, trunk.angular_velocity,
-            trunk.angular_velocity - legs.angular_velocity, arms.angular_velocity - trunk.angular_velocity,
+            y, z, theta, theta - legs.angle, arms.angle - theta,
+            y_dot, z_dot, theta_dot, theta_dot - legs.angular_velocity, arms.angular_velocity - theta_dot,
         ])
 
     def set_state(self, state: np.ndarray) -> None:
@@ -357,8 +399,12 @@ class DiverEnv(PymunkEnv):
         self._theta0 = float(q[2])
 
     def _apply_forces(self, action: np.ndarray) -> None:
-        for body, torque in zip(self._bodies, model.body_torques(action)):
-            body.torque = float(torque)
+        # called at every substep: plain floats and pymunk's bare setter
+        legs, trunk, arms = self._bodies
+        t1, t2, t3 = model.body_torque_values(*np.asarray(action, dtype=np.float64).tolist())
+        links.set_torque(legs, t1)
+        links.set_torque(trunk, t2)
+        links.set_torque(arms, t3)
 
     def _view_centre(self) -> tuple[float, float]:
         if not self._bodies:

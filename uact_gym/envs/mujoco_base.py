@@ -78,6 +78,8 @@ class MujocoSimEnv(UActEnv):
         model.opt.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{self.integrator.upper()}")
         self.model = model
         self.data = mujoco.MjData(model)
+        #: live view of MuJoCo's warning counters (``data.warning[i].number``), read every step
+        self._warning_counts = self.data.warning.number
         self._pending_push = None
         self._diverged = False
         if self._renderer is not None:
@@ -94,8 +96,8 @@ class MujocoSimEnv(UActEnv):
         return self._diverged
 
     def _bad_state_warnings(self) -> int:
-        warning = self.data.warning
-        return sum(int(warning[k].number) for k in _BAD_STATE_WARNINGS)
+        counts = self._warning_counts.tolist()
+        return sum(counts[k] for k in _BAD_STATE_WARNINGS)
 
     def _advance(self, action: np.ndarray) -> None:
         # MuJoCo silently resets the data when it meets a non-finite or huge state; its

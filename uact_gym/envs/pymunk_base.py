@@ -56,9 +56,10 @@ class PymunkEnv(UActEnv):
         self._build_sim()
 
     def _advance(self, action: np.ndarray) -> None:
+        apply_forces, step, dt = self._apply_forces, self.space.step, self.physics_dt
         for _ in range(self.substeps):
-            self._apply_forces(action)
-            self.space.step(self.physics_dt)
+            apply_forces(action)
+            step(dt)
 
     def apply_impulse(self, linear: np.ndarray, angular: float = 0.0) -> None:
         """Push the system: a linear impulse (N·s, world ``(2,)``) at the centre of mass of

@@ -18,6 +18,11 @@ import pymunk
 #: change its angular momentum about the centre of mass by 0.7 % (measured; 1e-5 with 0)
 JOINT_ERROR_BIAS = 0.0
 
+#: ``set_torque(body, t)`` is ``body.torque = t`` without the type-checking ``__setattr__``
+#: pymunk's bodies route every attribute through (it costs more than the call itself, and
+#: actuator torques are set at every substep)
+set_torque = pymunk.Body.torque.fset
+
 
 def add_rod(space: pymunk.Space, mass: float, inertia: float, length: float, radius: float,
             colour: tuple[int, int, int], group: int) -> pymunk.Body:
@@ -43,7 +48,18 @@ def add_pivot(space: pymunk.Space, a: pymunk.Body, b: pymunk.Body, anchor_a, anc
 
 def joint_separation(joints) -> float:
     """Largest distance between the two anchors of any of ``joints`` (solver drift), m."""
-    gaps = [(j.a.local_to_world(j.anchor_a) - j.b.local_to_world(j.anchor_b)).length for j in joints]
+    return anchor_separation(joint_anchors(joints))
+
+
+def joint_anchors(joints) -> list[tuple[pymunk.Body, pymunk.Vec2d, pymunk.Body, pymunk.Vec2d]]:
+    """``(a, anchor_a, b, anchor_b)`` of each pivot joint (fixed body-local points): read once,
+    for :func:`anchor_separation` at every step."""
+    return [(j.a, j.anchor_a, j.b, j.anchor_b) for j in joints]
+
+
+def anchor_separation(anchors) -> float:
+    """:func:`joint_separation` from :func:`joint_anchors`, m."""
+    gaps = [(a.local_to_world(anchor_a) - b.local_to_world(anchor_b)).length for a, anchor_a, b, anchor_b in anchors]
     return float(max(gaps)) if gaps else 0.0
 
 
@@ -79,5 +95,5 @@ def angular_momentum(bodies, about=None) -> float:
     return float(total)
 
 
-__all__ = ["JOINT_ERROR_BIAS", "add_rod", "add_pivot", "joint_separation", "set_rod_state", "centre_of_mass",
-           "angular_momentum"]
+__all__ = ["JOINT_ERROR_BIAS", "set_torque", "add_rod", "add_pivot", "joint_separation", "joint_anchors",
+           "anchor_separation", "set_rod_state", "centre_of_mass", "angular_momentum"]

@@ -4,12 +4,12 @@ arm swings a Cardan pendulum from hanging to upright and holds it there."""
 from __future__ import annotations
 
 import math
-from typing import Any, Mapping
+from typing import Any, Mapping, NamedTuple
 
 import mujoco
 import numpy as np
 
-from uact_gym.envs.base import check_choice, split_params
+from uact_gym.envs.base import check_choice, per_state, split_params
 from uact_gym.envs.mujoco_base import MujocoSimEnv, mjcf_vector
 from uact_gym.models import two_k_pi as model
 from uact_gym.models._params import Bound, NONNEGATIVE, POSITIVE, check_value
@@ -35,6 +35,21 @@ _LINK_AXIAL_FRACTION = 1e-3
 _ROD_RADIUS = 0.006
 _TIP_RADIUS = 0.022
 _LINK_RADIUS = 0.028
+
+
+class _Kinematics(NamedTuple):
+    """What the task needs of one state (floats): u, u̇ (world), S (m) and |S − O| (m)."""
+
+    u: tuple[float, float, float]
+    u_dot: tuple[float, float, float]
+    S: tuple[float, float, float]
+    s_distance: float
+
+
+def _as_slice(indices: np.ndarray) -> slice | np.ndarray:
+    """Consecutive indices as a slice (reads a view, faster than fancy indexing), others as they are."""
+    start = int(indices[0])
+    return slice(start, start + indices.size) if np.array_equal(indices, np.arange(start, start + indices.size)) else indices
 
 
 class TwoKPiEnv(MujocoSimEnv):
@@ -193,6 +208,7 @@ class TwoKPiEnv(MujocoSimEnv):
         self.success_distance = check_value("success_distance", success_distance, POSITIVE)
         checked = split_params(model.Params, params)
         self._push: Mapping[str, Any] | None = None
+        self._centre_table: tuple[model.ReferenceSchedule, list[tuple[float, float, float]]] | None = None
         self.speed_loop_gains = np.zeros(3)
         self._schedule_for(model.Params().replace(**checked))
         self.time = 0.0
@@ -220,8 +236,26 @@ class TwoKPiEnv(MujocoSimEnv):
 
     def target_direction(self, time: float | None = None) -> np.ndarray:
         """The task's target pendulum direction at ``time`` (default now): ±k."""
+        return np.array([0.0, 0.0, self._target_sign(time)])
+
+    def _target_sign(self, time: float | None = None) -> float:
+        """k·(target direction) at ``time`` (default now): +1 (upright) or −1."""
         time = self.time if time is None else time
-        return np.array([0.0, 0.0, -1.0 if time >= self.fall_start else 1.0])
+        return -1.0 if time >= self.fall_start else 1.0
+
+    def _reference_centre(self) -> tuple[float, float, float]:
+        """H^r now, m: looked up in the schedule tabulated once on the control grid (the env's
+        times are k·control_period); evaluated directly off the grid or beyond the episode."""
+        dt = self.control_period
+        table = self._centre_table
+        if table is None or table[0] is not self.schedule:
+            n = int(math.ceil(self.episode_time / dt)) + 2
+            table = self._centre_table = (self.schedule, [tuple(h) for h in self.schedule.on_grid(dt, n).H.tolist()])
+        k = int(round(self.time / dt))
+        rows = table[1]
+        if 0 <= k < len(rows) and k * dt == self.time:
+            return rows[k]
+        return tuple(self.schedule.evaluate(np.array([self.time])).H[0].tolist())
 
     def _reset_option_names(self) -> tuple[str, ...]:
         return super()._reset_option_names() + ("push",)
@@ -269,53 +303,58 @@ class TwoKPiEnv(MujocoSimEnv):
         """(u, u̇) in the world frame for a generalized ``state``."""
         return model.cardan_direction_rate(state[0:3], state[5:8], state[3], state[4], state[8], state[9], self.params)
 
+    @per_state
+    def _kinematics(self, state: np.ndarray) -> _Kinematics:
+        # the observation, reward, metrics, failure and success all need these of one state
+        x = state.tolist()
+        u, u_dot = model.cardan_kinematics(x[0:3], x[5:8], x[3], x[4], x[8], x[9], self.params)
+        S = model.arm_forward(x[0:3], self.params)
+        return _Kinematics(u, u_dot, tuple(S.tolist()), math.sqrt(S.dot(S)))  # S·S: as np.linalg.norm
+
     def _observation(self, state: np.ndarray) -> np.ndarray:
-        u, u_dot = self.pendulum_direction(state)
-        return np.concatenate([state[0:3], state[5:8], u, u_dot, [self.time]]).astype(np.float32)
+        kin = self._kinematics(state)
+        x = state.tolist()
+        return np.array([*x[0:3], *x[5:8], *kin.u, *kin.u_dot, self.time], dtype=np.float32)
 
     def _reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
-        u, _ = self.pendulum_direction(state)
-        s_dist = float(np.linalg.norm(model.arm_forward(state[0:3], self.params)))
-        bound = self.action_space.high.astype(np.float64)
+        kin = self._kinematics(state)
+        r1, r2, r3 = (a / b for a, b in zip(action.tolist(), self.action_space.high.tolist()))
         terms = {
-            "upright": UPRIGHT_WEIGHT * 0.5 * (1.0 + float(u @ self.target_direction())),
-            "position": POSITION_WEIGHT * math.exp(-((s_dist / self.position_scale) ** 2)),
-            "effort": EFFORT_WEIGHT * (1.0 - float(np.mean((action / bound) ** 2))),
+            "upright": UPRIGHT_WEIGHT * 0.5 * (1.0 + self._target_sign() * kin.u[2]),
+            "position": POSITION_WEIGHT * math.exp(-((kin.s_distance / self.position_scale) ** 2)),
+            "effort": EFFORT_WEIGHT * (1.0 - (r1 * r1 + r2 * r2 + r3 * r3) / 3.0),
         }
         return float(sum(terms.values())), terms
 
     def _metrics(self, state: np.ndarray) -> dict[str, float]:
-        p = self.params
-        u, _ = self.pendulum_direction(state)
-        S = model.arm_forward(state[0:3], p)
-        H = S + p.l_H * u
-        tilt = math.acos(max(-1.0, min(1.0, float(u[2]))))
-        s_dist = float(np.linalg.norm(S))
+        kin = self._kinematics(state)
+        l_H = self._l_H
+        H_ref = self._reference_centre()
+        error = np.array([s + l_H * u - h for s, u, h in zip(kin.S, kin.u, H_ref)])  # H − H^r, H = S + l_H u
+        tilt = math.acos(max(-1.0, min(1.0, kin.u[2])))
+        s_dist = kin.s_distance
         holding = self.hold_window[0] <= self.time + 1e-9 < self.hold_window[1]
-        H_ref = self.schedule.evaluate(np.array([self.time])).H[0]
         return {
             "tilt": tilt,
             "s_distance": s_dist,
             "hold_tilt": tilt if holding else 0.0,
             "hold_s_distance": s_dist if holding else 0.0,
-            "centre_error": float(np.linalg.norm(H - H_ref)),
-            "joint_speed": float(np.max(np.abs(state[5:8]))),
+            "centre_error": math.sqrt(error.dot(error)),
+            "joint_speed": max(abs(w) for w in state[5:8].tolist()),
         }
 
     def _failure(self, state: np.ndarray) -> str | None:
-        ranges = self.params.joint_ranges
-        for i, name in enumerate(self._ARM_JOINTS):
-            if not ranges[i, 0] < state[i] < ranges[i, 1]:
+        for angle, (low, high), name in zip(state[0:3].tolist(), self._joint_ranges, self._ARM_JOINTS):
+            if not low < angle < high:
                 return f"joint limit {name}"
-        if np.linalg.norm(model.arm_forward(state[0:3], self.params)) > self.workspace_radius:
+        if self._kinematics(state).s_distance > self.workspace_radius:
             return "left the workspace"
         return None
 
     def _is_success(self, state: np.ndarray) -> bool:
-        u, _ = self.pendulum_direction(state)
-        angle = math.acos(max(-1.0, min(1.0, float(u @ self.target_direction()))))
-        s_dist = float(np.linalg.norm(model.arm_forward(state[0:3], self.params)))
-        return angle < self.success_tilt and s_dist < self.success_distance
+        kin = self._kinematics(state)
+        angle = math.acos(max(-1.0, min(1.0, self._target_sign() * kin.u[2])))  # u·(±k)
+        return angle < self.success_tilt and kin.s_distance < self.success_distance
 
     # ------------------------------------------------------------------ MuJoCo model
     @property
@@ -399,8 +438,11 @@ class TwoKPiEnv(MujocoSimEnv):
         m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)  # a NaN state must stay NaN
         self._qpos = np.array([m.jnt_qposadr[m.joint(n).id] for n in self._ARM_JOINTS + self._CARDAN_JOINTS])
         self._qvel = np.array([m.jnt_dofadr[m.joint(n).id] for n in self._ARM_JOINTS + self._CARDAN_JOINTS])
+        self._qpos_read, self._qvel_read = _as_slice(self._qpos), _as_slice(self._qvel)
         self._pendulum_body = m.body("pendulum").id
         self._schedule_for(self.params)
+        self._l_H = self.params.l_H
+        self._joint_ranges = [tuple(limits) for limits in self.params.joint_ranges.tolist()]
         # speed-loop gains from the mass matrix at the nominal pose, pendulum hanging
         d = self.data
         d.qpos[self._qpos] = np.concatenate([self.params.nominal_arm_angles, [0.0, 0.0]])
@@ -417,7 +459,7 @@ class TwoKPiEnv(MujocoSimEnv):
         mujoco.mj_resetData(m, d)
 
     def get_state(self) -> np.ndarray:
-        return np.concatenate([self.data.qpos[self._qpos], self.data.qvel[self._qvel]]).astype(np.float64)
+        return np.concatenate((self.data.qpos[self._qpos_read], self.data.qvel[self._qvel_read]))  # float64
 
     def set_state(self, state: np.ndarray) -> None:
         state = np.asarray(state, dtype=np.float64)

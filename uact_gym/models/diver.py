@@ -171,6 +171,21 @@ def feet_hands_gap(q: np.ndarray, p: Params) -> float:
     return float(np.linalg.norm(ends["hands"] - ends["feet"]))
 
 
+def feet_hands_gap_fast(q, lengths: tuple[float, float, float]) -> float:
+    """:func:`feet_hands_gap` in plain floats (the env's per-step metric), the same operations
+    in the same order: ``q`` (5,) as a sequence of floats, ``lengths`` ``(L1, L2, L3)`` in m."""
+    y2, z2, theta, phi1, phi3 = q
+    L1, L2, L3 = lengths
+    th1, th3 = theta - phi1, theta + phi3
+    ey, ez = -math.sin(theta), math.cos(theta)
+    half = L2 / 2.0
+    hip, shoulder = (y2 - half * ey, z2 - half * ez), (y2 + half * ey, z2 + half * ez)
+    feet = (hip[0] - L1 * -math.sin(th1), hip[1] - L1 * math.cos(th1))
+    hands = (shoulder[0] + L3 * -math.sin(th3), shoulder[1] + L3 * math.cos(th3))
+    gap = np.array([hands[0] - feet[0], hands[1] - feet[1]])
+    return math.sqrt(gap.dot(gap))  # as np.linalg.norm (a BLAS dot)
+
+
 def centre_of_mass(q: np.ndarray, p: Params) -> np.ndarray:
     """The system's centre of mass ``(y_c, z_c)``, m."""
     return p.masses @ link_centres(q, p) / p.total_mass
@@ -292,6 +307,26 @@ class ClosedFormDynamics:
         ])
         return M, h
 
+    def angular_momentum(self, q: np.ndarray, qd: np.ndarray) -> float:
+        """Angular momentum about the centre of mass, kg·m²/s (:func:`angular_momentum`).
+
+        H = p_θ − (d × P)/m with p_θ = M[θ]·q̇ the momentum conjugate to θ (the angular
+        momentum about link 2's centre), P = M[(y, z)]·q̇ the linear momentum and
+        d = m(r_c − r₂) = Σₖ wₖ e(θₖ) = (z_t, −y_t); the centre-of-mass velocity cancels, which
+        leaves the first row of :func:`rotational_mass_matrix` times ν = (θ̇, φ̇₁, φ̇₃).
+        """
+        _, _, theta, phi1, phi3 = np.asarray(q, dtype=np.float64).tolist()
+        _, _, theta_dot, phi1_dot, phi3_dot = np.asarray(qd, dtype=np.float64).tolist()
+        w1, w2, w3 = self.w1, self.w2, self.w3
+        th1, th3 = theta - phi1, theta + phi3
+        s1, c1, s2, c2, s3, c3 = math.sin(th1), math.cos(th1), math.sin(theta), math.cos(theta), math.sin(th3), math.cos(th3)
+        R11, R22, R33, R12, R23 = self.R11, self.R22, self.R33, self.W12 * math.cos(phi1), self.W23 * math.cos(phi3)
+        y_t, z_t = -(w1 * c1 + w2 * c2 + w3 * c3), -(w1 * s1 + w2 * s2 + w3 * s3)
+        p_theta = (R11 + R22 + R33 + 2.0 * (R12 + R23)) * theta_dot - (R11 + R12) * phi1_dot + (R23 + R33) * phi3_dot
+        P_y = y_t * theta_dot + w1 * c1 * phi1_dot - w3 * c3 * phi3_dot   # without m ẏ₂: it cancels
+        P_z = z_t * theta_dot + w1 * s1 * phi1_dot - w3 * s3 * phi3_dot
+        return p_theta - (y_t * P_y + z_t * P_z) / self.total_mass
+
 
 def generalized_force(tau: np.ndarray) -> np.ndarray:
     """``Q = (0, 0, 0, τ₁, τ₃)`` (5,) from the joint torques ``(τ₁, τ₃)`` in N·m."""
@@ -306,8 +341,12 @@ def body_torques(tau: np.ndarray) -> np.ndarray:
     By virtual work ``τ₁ δφ₁ + τ₃ δφ₃ = −τ₁ δθ₁ + (τ₁ − τ₃) δθ₂ + τ₃ δθ₃``: each joint
     torque acts equal and opposite on the two links it joins.
     """
-    tau1, tau3 = tau
-    return np.array([-tau1, tau1 - tau3, tau3])
+    return np.array(body_torque_values(*tau))
+
+
+def body_torque_values(tau1: float, tau3: float) -> tuple[float, float, float]:
+    """:func:`body_torques` as a tuple of floats (for the simulator, every substep)."""
+    return -tau1, tau1 - tau3, tau3
 
 
 def accelerations(q: np.ndarray, qd: np.ndarray, tau: np.ndarray, p: Params) -> np.ndarray:
@@ -349,12 +388,20 @@ def sine_squared_profile(t: float, t_f: float, amplitude: np.ndarray) -> tuple[n
     Returns:
         ``(φ_d, φ̇_d, φ̈_d)``, each (2,), in rad, rad/s, rad/s².
     """
-    A = np.asarray(amplitude, dtype=np.float64)
+    phi, phi_dot, phi_ddot = sine_squared_profile_values(t, t_f, np.asarray(amplitude, dtype=np.float64).tolist())
+    return np.array(phi), np.array(phi_dot), np.array(phi_ddot)
+
+
+def sine_squared_profile_values(t: float, t_f: float, amplitude) -> tuple[tuple[float, ...], ...]:
+    """:func:`sine_squared_profile` as tuples of floats (``amplitude`` a sequence of floats)."""
     if t < 0.0 or t > t_f:
-        return np.zeros_like(A), np.zeros_like(A), np.zeros_like(A)
+        zero = (0.0,) * len(amplitude)
+        return zero, zero, zero
     w = math.pi / t_f
     s, c = math.sin(w * t), math.cos(w * t)
-    return A * (s * s), A * (2.0 * w * s * c), A * (2.0 * w * w * (c * c - s * s))
+    shape, rate, curvature = s * s, 2.0 * w * s * c, 2.0 * w * w * (c * c - s * s)
+    return (tuple(a * shape for a in amplitude), tuple(a * rate for a in amplitude),
+            tuple(a * curvature for a in amplitude))
 
 
 def rotation_under_profile(
@@ -378,9 +425,10 @@ def rotation_under_profile(
 
 __all__ = [
     "Params", "TOUCH_ANGLE", "UNACTUATED", "ACTUATED", "direction", "link_angles", "link_centres",
-    "link_jacobians", "link_velocities", "joint_positions", "feet_hands_gap", "centre_of_mass",
+    "link_jacobians", "link_velocities", "joint_positions", "feet_hands_gap", "feet_hands_gap_fast", "centre_of_mass",
     "centre_of_mass_velocity", "angular_momentum", "mass_matrix", "bias", "mass_matrix_and_bias", "ClosedFormDynamics",
     "generalized_force",
-    "body_torques", "accelerations", "rhs", "rotational_mass_matrix", "sine_squared_profile",
+    "body_torques", "body_torque_values", "accelerations", "rhs", "rotational_mass_matrix", "sine_squared_profile",
+    "sine_squared_profile_values",
     "rotation_under_profile",
 ]

@@ -27,6 +27,7 @@ World frame {O; i, j, k}, k upward, O the reference point where S rests at the s
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from typing import ClassVar, Mapping, NamedTuple
 
@@ -137,6 +138,13 @@ class Params(ModelParams):
     def nominal_arm_angles(self) -> np.ndarray:
         """Joint angles (θ₁, θ₂, θ₃) putting S at O, elbow up, rad."""
         return arm_inverse_position(np.zeros(3), self)
+
+    @functools.cached_property
+    def nominal_forearm_pitch(self) -> float:
+        """(θ₂+θ₃) at the nominal pose, rad: the pitch of the Cardan base that α is measured
+        from (computed once per ``Params``)."""
+        q0 = self.nominal_arm_angles
+        return float(q0[1] + q0[2])
 
     @property
     def joint_ranges(self) -> np.ndarray:
@@ -300,8 +308,7 @@ def arm_inverse_position(S: np.ndarray, params: Params) -> np.ndarray:
 # ---------------------------------------------------------------------- the Cardan joint
 def _forearm_pitch_offset(q: np.ndarray, params: Params) -> float:
     """Δ = (θ₂+θ₃)_nominal − (θ₂+θ₃): the in-plane turn of the Cardan base from nominal, rad."""
-    q0 = params.nominal_arm_angles
-    return float(q0[1] + q0[2] - q[1] - q[2])
+    return float(params.nominal_forearm_pitch - q[1] - q[2])
 
 
 def cardan_direction(q: np.ndarray, alpha: float, beta: float, params: Params) -> np.ndarray:
@@ -321,16 +328,25 @@ def cardan_direction_rate(q: np.ndarray, q_dot: np.ndarray, alpha: float, beta: 
                           alpha_dot: float, beta_dot: float, params: Params) -> tuple[np.ndarray, np.ndarray]:
     """(u, u̇) (3,) each, for arm angles/rates ``q``, ``q_dot`` (rad, rad/s) and Cardan
     angles/rates (rad, rad/s): u̇ = θ̇₁ k × u + R_z(θ₁)(∂v/∂γ γ̇ + ∂v/∂β β̇), γ̇ = α̇ − θ̇₂ − θ̇₃."""
+    u, u_dot = cardan_kinematics(q, q_dot, alpha, beta, alpha_dot, beta_dot, params)
+    return np.array(u), np.array(u_dot)
+
+
+def cardan_kinematics(q, q_dot, alpha: float, beta: float, alpha_dot: float, beta_dot: float,
+                      params: Params) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """:func:`cardan_direction_rate` as plain tuples of floats (no numpy: for the env, called
+    at every step)."""
     gamma = alpha + _forearm_pitch_offset(q, params)
     gamma_dot = alpha_dot - q_dot[1] - q_dot[2]
     cg, sg, cb, sb = math.cos(gamma), math.sin(gamma), math.cos(beta), math.sin(beta)
-    v = np.array([-cb * sg, sb, -cb * cg])
-    v_dot = np.array([-cb * cg * gamma_dot + sb * sg * beta_dot, cb * beta_dot, cb * sg * gamma_dot + sb * cg * beta_dot])
+    v0, v1, v2 = -cb * sg, sb, -cb * cg
+    w0, w1, w2 = -cb * cg * gamma_dot + sb * sg * beta_dot, cb * beta_dot, cb * sg * gamma_dot + sb * cg * beta_dot
     c1, s1 = math.cos(q[0]), math.sin(q[0])
-    u = np.array([c1 * v[0] - s1 * v[1], s1 * v[0] + c1 * v[1], v[2]])
-    u_dot = np.array([c1 * v_dot[0] - s1 * v_dot[1], s1 * v_dot[0] + c1 * v_dot[1], v_dot[2]])
-    u_dot += q_dot[0] * np.array([-u[1], u[0], 0.0])
-    return u, u_dot
+    u0, u1 = c1 * v0 - s1 * v1, s1 * v0 + c1 * v1
+    # u̇ = R_z(θ₁) v̇ + θ̇₁ k × u (the "+ θ̇₁ · 0" keeps the sign of a zero as before)
+    yaw_rate = q_dot[0]
+    u_dot = (c1 * w0 - s1 * w1 + yaw_rate * -u1, s1 * w0 + c1 * w1 + yaw_rate * u0, w2 + yaw_rate * 0.0)
+    return (u0, u1, v2), u_dot
 
 
 def cardan_angles(q: np.ndarray, u: np.ndarray, params: Params) -> tuple[float, float]:
@@ -522,6 +538,7 @@ class ReferenceSchedule:
                 raise ValueError(f"segment kind must be one of {SEGMENTS}, got {kind!r}")
         self.swing = SwingUpReference(params)
         self.segments = tuple((float(s), k) for s, k in segments)
+        self._grids: dict[tuple[float, int], ReferencePoint] = {}
 
     @classmethod
     def for_task(cls, params: Params, task: str, hold_time: float = 2.0) -> "ReferenceSchedule":
@@ -535,6 +552,19 @@ class ReferenceSchedule:
         if task == "cycle":
             return cls(params, ((0.0, "rise"), (T, "up"), (T + hold_time, "fall"), (2 * T + hold_time, "down")))
         raise ValueError(f"task must be 'swingup', 'stabilize' or 'cycle', got {task!r}")
+
+    def on_grid(self, dt: float, n: int) -> ReferencePoint:
+        """The reference at the control instants t = k·dt, k = 0…n−1 (s): :meth:`evaluate`
+        once per (``dt``, ``n``), kept for the schedule's lifetime (read-only arrays), so that
+        an env and a controller stepping at ``dt`` look it up instead of evaluating it."""
+        key = (float(dt), int(n))
+        grids = self._grids
+        if key not in grids:
+            point = self.evaluate(np.arange(key[1]) * key[0])
+            for value in point:
+                value.setflags(write=False)
+            grids[key] = point
+        return grids[key]
 
     def evaluate(self, t: np.ndarray) -> ReferencePoint:
         """The reference at times ``t`` (N,) in s."""
@@ -572,5 +602,5 @@ __all__ = [
     "Params", "oscillation_centre", "gravity_vector", "direction_from_centre", "point_from_centre",
     "point_pendulum_acceleration", "point_pendulum_rhs", "shoulder_position", "arm_forward", "arm_jacobian",
     "arm_jacobian_dot_qdot", "arm_kinematics", "arm_inverse_velocity", "arm_inverse_position", "cardan_direction",
-    "cardan_angles", "cardan_direction_rate", "swing_polynomial", "SwingUpReference", "ReferencePoint", "ReferenceSchedule", "SEGMENTS",
+    "cardan_angles", "cardan_direction_rate", "cardan_kinematics", "swing_polynomial", "SwingUpReference", "ReferencePoint", "ReferenceSchedule", "SEGMENTS",
 ]
