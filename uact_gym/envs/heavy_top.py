@@ -7,7 +7,7 @@ from typing import Any, Sequence
 import mujoco
 import numpy as np
 
-from uact_gym.envs.base import split_params
+from uact_gym.envs.base import per_state, split_params
 from uact_gym.envs.mujoco_base import MujocoSimEnv, mjcf_vector
 from uact_gym.models import heavy_top as model
 from uact_gym.models._params import Bound, POSITIVE, check_value
@@ -185,16 +185,12 @@ class HeavyTopEnv(MujocoSimEnv):
         spin = self.np_random.uniform(0.0, self.max_initial_spin)
         return self.start_state(tilt, direction, spin)
 
+    @per_state
     def _gamma(self, state: np.ndarray) -> np.ndarray:
-        # observation, reward, metrics, failure and success all need Γ of the same state
-        # array within one step: compute it once per array
-        cached = getattr(self, "_gamma_cache", None)
-        if cached is not None and cached[0] is state:
-            return cached[1]
         q = state[model.QUAT]
-        gamma = model.gamma_from_quaternion(q) if np.any(q) else np.array([0.0, 0.0, 1.0])  # zeros: sizing call
-        self._gamma_cache = (state, gamma)
-        return gamma
+        if not np.any(q):  # the all-zero vector the base uses to size the observation
+            return np.array([0.0, 0.0, 1.0])
+        return model.gamma_from_quaternion(q)
 
     def _observation(self, state: np.ndarray) -> np.ndarray:
         return np.concatenate([state[model.OMEGA], self._gamma(state), state[model.ROTOR_RATE]]).astype(np.float32)

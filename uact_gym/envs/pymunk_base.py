@@ -17,6 +17,11 @@ import pymunk
 from uact_gym.envs.base import UActEnv
 from uact_gym.models._params import check_value, Bound
 
+#: ``set_torque(body, t)`` is ``body.torque = t`` without the type-checking ``__setattr__``
+#: pymunk's bodies route every attribute through (it costs more than the call itself, and
+#: actuator torques are set at every substep)
+set_torque = pymunk.Body.torque.fset
+
 _BACKGROUND = (250, 250, 247)
 _COLOURS = [(40, 90, 170), (200, 80, 40), (60, 150, 80), (140, 70, 160), (190, 150, 30)]
 

@@ -11,6 +11,8 @@ from __future__ import annotations
 import numpy as np
 import pymunk
 
+from uact_gym.envs.pymunk_base import set_torque  # re-exported for the link envs
+
 #: Chipmunk's ``error_bias`` of the pivot joints: the fraction of a joint's separation left
 #: uncorrected after one second. 0 removes the whole separation at every step; Chipmunk's
 #: soft default (0.9⁶⁰ ≈ 0.002) lets the diver's pivots drift apart by ~1.6 mm under the
@@ -18,10 +20,6 @@ import pymunk
 #: change its angular momentum about the centre of mass by 0.7 % (measured; 1e-5 with 0)
 JOINT_ERROR_BIAS = 0.0
 
-#: ``set_torque(body, t)`` is ``body.torque = t`` without the type-checking ``__setattr__``
-#: pymunk's bodies route every attribute through (it costs more than the call itself, and
-#: actuator torques are set at every substep)
-set_torque = pymunk.Body.torque.fset
 
 
 def add_rod(space: pymunk.Space, mass: float, inertia: float, length: float, radius: float,

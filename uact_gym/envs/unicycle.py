@@ -8,7 +8,7 @@ import numpy as np
 import pymunk
 
 from uact_gym.envs.base import check_choice, split_params
-from uact_gym.envs.pymunk_base import PymunkEnv
+from uact_gym.envs.pymunk_base import PymunkEnv, set_torque
 from uact_gym.models import unicycle as model
 from uact_gym.models._params import Bound, NONNEGATIVE, POSITIVE, check_value
 
@@ -247,8 +247,8 @@ class UnicycleEnv(PymunkEnv):
         body, wheel = self.body, self.wheel
         d_theta, d_phi = model.friction_torques(self.params, -body.angular_velocity, -wheel.angular_velocity)
         # generalized forces on θ: T − D_θ, on φ: −T − D_φ; pymunk torques are their negatives
-        body.torque = d_theta - torque
-        wheel.torque = torque + d_phi
+        set_torque(body, d_theta - torque)
+        set_torque(wheel, torque + d_phi)
 
     def _draw_extras(self, draw, to_pixels) -> None:
         # ground marks every 0.25 m make the rolling visible while the view follows the wheel
