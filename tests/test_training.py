@@ -37,6 +37,23 @@ def test_short_training_checkpoints_resumes_and_scores(tmp_path):
     assert np.isfinite(meta["score"]["mean_return"]) and meta["command"].startswith("python")
 
 
+def test_ship_copies_the_best_checkpoint_with_its_own_score(tmp_path, monkeypatch):
+    out = tmp_path / "run"
+    common = ["--env", "UAct/Unicycle-v0", "--algo", "ppo", "--seed", "0", "--out", str(out), "--timesteps", "2048",
+              "--eval-freq", "1024", "--checkpoint-freq", "1024", "--eval-episodes", "1", "--no-progress",
+              "--env-kwarg", "episode_time=2.0"]
+    meta = trainer.train(trainer.parse_args(common))
+    monkeypatch.setattr(trainer, "AGENTS_DIR", tmp_path / "agents")
+    shipped = trainer.ship(out, meta, "best")
+    record = json.loads(shipped.with_suffix(".json").read_text())
+    assert record["shipped"] == "best evaluation checkpoint"
+    assert shipped.read_bytes() == (out / "eval" / "best_model.zip").read_bytes()
+    env = __import__("gymnasium").make("UAct/Unicycle-v0", episode_time=2.0)
+    agent = load_sb3(shipped, env, "ppo")
+    again = [run_episode(env, agent, seed=s).episode_return for s in record["score"]["seeds"]]
+    np.testing.assert_allclose(again, record["score"]["per_seed_return"], rtol=1e-6)
+
+
 def test_off_policy_resume_restores_replay_buffer(tmp_path):
     common = ["--env", "UAct/Unicycle-v0", "--algo", "sac", "--seed", "0", "--out", str(tmp_path),
               "--eval-freq", "400", "--checkpoint-freq", "400", "--eval-episodes", "1", "--no-progress",

@@ -180,11 +180,27 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     }
     (out / "meta.json").write_text(json.dumps(meta, indent=1, default=str))
     if args.ship:
-        target = AGENTS_DIR / args.env.replace("/", "_")
-        target.mkdir(parents=True, exist_ok=True)
-        shutil.copy(out / "model.zip", target / f"{args.algo}.zip")
-        (target / f"{args.algo}.json").write_text(json.dumps(meta, indent=1, default=str))
+        ship(out, meta, args.ship_model)
     return meta
+
+
+def ship(out: Path, meta: dict[str, Any], which: str = "best") -> Path:
+    """Copy the run's agent and its record to ``train/agents/<env>/<algo>.{zip,json}``.
+
+    ``which="best"``: the checkpoint the periodic evaluation (on its own env and seeds)
+    rated highest, when there is one — the last weights of an RL run are not always its
+    best; ``"final"``: the weights at the end. The record's score is that of the shipped
+    file, on the fixed score seeds.
+    """
+    best = out / "eval" / "best_model.zip"
+    source = best if which == "best" and best.exists() else out / "model.zip"
+    meta = dict(meta, shipped=("best evaluation checkpoint" if source == best else "final weights"))
+    meta["score"] = score_agent(source, meta["env_id"], meta["env_kwargs"], meta["algo"], meta["score"]["seeds"])
+    target = AGENTS_DIR / meta["env_id"].replace("/", "_")
+    target.mkdir(parents=True, exist_ok=True)
+    shutil.copy(source, target / f"{meta['algo']}.zip")
+    (target / f"{meta['algo']}.json").write_text(json.dumps(meta, indent=1, default=str))
+    return target / f"{meta['algo']}.zip"
 
 
 def score_agent(path: Path, env_id: str, env_kwargs: dict, algo: str, seeds) -> dict[str, Any]:
@@ -221,6 +237,8 @@ def parse_args(argv=None) -> argparse.Namespace:
     parser.add_argument("--threads", type=int, default=1, help="torch threads (1 suits a 2-core machine)")
     parser.add_argument("--no-progress", dest="progress", action="store_false")
     parser.add_argument("--ship", action="store_true", help=f"copy model and meta to {AGENTS_DIR}/<env>/")
+    parser.add_argument("--ship-model", choices=["best", "final"], default="best",
+                        help="ship the best periodic-evaluation checkpoint (default) or the final weights")
     args = parser.parse_args(argv)
     from uact_gym.evaluation.cli import parse_kwargs
 
