@@ -56,7 +56,7 @@ def test_pymunk_accelerations_match_model_at_random_states():
         env.reset(seed=0, options={"state": np.concatenate([q, qd])})
         for joint in env._joints:
             joint.error_bias = 1.0  # no position correction: measure the dynamics alone
-        env._apply_forces(tau)
+        env._apply_forces(env._hold(tau))
         env.space.step(dt)
         measured = (env.get_state()[5:] - qd) / dt
         expected = model.accelerations(q, qd, tau, env.params)

@@ -68,7 +68,7 @@ def test_pymunk_accelerations_match_model_at_random_states():
         env.reset(seed=0, options={"state": state})
         for joint in env._joints:
             joint.error_bias = 1.0  # no position correction: the dynamics alone
-        env._apply_forces(tau)
+        env._apply_forces(env._hold(tau))
         env.space.step(dt)
         measured = (env.get_state()[2:] - state[2:]) / dt
         expected = model.accelerations(state[:2], state[2:], tau, env.params)

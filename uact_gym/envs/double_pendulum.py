@@ -9,7 +9,7 @@ import pymunk
 
 from uact_gym.envs import pymunk_links as links
 from uact_gym.envs.base import check_choice, split_params
-from uact_gym.envs.pymunk_base import PymunkEnv
+from uact_gym.envs.pymunk_base import PymunkEnv, set_torque
 from uact_gym.models import double_pendulum as model
 from uact_gym.models._params import Bound, NONNEGATIVE, POSITIVE, check_value
 
@@ -247,9 +247,12 @@ class DoublePendulumEnv(PymunkEnv):
         for body, r, v, angle, rate in zip(self._bodies, centres, velocities, (q[0], q[0] + q[1]), rates):
             links.set_rod_state(self.space, body, r, v, angle, rate)
 
-    def _apply_forces(self, action: np.ndarray) -> None:
-        for body, torque in zip(self._bodies, model.body_torques(action)):
-            body.torque = float(torque)
+    def _hold(self, action: np.ndarray) -> list[tuple[pymunk.Body, float]]:
+        return [(body, float(torque)) for body, torque in zip(self._bodies, model.body_torques(action))]
+
+    def _apply_forces(self, held: list[tuple[pymunk.Body, float]]) -> None:
+        for body, torque in held:
+            set_torque(body, torque)
 
     def _view_centre(self) -> tuple[float, float]:
         return (0.0, 0.0)

@@ -62,9 +62,15 @@ class PymunkEnv(UActEnv):
 
     def _advance(self, action: np.ndarray) -> None:
         apply_forces, step, dt = self._apply_forces, self.space.step, self.physics_dt
+        held = self._hold(action)
         for _ in range(self.substeps):
-            apply_forces(action)
+            apply_forces(held)
             step(dt)
+
+    def _hold(self, action: np.ndarray):
+        """What ``_apply_forces`` receives on every substep of one control period: by default
+        the action itself; a system may convert it once here (e.g. to body torques)."""
+        return action
 
     def apply_impulse(self, linear: np.ndarray, angular: float = 0.0) -> None:
         """Push the system: a linear impulse (N·s, world ``(2,)``) at the centre of mass of
@@ -83,8 +89,9 @@ class PymunkEnv(UActEnv):
         """Add the system's bodies, shapes and constraints built from ``self.params``."""
         raise NotImplementedError
 
-    def _apply_forces(self, action: np.ndarray) -> None:
-        """Apply actuator (and modelled friction) forces for one substep."""
+    def _apply_forces(self, action) -> None:
+        """Apply actuator (and modelled friction) forces for one substep; ``action`` is what
+        :meth:`_hold` made of the env's action."""
         raise NotImplementedError
 
     def _view_centre(self) -> tuple[float, float]:
