@@ -94,7 +94,7 @@ def main() -> None:
         table.add_row(env_id, f"{r['env_steps_per_s']:.0f}", f"{r['raw_steps_per_s']:.0f}",
                       f"{r['overhead_ratio']:.2f}", f"{r['controller_us_per_call']:.1f}")
     table.add_row("InvertedDoublePendulum-v5 (gymnasium)", f"{reference:.0f}", "", "", "")
-    Console().print(table)
+    Console(width=120).print(table)  # full env ids even in a narrow terminal
     if args.json:
         with open(args.json, "w") as handle:
             json.dump({"envs": results, "InvertedDoublePendulum-v5_steps_per_s": reference}, handle, indent=1)

@@ -146,7 +146,7 @@ def print_table(env_id: str, summaries: dict[str, dict[str, tuple[float, float]]
     from rich.table import Table
 
     table = Table(title=f"{env_id}: {episodes} episodes per policy (mean ± std)")
-    table.add_column("quantity")
+    table.add_column("quantity", no_wrap=True)
     for name in summaries:
         table.add_column(name, justify="right")
     keys = list(next(iter(summaries.values())))
