@@ -118,3 +118,13 @@ def test_teacher_action_is_what_the_controller_would_do():
         expected, _ = twin.predict(obs)
         np.testing.assert_array_equal(info["teacher_action"], expected)
         obs, _, _, _, info = env.step(expected)
+
+
+def test_randomize_params_redraws_combinations_the_model_rejects():
+    """HeavyTop requires λᵢ > Jᵢ: with overlapping ranges some draws are invalid and must be
+    redrawn, never passed to the env."""
+    env = RandomizeParams(gym.make("UAct/HeavyTop-v0"), {"lambda1": (0.05, 1.0), "J1": (1.0, 10.0)})
+    for seed in range(10):
+        env.reset(seed=seed)
+        p = env.unwrapped.params
+        assert p.lambda1 > p.J1

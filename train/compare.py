@@ -34,9 +34,21 @@ MARKERS = ("<!-- comparison:start -->", "<!-- comparison:end -->")
 
 
 def perturbed(env: gym.Env) -> gym.Env:
+    """The standard perturbation: every positive physical parameter that admits ±10 % on its
+    own (not, e.g., a ratio already at its bound) ×U(0.9, 1.1), and action noise."""
     nominal = env.unwrapped.nominal_params
-    names = [n for n in nominal.field_names() if isinstance(getattr(nominal, n), float) and getattr(nominal, n) > 0]
+    names = [n for n in nominal.field_names() if isinstance(getattr(nominal, n), float) and getattr(nominal, n) > 0
+             and _admits(nominal, n)]
     return ActionNoise(RandomizeParams(env, {n: PARAM_SPREAD for n in names}), std=ACTION_NOISE)
+
+
+def _admits(nominal, name: str) -> bool:
+    try:
+        for factor in PARAM_SPREAD:
+            nominal.replace(**{name: getattr(nominal, name) * factor})
+    except ValueError:
+        return False
+    return True
 
 
 def measure(env_id: str, policy_name: str, seeds: list[int]) -> dict[str, float]:

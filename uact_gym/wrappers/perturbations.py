@@ -13,6 +13,9 @@ from typing import Any, Mapping
 import gymnasium as gym
 import numpy as np
 
+#: draws of RandomizeParams before it gives up on ranges the model's constraints exclude
+MAX_DRAWS = 100
+
 _SEED_OFFSETS = {"params": 1, "obs_noise": 2, "act_noise": 3, "push": 4}
 
 
@@ -33,6 +36,8 @@ class _SeededWrapper(gym.Wrapper):
 class RandomizeParams(_SeededWrapper):
     """Draw physical parameters per episode: each named parameter is its nominal value times
     a factor uniform in ``[low, high]``, passed through ``reset(options={"params": ...})``.
+    A combination the model's ``Params`` rejects (a range or a relation between fields) is
+    redrawn, so every episode gets an admissible model.
 
     Args:
         env: a uact_gym env.
@@ -53,13 +58,24 @@ class RandomizeParams(_SeededWrapper):
 
     def reset(self, *, seed: int | None = None, options: Mapping[str, Any] | None = None):
         self._reseed(seed)
-        nominal = self.env.unwrapped.nominal_params
-        drawn = {name: getattr(nominal, name) * self.rng.uniform(lo, hi) for name, (lo, hi) in self.multipliers.items()}
+        drawn = self._draw(self.env.unwrapped.nominal_params)
         options = dict(options or {})
         options["params"] = {**drawn, **dict(options.get("params") or {})}
         obs, info = self.env.reset(seed=seed, options=options)
         info["randomized_params"] = drawn
         return obs, info
+
+
+    def _draw(self, nominal) -> dict[str, float]:
+        """One admissible draw: combinations the model's constraints reject are redrawn."""
+        for _ in range(MAX_DRAWS):
+            drawn = {name: getattr(nominal, name) * self.rng.uniform(lo, hi) for name, (lo, hi) in self.multipliers.items()}
+            try:
+                nominal.replace(**drawn)
+            except ValueError:
+                continue
+            return drawn
+        raise ValueError(f"no admissible parameters in {MAX_DRAWS} draws from {self.multipliers}: narrow the ranges")
 
 
 class ObservationNoise(_SeededWrapper):
