@@ -5,9 +5,9 @@
 For each registered env with at least one agent in ``train/agents/<env>/``, runs the
 analytic controller and each agent on the same seeds and reports: success rate, the env's
 first task metric, mean peak effort (as a fraction of the action bound), success under
-the standard perturbation (every physical parameter ×U(0.9, 1.1) per episode, unknown to
-the policy, plus Gaussian action noise of 5 % of the bound), µs per action and the agent's
-training cost. Writes ``docs/comparison.md`` and ``docs/comparison.png``; with
+two robustness conditions apart (every physical parameter ×U(0.9, 1.1) per episode,
+unknown to the policy; Gaussian action noise of 5 % of the bound), µs per action and the
+agent's training cost. Writes ``docs/comparison.md`` and ``docs/comparison.png``; with
 ``--readme`` also replaces the table between the comparison markers in ``README.md``.
 """
 
@@ -33,13 +33,22 @@ ACTION_NOISE = 0.05
 MARKERS = ("<!-- comparison:start -->", "<!-- comparison:end -->")
 
 
-def perturbed(env: gym.Env) -> gym.Env:
-    """The standard perturbation: every positive physical parameter that admits ±10 % on its
-    own (not, e.g., a ratio already at its bound) ×U(0.9, 1.1), and action noise."""
+def randomized_params(env: gym.Env) -> gym.Env:
+    """Model mismatch: every positive physical parameter that admits ±10 % on its own (not,
+    e.g., a ratio already at its bound) ×U(0.9, 1.1) per episode, unknown to the policy."""
     nominal = env.unwrapped.nominal_params
     names = [n for n in nominal.field_names() if isinstance(getattr(nominal, n), float) and getattr(nominal, n) > 0
              and _admits(nominal, n)]
-    return ActionNoise(RandomizeParams(env, {n: PARAM_SPREAD for n in names}), std=ACTION_NOISE)
+    return RandomizeParams(env, {n: PARAM_SPREAD for n in names})
+
+
+def noisy_actions(env: gym.Env) -> gym.Env:
+    """Actuator noise: Gaussian, 5 % of the bound, on every action."""
+    return ActionNoise(env, std=ACTION_NOISE)
+
+
+#: the robustness conditions of the table: column title -> env wrapper
+CONDITIONS = {"success, params ±10 %": randomized_params, "success, action noise 5 %": noisy_actions}
 
 
 def _admits(nominal, name: str) -> bool:
@@ -59,15 +68,17 @@ def measure(env_id: str, policy_name: str, seeds: list[int]) -> dict[str, float]
     how = how if isinstance(how, str) else how[0]
     nominal = [run_episode(env, policy, seed=s, env_id=env_id) for s in seeds]
     rows = [episode_row(e, base.metric_reductions) for e in nominal]
-    shaken = perturbed(gym.make(env_id))
-    robust = [run_episode(shaken, policy, seed=s, env_id=env_id) for s in seeds]
+    robust = {}
+    for title, wrap in CONDITIONS.items():
+        shaken = wrap(gym.make(env_id))
+        robust[title] = float(np.mean([run_episode(shaken, policy, seed=s, env_id=env_id).success for s in seeds]))
     bound = base.action_space.high.astype(np.float64)
     return {
         "success": float(np.mean([e.success for e in nominal])),
         "metric_name": f"{metric} ({how})",
         "metric": float(np.nanmean([r[f"{metric} ({how})"] for r in rows])),
         "effort": float(np.mean([np.max(e.peak_effort / bound) for e in nominal])),
-        "robust_success": float(np.mean([e.success for e in robust])),
+        "robust": robust,
         "return": float(np.mean([e.episode_return for e in nominal])),
         "us_per_action": float(1e6 * np.mean([e.seconds_per_action for e in nominal])),
     }
@@ -89,8 +100,8 @@ def main(argv=None) -> str:
     args = parser.parse_args(argv)
     seeds = list(range(args.seed, args.seed + args.episodes))
     lines = [
-        "| env | policy | success | task metric | peak effort / bound | success, perturbed | µs / action | training |",
-        "|---|---|---|---|---|---|---|---|",
+        "| env | policy | success | task metric | peak effort / bound | " + " | ".join(CONDITIONS) + " | µs / action | training |",
+        "|---|---|---|---|---|" + "---|" * len(CONDITIONS) + "---|---|",
     ]
     results = {}
     for env_id in sorted(args.env or uact_gym.ENV_IDS):
@@ -104,12 +115,14 @@ def main(argv=None) -> str:
             cost = "—" if name == "analytic" else training_cost(env_id, name)
             lines.append(
                 f"| `{env_id}` | {name} | {100 * r['success']:.0f} % | {r['metric_name']} = {r['metric']:.3g} | "
-                f"{r['effort']:.2f} | {100 * r['robust_success']:.0f} % | {r['us_per_action']:.0f} | {cost} |"
+                f"{r['effort']:.2f} | " + " | ".join(f"{100 * r['robust'][c]:.0f} %" for c in CONDITIONS)
+                + f" | {r['us_per_action']:.0f} | {cost} |"
             )
     table = "\n".join(lines)
-    note = (f"\n\n{args.episodes} episodes per row on seeds {seeds[0]}–{seeds[-1]}; perturbed: every physical "
-            f"parameter ×U{PARAM_SPREAD} per episode and action noise {ACTION_NOISE:.0%} of the bound. "
-            "Produced by `python train/compare.py --readme`.\n")
+    note = (f"\n\n{args.episodes} episodes per row on seeds {seeds[0]}–{seeds[-1]} (unseen in training). Success is "
+            "each env's own criterion at the episode's last step (see its docstring). Robustness: every "
+            f"physical parameter ×U{PARAM_SPREAD} per episode, unknown to the policy; or Gaussian action noise of "
+            f"{ACTION_NOISE:.0%} of the bound. Produced by `python train/compare.py --readme`.\n")
     docs = Path(args.out)
     docs.mkdir(parents=True, exist_ok=True)
     (docs / "comparison.md").write_text(table + note)
@@ -130,13 +143,16 @@ def plot(results: dict, path: Path) -> None:
 
     envs = sorted({env for env, _ in results})
     policies = sorted({name for _, name in results}, key=lambda n: (n != "analytic", n))
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.5))
+    keys = [("success", "success (nominal)")] + [(c, c) for c in CONDITIONS]
+    fig, axes = plt.subplots(1, len(keys), figsize=(4.5 * len(keys), 3.5))
     width = 0.8 / len(policies)
     for k, name in enumerate(policies):
         x = np.arange(len(envs)) + k * width
-        for ax, key in zip(axes, ("success", "robust_success")):
-            ax.bar(x, [results.get((e, name), {}).get(key, np.nan) for e in envs], width, label=name)
-    for ax, title in zip(axes, ("success (nominal)", "success (perturbed)")):
+        for ax, (key, _) in zip(axes, keys):
+            values = [results[(e, name)]["success"] if key == "success" else results[(e, name)]["robust"][key]
+                      if (e, name) in results else np.nan for e in envs]
+            ax.bar(x, values, width, label=name)
+    for ax, (_, title) in zip(axes, keys):
         ax.set_xticks(np.arange(len(envs)) + 0.4 - width / 2, [e.split("/")[1] for e in envs], rotation=20, fontsize=8)
         ax.set_ylim(0, 1.05)
         ax.set_title(title)
