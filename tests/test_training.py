@@ -108,7 +108,8 @@ def test_shipped_agent_reaches_its_claimed_score(meta_path):
 def test_comparison_table_has_a_row_per_policy(tmp_path):
     import compare
 
-    table = compare.main(["--env", "UAct/Unicycle-v0", "--episodes", "1", "--out", str(tmp_path)])
+    # two envs with different agents: the plot must cope with missing (env, algo) pairs
+    table = compare.main(["--env", "UAct/Unicycle-v0", "--env", "UAct/2kPi-v0", "--episodes", "1", "--out", str(tmp_path)])
     rows = [line for line in table.splitlines() if line.startswith("| `UAct/Unicycle-v0`")]
     assert [r.split("|")[2].strip() for r in rows] == ["analytic", "ppo"]
     assert (tmp_path / "comparison.md").exists() and (tmp_path / "comparison.png").exists()

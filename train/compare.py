@@ -135,6 +135,13 @@ def main(argv=None) -> str:
     return table
 
 
+def _success(result: dict | None, key: str) -> float:
+    """Success rate ``key`` ("success" or a robustness condition) of one row; NaN if absent."""
+    if result is None:
+        return float("nan")
+    return result["success"] if key == "success" else result["robust"][key]
+
+
 def plot(results: dict, path: Path) -> None:
     import matplotlib
 
@@ -149,8 +156,7 @@ def plot(results: dict, path: Path) -> None:
     for k, name in enumerate(policies):
         x = np.arange(len(envs)) + k * width
         for ax, (key, _) in zip(axes, keys):
-            values = [results[(e, name)]["success"] if key == "success" else results[(e, name)]["robust"][key]
-                      if (e, name) in results else np.nan for e in envs]
+            values = [_success(results.get((e, name)), key) for e in envs]
             ax.bar(x, values, width, label=name)
     for ax, (_, title) in zip(axes, keys):
         ax.set_xticks(np.arange(len(envs)) + 0.4 - width / 2, [e.split("/")[1] for e in envs], rotation=20, fontsize=8)
