@@ -11,6 +11,7 @@ from uact_gym.baselines.controlled_lagrangian import (HeavyTopControlledLagrangi
                                                       make_heavy_top_controller)
 from uact_gym.envs.heavy_top import HeavyTopEnv
 from uact_gym.models import heavy_top as model
+from uact_gym.evaluation.rollout import run_episode
 
 #: the spins (rad/s) at which the spec states all the conditions hold for its gains
 SPEC_SPINS = (0.0, 2.98, 6.05)
@@ -105,17 +106,9 @@ def test_spec_gains_meet_the_conditions_at_the_spec_spins(controller, spin):
 
 
 def _closed_loop(env, controller, tilt, direction, spin):
-    obs, info = env.reset(options={"state": env.start_state(tilt, direction, spin)})
-    controller.reset()
-    states, actions = [info["state"]], []
-    done = False
-    while not done:
-        action, _ = controller.predict(obs)
-        obs, _, terminated, truncated, info = env.step(action)
-        done = terminated or truncated
-        states.append(info["state"])
-        actions.append(action)
-    return np.array(states), np.array(actions), info
+    episode = run_episode(env, controller, seed=0, reset_options={"state": env.start_state(tilt, direction, spin)})
+    info = {"is_success": episode.success, **({"failure": episode.failure} if episode.failure else {})}
+    return episode.states, episode.actions, info
 
 
 @pytest.mark.parametrize("tilt", [0.05, 0.2])

@@ -14,6 +14,7 @@ import pytest
 
 import uact_gym  # noqa: F401  (registers the ids)
 from uact_gym import baselines
+from uact_gym.evaluation.rollout import run_episode
 
 #: the robot's measurement period, s (paper §6); the env's default control period
 ROBOT_SENSING_PERIOD = 0.004
@@ -27,18 +28,10 @@ def run(task="swingup", tilt_deg=(0.0, 0.0), push=None, controller_options=None,
     options = {"state": env.start_state(math.radians(tilt_deg[0]), math.radians(tilt_deg[1]), upright=task == "stabilize")}
     if push is not None:
         options["push"] = push
-    obs, info = env.reset(seed=0, options=options)
-    controller.reset()
-    rows = [[0.0, *(info["metrics"][k] for k in ("tilt", "s_distance", "centre_error", "joint_speed"))]]
-    terminated = truncated = False
-    while not (terminated or truncated):
-        action, _ = controller.predict(obs)
-        obs, _, terminated, truncated, info = env.step(action)
-        if "metrics" in info:
-            rows.append([info["time"], *(info["metrics"][k] for k in ("tilt", "s_distance", "centre_error", "joint_speed"))])
-    rows = np.array(rows)
-    return {"t": rows[:, 0], "tilt": rows[:, 1], "s": rows[:, 2], "centre": rows[:, 3], "speed": rows[:, 4],
-            "failure": info.get("failure"), "env": env}
+    episode = run_episode(env, controller, seed=0, reset_options=options)
+    m = episode.metrics
+    return {"t": episode.times, "tilt": m["tilt"], "s": m["s_distance"], "centre": m["centre_error"],
+            "speed": m["joint_speed"], "failure": episode.failure, "env": env}
 
 
 @pytest.fixture(scope="module")

@@ -197,7 +197,7 @@ def test_arm_jacobians_match_finite_differences(seed):
     np.testing.assert_allclose(S, model.arm_forward(q, P), atol=1e-15)
     np.testing.assert_allclose(V_S, J @ qd, atol=1e-14)
     np.testing.assert_allclose(J2, J, atol=1e-15)
-    np.testing.assert_allclose(Jdqd, model.arm_jacobian_dot_qdot(q, qd, P), atol=1e-14)
+    np.testing.assert_allclose(Jdqd, Jdot @ qd, atol=1e-7)
 
 
 def test_arm_inverse_position_is_elbow_up_and_inverts_forward():

@@ -5,23 +5,15 @@ import pytest
 
 from uact_gym import baselines
 from uact_gym.envs.unicycle import UnicycleEnv
+from uact_gym.evaluation.rollout import run_episode
 from uact_gym.models import unicycle as model
 
 
 def closed_loop(env):
     controller = baselines.make(env)
-    obs, info = env.reset(seed=0)
-    states, torques = [info["state"]], []
-    done = False
-    while not done:
-        action, _ = controller.predict(obs)
-        obs, _, terminated, truncated, info = env.step(action)
-        done = terminated or truncated
-        assert "failure" not in info, info["failure"]
-        states.append(info["state"])
-        torques.append(action[0])
-    times = np.arange(len(states)) * env.control_period
-    return times, np.array(states), np.array(torques), controller
+    episode = run_episode(env, controller, seed=0)
+    assert episode.failure is None, episode.failure
+    return episode.times, episode.states, episode.actions[:, 0], controller
 
 
 def test_scenario1_known_friction_balances_within_5s():

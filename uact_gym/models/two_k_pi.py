@@ -232,19 +232,8 @@ def arm_jacobian(q: np.ndarray, params: Params) -> np.ndarray:
 
 
 def arm_jacobian_dot_qdot(q: np.ndarray, q_dot: np.ndarray, params: Params) -> np.ndarray:
-    """J̇ q̇ (3,), m/s²: S's acceleration at zero joint accelerations."""
-    t1, t2, t3 = q
-    w1, w2, w3 = q_dot
-    w23 = w2 + w3
-    L2, L3 = params.upper_arm_length, params.forearm_length
-    c1, s1 = math.cos(t1), math.sin(t1)
-    c2, s2, c23, s23 = math.cos(t2), math.sin(t2), math.cos(t2 + t3), math.sin(t2 + t3)
-    rho = L2 * c2 + L3 * c23
-    rho_dot = -L2 * s2 * w2 - L3 * s23 * w23
-    rho_dd = -L2 * c2 * w2**2 - L3 * c23 * w23**2 - rho * w1**2
-    z_dd = -L2 * s2 * w2**2 - L3 * s23 * w23**2
-    coriolis = 2.0 * rho_dot * w1
-    return np.array([rho_dd * c1 - coriolis * s1, rho_dd * s1 + coriolis * c1, z_dd])
+    """J̇ q̇ (3,), m/s²: S's acceleration at zero joint accelerations (see :func:`arm_kinematics`)."""
+    return np.array(arm_kinematics(q, q_dot, params)[3])
 
 
 def arm_kinematics(q, q_dot, params: Params) -> tuple[tuple, tuple, tuple, tuple]:
