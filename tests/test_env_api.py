@@ -1,6 +1,7 @@
 """API conventions every registered env must follow (DESIGN.md, "Conventions every env follows")."""
 
 import pickle
+import re
 
 import gymnasium as gym
 import numpy as np
@@ -102,14 +103,17 @@ def test_out_of_bound_actions_are_clipped(env_id):
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_bad_physical_parameter_raises_naming_it(env_id):
+    """Every float parameter, NaN as kwarg or reset option: the message names it as a whole
+    word (``\\b``), so a one-letter name is not "found" inside another word such as "got"."""
     env = gym.make(env_id).unwrapped
-    name = next(
-        f for f in env.params_cls.field_names() if isinstance(getattr(env.params, f), float) and getattr(env.params, f) > 0
-    )
-    with pytest.raises(ValueError, match=name):
-        gym.make(env_id, **{name: float("nan")})
-    with pytest.raises(ValueError, match=name):
-        env.reset(options={"params": {name: float("nan")}})
+    names = [f for f in env.params_cls.field_names() if isinstance(getattr(env.params, f), float)]
+    assert names
+    for name in names:
+        whole_word = rf"(?<![\w.]){re.escape(name)}(?![\w.])"
+        with pytest.raises(ValueError, match=whole_word):
+            gym.make(env_id, **{name: float("nan")})
+        with pytest.raises(ValueError, match=whole_word):
+            env.reset(options={"params": {name: float("nan")}})
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)

@@ -17,7 +17,7 @@ from scipy.integrate import quad, solve_ivp
 from uact_gym.baselines import orbital_stabilization as stab
 from uact_gym.baselines import transverse
 from uact_gym.models import cart_pendulum as cp
-from uact_gym.models.orbits import VHCOrbit, VirtualConstraint
+from uact_gym.models.orbits import ReducedDynamics, VHCOrbit, VirtualConstraint
 
 PARAMS = cp.Params()
 G = PARAMS.g
@@ -59,14 +59,20 @@ def test_period_search_reproduces_spec_slope_and_small_amplitude_limit(orbit3):
     assert abs(2 * math.pi * math.sqrt(-(PARAMS.l + c) / G) - 5.03) < 5e-3
 
 
-def test_reduced_coefficients_of_sync_constraint_are_the_specs(orbit3):
-    """α = m l (l + c cos θ), β = 0, γ = −m g l sin θ (any pendulum's equation)."""
-    c = orbit3.constraint.slope[0]
-    for theta in np.linspace(-0.6, 0.6, 7):
-        alpha, beta, gamma = orbit3.reduced.coefficients(theta)
-        assert abs(alpha - (1 + c * math.cos(theta))) < 1e-12
-        assert abs(beta) < 1e-12
-        assert abs(gamma + G * math.sin(theta)) < 1e-12
+@pytest.mark.parametrize("params", [PARAMS, cp.Params(M=2.3, m=0.7, l=1.6, g=9.81)])
+def test_reduced_coefficients_of_sync_constraint_are_the_specs(params):
+    """α = m l (l + c cos θ), β = 0, γ = −m g l sin θ (every pendulum's equation), also with
+    m, l, M ≠ 1, where a missing m or l factor shows."""
+    c, n = SPEC_SLOPE, 3
+    system = cp.CartPendulums(params, n)
+    m, l, g = params.m, params.l, params.g
+    for equation in range(n):
+        reduced = ReducedDynamics(system, cp.sync_constraint(n, c), equation=equation)
+        for theta in np.linspace(-0.6, 0.6, 7):
+            alpha, beta, gamma = reduced.coefficients(theta)
+            assert alpha == pytest.approx(m * l * (l + c * math.cos(theta)), rel=1e-12, abs=1e-12)
+            assert abs(beta) < 1e-12
+            assert gamma == pytest.approx(-m * g * l * math.sin(theta), rel=1e-12, abs=1e-12)
 
 
 def test_conserved_quantity_matches_closed_form_when_beta_vanishes(orbit3):

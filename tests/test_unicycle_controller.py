@@ -54,7 +54,15 @@ def test_scenario3_settles_at_friction_balance():
     assert 5.0 - speed > 0.1  # the paper's steady-state error
 
 
-def test_controller_rejects_alpha_outside_zero_dynamics_range():
-    env = UnicycleEnv(scenario=1)
-    with pytest.raises(ValueError, match="alpha"):
-        baselines.make(env, alpha=0.5)
+@pytest.mark.parametrize("kwargs", [{}, {"r": 0.4, "l": 0.8, "M": 70.0}])
+def test_controller_rejects_alpha_outside_zero_dynamics_range(kwargs):
+    """α must lie in (0, α*), α* the value at which the law's divisor Â + αĈ vanishes at θ = 0
+    (α* = −A/C from the model's solved form); probed 1e-6 inside and outside both ends."""
+    env = UnicycleEnv(scenario=1, **kwargs)
+    A, _, C, _ = model.decoupled_coefficients(env.params, 0.0, 0.0, 0.0)
+    alpha_max = -A / C
+    for alpha in (1e-6 * alpha_max, (1 - 1e-6) * alpha_max):
+        assert baselines.make(env, alpha=alpha).alpha == alpha
+    for alpha in (0.0, -1e-6 * alpha_max, (1 + 1e-6) * alpha_max):
+        with pytest.raises(ValueError, match=r"\balpha\b"):
+            baselines.make(env, alpha=alpha)

@@ -46,13 +46,27 @@ def test_model_accelerations_match_lagrangian_derivation(lagrangian_acceleration
         np.testing.assert_allclose(model.accelerations(p, state, torque), expected, rtol=1e-10, atol=1e-10)
 
 
+def power_of_flow(p, state, torque=0.0, h=1e-6):
+    """dE/dt along the model's flow (central difference of ``model.energy``), W."""
+    flow = model.rhs(0.0, state, p, torque)
+    return (model.energy(p, state + h * flow) - model.energy(p, state - h * flow)) / (2 * h)
+
+
 def test_bearing_reaction_is_internal():
-    """With the reaction modelled, bearing friction is an internal torque: it drops out of the
-    sum of (1) and (2), which governs the total angular momentum about the wheel axle."""
-    p = model.Params(bearing_reaction=True, mu_phi=0.0, c_phi=0.0)
-    d_theta, d_phi = model.friction_torques(p, 1.3, -0.4)
-    assert d_theta != 0.0
-    assert d_theta + d_phi == pytest.approx(0.0, abs=1e-12)
+    """With the reaction modelled, bearing friction is internal to the body/wheel pair: the
+    power it takes from the system is its torque times the *relative* rate, μ_θw² + c_θ w sgn w
+    with w = θ̇ − φ̇ (never negative), whatever the absolute rates. Without the reaction (the
+    slides' model) it acts against θ̇ alone and can feed energy in when θ̇ and w differ in sign."""
+    p = model.Params(bearing_reaction=True, mu_theta=1.7, c_theta=2.3, mu_phi=0.0, c_phi=0.0)
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        state = np.array([rng.uniform(-0.5, 0.5), rng.uniform(-3, 3), rng.uniform(-2, 2), rng.uniform(-6, 6)])
+        w = state[2] - state[3]
+        dissipated = p.mu_theta * w * w + p.c_theta * abs(w) * np.tanh(abs(w) / model.COULOMB_SMOOTHING)
+        assert power_of_flow(p, state) == pytest.approx(-dissipated, rel=1e-6, abs=1e-8)
+    slides = p.replace(bearing_reaction=False)
+    opposed = np.array([0.1, 0.0, -0.4, -1.3])  # θ̇ < 0 < w
+    assert power_of_flow(slides, opposed) > 0.1
 
 
 def test_steady_lean_balances_friction_in_equations_of_motion():
