@@ -5,20 +5,26 @@ import json
 import subprocess
 import sys
 
+import gymnasium as gym
 import pytest
 
 from uact_gym.evaluation.cli import main
 
 
 def test_eval_writes_results_plots_and_video(tmp_path, capsys):
-    code = main(["UAct/Unicycle-v0", "--episodes", "2", "--seed", "0", "--out", str(tmp_path), "--video",
-                 "--env-kwarg", "episode_time=2.0"])
+    # seeds 2 and 3 start outside the success band (|θ| < 0.05 rad) and end inside it, so a
+    # success read at the first step instead of the last one fails the check below
+    for seed in (2, 3):
+        _, info = gym.make("UAct/Unicycle-v0").reset(seed=seed)
+        assert abs(info["state"][0]) > 0.05 and not info["is_success"]
+    code = main(["UAct/Unicycle-v0", "--episodes", "2", "--seed", "2", "--out", str(tmp_path), "--video",
+                 "--env-kwarg", "episode_time=4.0"])
     assert code == 0
     table = capsys.readouterr().out
     assert "success" in table and "µs per action" in table
     rows = list(csv.DictReader(open(tmp_path / "episodes.csv")))
-    assert [int(r["seed"]) for r in rows] == [0, 1]
-    assert all(float(r["duration_s"]) == pytest.approx(2.0) for r in rows)
+    assert [int(r["seed"]) for r in rows] == [2, 3]
+    assert all(float(r["duration_s"]) == pytest.approx(4.0) for r in rows)
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["policies"]["analytic"]["success"]["mean"] == 1.0
     assert (tmp_path / "timeseries.png").stat().st_size > 10_000
