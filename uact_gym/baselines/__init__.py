@@ -6,7 +6,13 @@
     env = gymnasium.make("UAct/Unicycle-v0")
     controller = uact_gym.baselines.make(env)
     obs, info = env.reset(seed=0)
-    action, _ = controller.predict(obs)
+    action, _ = controller.predict(obs, episode_start=True)
+
+The controller acts in the action space of the env it is given: through
+``gymnasium.wrappers.RescaleAction`` and ``ClipAction`` (which it inverts), through the
+perturbation wrappers of :mod:`uact_gym.wrappers` and through wrappers that change neither
+space. Wrappers it cannot see through (another action or observation transform, a changed
+space) raise ``ValueError``: make the controller on the env inside them.
 
 Each env names its controller in its ``reference_controller`` class attribute; the
 factories below are imported lazily, so ``envs`` and ``baselines`` never import each other.
@@ -15,7 +21,11 @@ factories below are imported lazily, so ``envs`` and ``baselines`` never import 
 from __future__ import annotations
 
 import importlib
-from typing import Any
+from typing import Any, Callable
+
+import gymnasium as gym
+from gymnasium.wrappers import ClipAction, FlattenObservation, RescaleAction
+from gymnasium.wrappers.utils import rescale_box
 
 from uact_gym.baselines.base import ReferenceController
 
@@ -46,6 +56,7 @@ def make(env: Any, params: Any = None, **overrides: Any) -> ReferenceController:
         **overrides: controller gains and options (see each controller's docstring).
     """
     base = getattr(env, "unwrapped", env)
+    transforms = _action_transforms(env)
     name = getattr(base, "reference_controller", None)
     if name is None:
         raise ValueError(f"{type(base).__name__} declares no reference controller")
@@ -53,7 +64,47 @@ def make(env: Any, params: Any = None, **overrides: Any) -> ReferenceController:
         raise ValueError(f"no reference controller registered under {name!r}; available: {available()}")
     module_name, factory_name = _FACTORIES[name].split(":")
     factory = getattr(importlib.import_module(module_name), factory_name)
-    return factory(base, base.params if params is None else params, **overrides)
+    controller = factory(base, base.params if params is None else params, **overrides)
+    controller.action_transforms = transforms
+    return controller
+
+
+def _action_transforms(env: Any) -> tuple[Callable[[Any], Any], ...]:
+    """Maps from the unwrapped env's action to ``env``'s, innermost first.
+
+    Walks the wrapper chain from ``env`` to ``env.unwrapped``; raises ``ValueError`` at the
+    first wrapper whose action or observation transform the controller cannot account for.
+    """
+    transforms: list[Callable[[Any], Any]] = []
+    layer = env
+    while isinstance(layer, gym.Wrapper):
+        inner = layer.env
+        kind = type(layer).__name__
+        if isinstance(layer, RescaleAction):
+            # RescaleAction applies rescale_box's backward map; its forward map inverts it
+            _, forward, _ = rescale_box(inner.action_space, layer.action_space.low, layer.action_space.high)
+            transforms.append(forward)
+        elif isinstance(layer, ClipAction):
+            pass  # the controller's actions already lie within the bounds it clips to
+        elif isinstance(layer, gym.ActionWrapper):
+            raise ValueError(
+                f"baselines.make cannot invert the action wrapper {kind} (only RescaleAction and ClipAction): "
+                f"make the controller on the env inside it"
+            )
+        elif isinstance(layer, gym.ObservationWrapper) and not (
+            isinstance(layer, FlattenObservation) and layer.observation_space == inner.observation_space
+        ):
+            raise ValueError(
+                f"the reference controller reads the env's own observations, which the observation wrapper "
+                f"{kind} changes: make the controller on the env inside it"
+            )
+        elif layer.action_space != inner.action_space or layer.observation_space != inner.observation_space:
+            raise ValueError(
+                f"{kind} changes the env's action or observation space in a way the reference controller "
+                f"cannot account for: make the controller on the env inside it"
+            )
+        layer = inner
+    return tuple(reversed(transforms))
 
 
 __all__ = ["make", "available", "ReferenceController"]

@@ -191,7 +191,7 @@ class DiverController(ComputedTorqueController):
             raise RuntimeError("the tracked rotation does not grow with the fold; cannot plan the entry")
         return float(np.interp(needed, rotations, self._scales))  # clipped to [0, 1] at the ends
 
-    def reset(self) -> None:
+    def reset_state(self) -> None:
         if self.task == "entry":
             self.scale = None
 

@@ -156,7 +156,7 @@ class HeavyTopControlledLagrangian(ReferenceController):
         self._g_rate = self.c / self.eps * (self.eps + self.rho)
         self.reset()
 
-    def reset(self) -> None:
+    def reset_state(self) -> None:
         self._spin_checked = False
 
     def equilibrium_spin(self, observation: np.ndarray) -> float:

@@ -150,7 +150,7 @@ class FlatnessTrackingController(ReferenceController):
         self._inv_gains = None if self.gains is None else 1.0 / self.gains
         self.reset()
 
-    def reset(self) -> None:
+    def reset_state(self) -> None:
         self.xi = 0.0
         self.zeta = 1.0
 

@@ -25,7 +25,8 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from uact_gym.baselines.transverse import OrbitalStabilizer, TransverseDesign, design
+from uact_gym.baselines.transverse import (FeedbackTransform, OrbitalStabilizer, TransverseDesign, design,
+                                          transverse_linearization)
 from uact_gym.models import cart_pendulum, spherical_pendulum
 
 #: weights (state order as in the module docstring); the spec's I weight is 50
@@ -57,11 +58,64 @@ def _weights(Q: Sequence[float] | None, R: Sequence[float] | None, default: tupl
 
 
 @functools.lru_cache(maxsize=32)
+def _pair_linearization(params: cart_pendulum.Params, amplitude: float, period: float,
+                        n_samples: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(times, A, B)`` of two synchronised cart-pendulums (numerical, d = 7, m = 2)."""
+    orbit = cart_pendulum.sync_orbit(params, 2, amplitude, period)
+    return transverse_linearization(orbit, FeedbackTransform(orbit), n_samples)
+
+
+def _cart_pendulum_blocks(n_carts: int) -> tuple[np.ndarray, list[np.ndarray]]:
+    """Indices into ``x⊥`` of N systems: the leader's ``[I, y_x1, ẏ_x1]`` and, per follower
+    i = 2..N, ``[y_xi, y_θi, ẏ_xi, ẏ_θi]`` (the order of :class:`~uact_gym.models.orbits.VHCOrbit`:
+    ``y = [x_1..x_N, θ_2..θ_N] − Φ``, then ``ẏ``)."""
+    n = n_carts
+    leader = np.array([0, 1, 2 * n])
+    followers = [np.array([i, n + i - 1, 2 * n + i - 1, 3 * n + i - 2]) for i in range(2, n + 1)]
+    return leader, followers
+
+
+def cart_pendulum_linearization(params: cart_pendulum.Params, n_carts: int, amplitude: float, period: float,
+                                n_samples: int = N_SAMPLES) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(times, A, B)`` of N synchronised cart-pendulums, assembled from the pair N = 2.
+
+    The systems are mechanically independent and identical, and the constraint couples each
+    follower i ≥ 2 only to the leader (``x_i = c θ₁``, ``θ_i = θ₁``), so under ``ÿ_a = v``
+    the leader's transverse block ``[I, y_x1, ẏ_x1]`` evolves on its own (input ``v₁``) and
+    each follower's block ``[y_xi, y_θi, ẏ_xi, ẏ_θi]`` depends on itself, the leader's block,
+    ``v₁`` and ``vᵢ``: the same blocks for every follower, and nothing between followers.
+    The pair's numerical linearization therefore holds every entry of the N-system one, and
+    the build costs the same for every N instead of growing like N³ (the finite differences
+    of the full system evaluate a 2N × 2N model 4N + 2N times per orbit sample). The
+    assembled ``A``, ``B`` agree with the direct finite differences to their truncation error
+    (tested at N = 3).
+    """
+    times, A2, B2 = _pair_linearization(params, float(amplitude), float(period), int(n_samples))
+    if n_carts == 2:
+        return times, A2, B2
+    lead2, (follow2,) = _cart_pendulum_blocks(2)
+    lead, followers = _cart_pendulum_blocks(n_carts)
+    d = 4 * n_carts - 1
+    A = np.zeros((len(times), d, d))
+    B = np.zeros((len(times), d, n_carts))
+    A[:, lead[:, None], lead] = A2[:, lead2[:, None], lead2]
+    B[:, lead, 0] = B2[:, lead2, 0]
+    for i, block in enumerate(followers, start=1):
+        A[:, block[:, None], lead] = A2[:, follow2[:, None], lead2]
+        A[:, block[:, None], block] = A2[:, follow2[:, None], follow2]
+        B[:, block, 0] = B2[:, follow2, 0]
+        B[:, block, i] = B2[:, follow2, 1]
+    return times, A, B
+
+
+@functools.lru_cache(maxsize=32)
 def cart_pendulum_design(params: cart_pendulum.Params, n_carts: int, amplitude: float, period: float,
                          Q: tuple, R: tuple, n_samples: int = N_SAMPLES) -> TransverseDesign:
-    """Cached transverse design of the synchronised cart-pendulums (``Q``, ``R`` diagonals)."""
+    """Cached transverse design of the synchronised cart-pendulums (``Q``, ``R`` diagonals);
+    for N ≥ 2 the linearization is assembled from the pair's (:func:`cart_pendulum_linearization`)."""
     orbit = cart_pendulum.sync_orbit(params, n_carts, amplitude, period)
-    return design(orbit, np.diag(Q), np.diag(R), n_samples)
+    linearization = None if n_carts < 2 else cart_pendulum_linearization(params, n_carts, amplitude, period, n_samples)
+    return design(orbit, np.diag(Q), np.diag(R), n_samples, linearization=linearization)
 
 
 @functools.lru_cache(maxsize=32)
@@ -98,6 +152,7 @@ def make_spherical_pendulum_controller(env: Any, params: spherical_pendulum.Para
 __all__ = [
     "cart_pendulum_weights",
     "spherical_pendulum_weights",
+    "cart_pendulum_linearization",
     "cart_pendulum_design",
     "spherical_pendulum_design",
     "make_cart_pendulum_sync_controller",

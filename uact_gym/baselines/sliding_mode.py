@@ -61,7 +61,7 @@ class UnicycleSlidingMode(ReferenceController):
         self.lean_command = float(lean_command)
         self.reset()
 
-    def reset(self) -> None:
+    def reset_state(self) -> None:
         self.k_v = 0.0
         self.k_c = 0.0
 

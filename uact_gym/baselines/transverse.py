@@ -30,6 +30,7 @@ compensation of the zero-order hold (see :class:`OrbitalStabilizer`).
 from __future__ import annotations
 
 import dataclasses
+import functools
 from typing import Callable
 
 import numpy as np
@@ -219,7 +220,8 @@ class TransverseDesign:
         times: ``(N,)`` orbit times of the tables, s. ``A``, ``B``: transverse linearization.
         P: ``(N, d, d)`` periodic Riccati solution; ``K``: ``(N, m, d)`` gains, ``v = K x⊥``.
         Q, R: LQR weights; riccati_periods: backward periods the fixed point took.
-        multipliers, open_loop_multipliers: Floquet multipliers of ``A + B K`` and ``A``.
+        multipliers: Floquet multipliers of ``A + B K``; :attr:`open_loop_multipliers` (those of
+            ``A``, a diagnostic) are computed on first use.
     """
 
     orbit: VHCOrbit
@@ -233,7 +235,11 @@ class TransverseDesign:
     R: np.ndarray
     riccati_periods: int
     multipliers: np.ndarray
-    open_loop_multipliers: np.ndarray
+
+    @functools.cached_property
+    def open_loop_multipliers(self) -> np.ndarray:
+        """Floquet multipliers of the uncontrolled transverse linearization ``A``."""
+        return floquet_multipliers(self.times, self.orbit.period, self.A)
 
     @property
     def spectral_radius(self) -> float:
@@ -241,19 +247,28 @@ class TransverseDesign:
         return float(np.max(np.abs(self.multipliers)))
 
 
-def design(orbit: VHCOrbit, Q: np.ndarray, R: np.ndarray, n_samples: int = 256) -> TransverseDesign:
-    """Transverse linearization, periodic LQR and Floquet diagnostics for ``orbit``."""
+def design(orbit: VHCOrbit, Q: np.ndarray, R: np.ndarray, n_samples: int = 256,
+           linearization: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> TransverseDesign:
+    """Transverse linearization, periodic LQR and Floquet diagnostics for ``orbit``.
+
+    ``linearization``: ``(times, A, B)`` of ``orbit`` computed elsewhere (e.g. assembled from
+    a smaller system with the same structure); default: :func:`transverse_linearization`.
+    """
     Q, R = np.atleast_2d(np.asarray(Q, float)), np.atleast_2d(np.asarray(R, float))
     feedback = FeedbackTransform(orbit)
     if Q.shape != (orbit.dim, orbit.dim) or R.shape != (feedback.m, feedback.m):
         raise ValueError(f"Q must be ({orbit.dim}, {orbit.dim}) and R ({feedback.m}, {feedback.m}); got {Q.shape}, {R.shape}")
-    times, A, B = transverse_linearization(orbit, feedback, n_samples)
+    if linearization is None:
+        linearization = transverse_linearization(orbit, feedback, n_samples)
+    times, A, B = linearization
+    if A.shape != (len(times), orbit.dim, orbit.dim) or B.shape != (len(times), orbit.dim, feedback.m):
+        raise ValueError(f"linearization must have A ({len(times)}, {orbit.dim}, {orbit.dim}) and B "
+                         f"({len(times)}, {orbit.dim}, {feedback.m}); got {A.shape}, {B.shape}")
     P, count = periodic_riccati(times, orbit.period, A, B, Q, R)
     K = -np.linalg.solve(R, B.transpose(0, 2, 1) @ P)
     return TransverseDesign(
         orbit=orbit, feedback=feedback, times=times, A=A, B=B, P=P, K=K, Q=Q, R=R, riccati_periods=count,
         multipliers=floquet_multipliers(times, orbit.period, A + B @ K),
-        open_loop_multipliers=floquet_multipliers(times, orbit.period, A),
     )
 
 
@@ -290,8 +305,10 @@ class OrbitalStabilizer(ReferenceController):
         self.last_phase = 0.0
         self.last_transverse = np.zeros(self.orbit.dim)
 
-    def reset(self) -> None:
+    def reset_state(self) -> None:
         self._previous = None
+        self.last_phase = 0.0
+        self.last_transverse = np.zeros(self.orbit.dim)
 
     @property
     def multipliers(self) -> np.ndarray:
