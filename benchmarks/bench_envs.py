@@ -1,6 +1,6 @@
 """Speed of every registered env, measured in one run so the ratios are comparable.
 
-    python benchmarks/bench_envs.py [--steps 2000] [--profile] [--trainer] [--json out.json]
+    python benchmarks/bench_envs.py [--steps 2000] [--profile] [--scaling] [--trainer] [--json out.json]
 
 For each env: env steps/s (``env.step`` under the reference controller's actions), the raw
 engine time of the same simulated work (``substeps`` × ``space.step`` for pymunk,
@@ -16,6 +16,10 @@ of ``step`` (Gymnasium's wrappers included). Each hook is timed by wrapping it o
 instance, so the profile follows ``step`` as it is written; the ≈ 0.1 µs of each timer is
 counted in its hook.
 
+``--scaling`` adds how CartPendulumSync grows with the number of systems N = 1..12: µs per
+step and the reference controller's build time (each N built in a fresh process, so no
+design is cached from a previous N).
+
 ``--trainer`` adds what a trainer sees: steps/s of ``gymnasium.make_vec`` (sync) and SB3's
 ``SubprocVecEnv`` with 2 workers under random actions, and PPO's training steps/s (one torch
 thread, 2048 steps) on one pymunk and one MuJoCo env.
@@ -28,6 +32,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import subprocess
+import sys
 import time
 import warnings
 from typing import Any, Callable
@@ -204,10 +210,36 @@ def time_trainer_view(env_id: str, steps: int) -> dict[str, float]:
     return out
 
 
+_BUILD_TIMER = """
+import time, gymnasium as gym, uact_gym
+from uact_gym import baselines
+env = gym.make("UAct/CartPendulumSync-v0", n_carts={n})
+env.reset(seed=0)
+tic = time.perf_counter()
+baselines.make(env)
+print(time.perf_counter() - tic)
+"""
+
+
+def time_cart_pendulum_scaling(n_values: range, steps: int) -> dict[int, dict[str, float]]:
+    """Per N: µs per env step (zero forces from the orbit's start) and cold controller build, s."""
+    out = {}
+    for n in n_values:
+        build = float(subprocess.run([sys.executable, "-c", _BUILD_TIMER.format(n=n)], check=True,
+                                     capture_output=True, text=True).stdout.split()[-1])
+        env = gym.make("UAct/CartPendulumSync-v0", n_carts=n)
+        zero = np.zeros(env.action_space.shape, dtype=np.float32)
+        seconds = time_steps(env, [zero] * steps)
+        out[n] = {"env_us_per_step": 1e6 * seconds / steps, "controller_build_s": build}
+        env.close()
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--steps", type=int, default=2000)
     parser.add_argument("--profile", action="store_true", help="µs per step in each part of step")
+    parser.add_argument("--scaling", action="store_true", help="CartPendulumSync step and controller build, N = 1..12")
     parser.add_argument("--trainer", action="store_true", help="vector-env and PPO throughput")
     parser.add_argument("--json", default=None, help="also write the figures to this file")
     args = parser.parse_args()
@@ -236,6 +268,15 @@ def main() -> None:
         for env_id, r in results.items():
             profile.add_row(env_id, *(f"{r['profile_us_per_step'][p]:.1f}" for p in parts))
         console.print(profile)
+    scaling = {}
+    if args.scaling:
+        scaling = time_cart_pendulum_scaling(range(1, 13), min(args.steps, 500))
+        view = Table(title="UAct/CartPendulumSync-v0 against the number of systems N")
+        for column in ("N", "env µs/step (zero forces)", "controller build, s (fresh process)"):
+            view.add_column(column, justify="right")
+        for n, r in scaling.items():
+            view.add_row(str(n), f"{r['env_us_per_step']:.0f}", f"{r['controller_build_s']:.2f}")
+        console.print(view)
     trainer = {}
     if args.trainer:
         trainer = {env_id: time_trainer_view(env_id, args.steps) for env_id in TRAINER_ENVS}
@@ -249,7 +290,7 @@ def main() -> None:
         console.print(view)
     if args.json:
         with open(args.json, "w") as handle:
-            json.dump({"envs": results, "gymnasium": references, "trainer": trainer}, handle, indent=1)
+            json.dump({"envs": results, "gymnasium": references, "cart_pendulum_scaling": scaling, "trainer": trainer}, handle, indent=1)
 
 
 if __name__ == "__main__":

@@ -225,6 +225,20 @@ def test_numerical_transverse_linearization_matches_spec_analytic_entries(orbit3
         np.testing.assert_allclose(B, B_ref, atol=1e-6)
 
 
+@pytest.mark.parametrize("n_carts", [3, 5])
+def test_linearization_assembled_from_the_pair_equals_direct_finite_differences(n_carts):
+    """The N-system A, B assembled from two systems' (independent identical systems, each
+    follower coupled to the leader only) equal the finite differences of the full N-system
+    field: both carry the central-difference truncation error ~1e-9 (step 1e-6), so
+    agreement to 1e-7 of the largest entry; the follower-follower blocks are exactly 0."""
+    orbit = cp.sync_orbit(PARAMS, n_carts, 0.2, 5.0)
+    direct_t, direct_A, direct_B = transverse.transverse_linearization(orbit, transverse.FeedbackTransform(orbit), 16)
+    times, A, B = stab.cart_pendulum_linearization(PARAMS, n_carts, 0.2, 5.0, 16)
+    np.testing.assert_array_equal(times, direct_t)
+    np.testing.assert_allclose(A, direct_A, rtol=0, atol=1e-7 * np.abs(direct_A).max())
+    np.testing.assert_allclose(B, direct_B, rtol=0, atol=1e-7 * np.abs(direct_B).max())
+
+
 def test_periodic_riccati_solution_is_a_periodic_solution(design3):
     """P(t) is symmetric positive definite and satisfies Ṗ + AᵀP + PA + Q − PBR⁻¹BᵀP = 0
     (Ṗ by central differences of the table, error ~ (T/256)²·P‴: residual < 1e-3 ‖Q‖)."""
