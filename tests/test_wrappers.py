@@ -128,3 +128,81 @@ def test_randomize_params_redraws_combinations_the_model_rejects():
         env.reset(seed=seed)
         p = env.unwrapped.params
         assert p.lambda1 > p.J1
+
+
+# ------------------------------------------------ actions are checked on entry (issue 9, item 19)
+def _unicycle_at_rest():
+    return gym.make("UAct/Unicycle-v0")
+
+
+def _applied_torque_step(wrapped, action):
+    """Step ``wrapped`` and the plain env from the same start; True where the plain env
+    with the bound torque ends in the same observation (so the bound was applied)."""
+    plain = _unicycle_at_rest()
+    wrapped.reset(seed=0)
+    plain.reset(seed=0)
+    obs, *_ = wrapped.step(action)
+    bound = plain.action_space.high
+    return np.array_equal(obs, plain.step(bound)[0])
+
+
+@pytest.mark.parametrize("huge", [1e39, 1e300, np.float32(3e38)])
+def test_action_noise_clips_a_finite_out_of_bound_action_like_the_env(huge):
+    # std 0: nothing but the bound reaches the env (before: float32 overflow to inf, ValueError)
+    assert _applied_torque_step(ActionNoise(_unicycle_at_rest(), std=0.0), np.array([huge]))
+
+
+@pytest.mark.parametrize("huge", [1e39, 1e300])
+def test_action_delay_clips_a_finite_out_of_bound_action_like_the_env(huge):
+    assert _applied_torque_step(ActionDelay(_unicycle_at_rest(), steps=0), np.array([huge]))
+
+
+@pytest.mark.parametrize("wrap", [lambda e: ActionDelay(e, steps=2), lambda e: ActionNoise(e, std=0.05),
+                                  lambda e: RandomPushes(e, magnitude=20.0, rate=1e6)])
+@pytest.mark.parametrize("bad, words", [(np.array([np.nan]), "finite"), (np.array([np.inf]), "finite"),
+                                        (np.zeros(3), "shape"), ("abc", "action")])
+def test_bad_action_is_refused_on_entry_and_changes_nothing(wrap, bad, words):
+    env = wrap(_unicycle_at_rest())
+    env.reset(seed=0)
+    state, velocity = env.unwrapped.get_state(), tuple(env.unwrapped.body.velocity)
+    with pytest.raises(ValueError, match=words):
+        env.step(bad)
+    np.testing.assert_array_equal(env.unwrapped.get_state(), state)  # no step
+    assert tuple(env.unwrapped.body.velocity) == velocity  # and no push
+    for _ in range(3):  # the queue holds no bad action: valid steps go on
+        env.step(np.zeros(1))
+
+
+def test_action_delay_refuses_nan_at_once_not_two_steps_later():
+    env = ActionDelay(_unicycle_at_rest(), steps=2)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="finite"):
+        env.step(np.array([np.nan]))
+
+
+def test_residual_control_checks_the_residual():
+    env = ResidualControl(_unicycle_at_rest(), scale=0.2)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="finite"):
+        env.step(np.array([np.nan]))
+    _, _, _, _, info = env.step(np.array([1e300]))
+    assert info["residual_action"][0] == pytest.approx(env.action_space.high[0])
+
+
+@pytest.mark.parametrize("make", [
+    lambda: ActionDelay(_unicycle_at_rest(), steps=float("inf")),
+    lambda: ActionDelay(_unicycle_at_rest(), steps=float("nan")),
+    lambda: ActionDelay(_unicycle_at_rest(), steps=True),
+    lambda: ActionDelay(_unicycle_at_rest(), steps="2"),
+    lambda: ActionNoise(gym.wrappers.ClipAction(_unicycle_at_rest()), std=0.1),  # infinite bounds
+    lambda: ActionNoise(_unicycle_at_rest(), std="x"),
+    lambda: ObservationNoise(_unicycle_at_rest(), std=1e39),  # inf once float32
+    lambda: ResidualControl(_unicycle_at_rest(), scale=float("inf")),
+    lambda: RandomizeParams(_unicycle_at_rest(), {"bearing_reaction": (0.9, 1.1)}),  # a true/false setting
+    lambda: RandomizeParams(_unicycle_at_rest(), {"M": (0.9, float("inf"))}),
+    lambda: RandomizeParams(_unicycle_at_rest(), {"M": ("a", 2)}),
+    lambda: RandomizeParams(_unicycle_at_rest(), {"M": 1.1}),
+])
+def test_bad_wrapper_arguments_are_a_clear_value_error(make):
+    with pytest.raises(ValueError):
+        make()

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import numbers
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
 from uact_gym import baselines
+from uact_gym.wrappers.perturbations import checked_action, require_box_actions
 
 
 class ResidualControl(gym.Wrapper):
@@ -25,8 +27,9 @@ class ResidualControl(gym.Wrapper):
 
     def __init__(self, env: gym.Env, scale: float = 0.2, controller: Any = None):
         super().__init__(env)
-        if not 0.0 < scale:
-            raise ValueError(f"residual scale must be positive, got {scale!r}")
+        require_box_actions(env, "ResidualControl")
+        if isinstance(scale, bool) or not (isinstance(scale, numbers.Real) and 0.0 < scale < float("inf")):
+            raise ValueError(f"residual scale must be a positive finite number, got {scale!r}")
         self.controller = controller if controller is not None else baselines.make(env)
         high = (scale * env.action_space.high).astype(np.float32)
         self.action_space = gym.spaces.Box(-high, high, dtype=np.float32)
@@ -39,8 +42,7 @@ class ResidualControl(gym.Wrapper):
         return obs, info
 
     def step(self, action):
-        residual = np.clip(np.asarray(action, dtype=np.float64).reshape(self.action_space.shape),
-                           self.action_space.low, self.action_space.high)
+        residual = np.clip(checked_action(self.env, action), self.action_space.low, self.action_space.high)
         reference, _ = self.controller.predict(self._obs)
         obs, reward, terminated, truncated, info = self.env.step((reference + residual).astype(np.float32))
         info["reference_action"], info["residual_action"] = reference, residual

@@ -2,11 +2,15 @@
 
 Each draws its randomness from its own generator, seeded from the ``seed`` given to
 ``reset`` (so paired seeds give paired perturbations across policies), and records what
-it did in ``info`` under its own key.
+it did in ``info`` under its own key. A wrapper that acts on actions checks each action
+on entry by the env's own rules (the same ``ValueError``) and clips it where the env would,
+so a perturbation never turns a valid action into an invalid one, nor defers an error.
 """
 
 from __future__ import annotations
 
+import math
+import numbers
 from collections import deque
 from typing import Any, Mapping
 
@@ -17,6 +21,66 @@ import numpy as np
 MAX_DRAWS = 100
 
 _SEED_OFFSETS = {"params": 1, "obs_noise": 2, "act_noise": 3, "push": 4}
+
+
+def require_box_actions(env: gym.Env, wrapper: str) -> None:
+    """``ValueError`` unless ``env``'s actions are a finite Box shaped like the base env's."""
+    space, base = env.action_space, env.unwrapped.action_space
+    if not isinstance(space, gym.spaces.Box) or space.shape != base.shape or not (
+        np.all(np.isfinite(space.low)) and np.all(np.isfinite(space.high))
+    ):
+        raise ValueError(f"{wrapper} needs a finite Box action space of shape {base.shape}, got {space}")
+
+
+def checked_action(env: gym.Env, action: Any) -> np.ndarray:
+    """``action`` as the env would take it, float64: checked by the base env's own rules
+    (numeric, finite, its shape; the same ``ValueError``) and, for a uact_gym env (which
+    clips), clipped to ``env.action_space``. Another env gets the checked action unclipped."""
+    space, base = env.action_space, env.unwrapped
+    if not clips_actions(env):
+        return _plain_check(action, base.action_space.shape)
+    checked = base._check_action(action)
+    if space == base.action_space:
+        return checked
+    return np.clip(np.asarray(action, dtype=np.float64).reshape(space.shape), space.low, space.high)
+
+
+def clips_actions(env: gym.Env) -> bool:
+    """Whether the env under the wrappers is a uact_gym env, which clips actions to its bounds."""
+    return hasattr(env.unwrapped, "_check_action")
+
+
+def _plain_check(action: Any, shape: tuple[int, ...]) -> np.ndarray:
+    try:
+        a = np.asarray(action)
+        if a.dtype.kind not in "biuf":
+            raise TypeError
+        a = a.astype(np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"action must be numeric, got {action!r}") from None
+    if a.shape != shape:
+        raise ValueError(f"action must have shape {shape}, got {a.shape}")
+    if not np.isfinite(a).all():
+        raise ValueError(f"action must be finite, got {a}")
+    return a
+
+
+def scalable_parameters(params: Any) -> tuple[str, ...]:
+    """Names of the physical parameters that are real numbers (a multiplier applies to
+    them; true/false settings and names are left out)."""
+    return tuple(name for name in params.field_names()
+                 if isinstance(getattr(params, name), numbers.Real) and not isinstance(getattr(params, name), bool))
+
+
+def check_multiplier_range(name: str, low: Any, high: Any) -> tuple[float, float]:
+    """``(low, high)`` as floats, or ``ValueError`` unless ``0 < low <= high < inf``."""
+    try:
+        lo, hi = float(low), float(high)
+    except (TypeError, ValueError):
+        raise ValueError(f"multiplier range for {name!r} must be two numbers, got ({low!r}, {high!r})") from None
+    if not (0.0 < lo <= hi and math.isfinite(hi)):
+        raise ValueError(f"multiplier range for {name!r} must satisfy 0 < low <= high < inf, got ({low}, {high})")
+    return lo, hi
 
 
 class _SeededWrapper(gym.Wrapper):
@@ -49,12 +113,17 @@ class RandomizeParams(_SeededWrapper):
     def __init__(self, env: gym.Env, multipliers: Mapping[str, tuple[float, float]]):
         super().__init__(env)
         nominal = env.unwrapped.nominal_params
-        for name, (low, high) in multipliers.items():
+        scalable = scalable_parameters(nominal)
+        self.multipliers: dict[str, tuple[float, float]] = {}
+        for name, bounds in dict(multipliers).items():
             if name not in nominal.field_names():
                 raise ValueError(f"unknown parameter {name!r}; known: {list(nominal.field_names())}")
-            if not 0.0 < low <= high:
-                raise ValueError(f"multiplier range for {name!r} must satisfy 0 < low <= high, got ({low}, {high})")
-        self.multipliers = {k: (float(lo), float(hi)) for k, (lo, hi) in multipliers.items()}
+            if name not in scalable:
+                raise ValueError(f"parameter {name!r} = {getattr(nominal, name)!r} is not a number and cannot be "
+                                 f"multiplied; numeric parameters: {list(scalable)}")
+            if not (isinstance(bounds, (tuple, list)) and len(bounds) == 2):
+                raise ValueError(f"multiplier range for {name!r} must be a pair (low, high), got {bounds!r}")
+            self.multipliers[name] = check_multiplier_range(name, *bounds)
 
     def reset(self, *, seed: int | None = None, options: Mapping[str, Any] | None = None):
         self._reseed(seed)
@@ -86,9 +155,9 @@ class ObservationNoise(_SeededWrapper):
 
     def __init__(self, env: gym.Env, std: float | np.ndarray):
         super().__init__(env)
-        self.std = np.broadcast_to(np.asarray(std, dtype=np.float64), env.observation_space.shape).copy()
-        if np.any(self.std < 0) or not np.all(np.isfinite(self.std)):
-            raise ValueError(f"observation noise std must be finite and >= 0, got {std!r}")
+        self.std = _broadcast_std(std, env.observation_space.shape, "observation noise std")
+        if np.any(self.std > np.finfo(env.observation_space.dtype).max):
+            raise ValueError(f"observation noise std must be finite in {env.observation_space.dtype}, got {std!r}")
 
     def _noisy(self, obs: np.ndarray) -> np.ndarray:
         return (obs + self.rng.normal(0.0, 1.0, obs.shape) * self.std).astype(obs.dtype)
@@ -111,18 +180,21 @@ class ActionNoise(_SeededWrapper):
 
     def __init__(self, env: gym.Env, std: float | np.ndarray):
         super().__init__(env)
-        fraction = np.broadcast_to(np.asarray(std, dtype=np.float64), env.action_space.shape)
-        if np.any(fraction < 0) or not np.all(np.isfinite(fraction)):
-            raise ValueError(f"action noise std must be finite and >= 0, got {std!r}")
+        require_box_actions(env, "ActionNoise")
+        fraction = _broadcast_std(std, env.action_space.shape, "action noise std")
         self.std = fraction * env.action_space.high.astype(np.float64)
+        if not np.all(np.isfinite(self.std)):
+            raise ValueError(f"action noise std must be finite, got {std!r} of the bound {env.action_space.high}")
 
     def reset(self, *, seed=None, options=None):
         self._reseed(seed)
         return self.env.reset(seed=seed, options=options)
 
     def step(self, action):
-        noisy = np.asarray(action, dtype=np.float64).reshape(self.action_space.shape)
-        noisy = noisy + self.rng.normal(0.0, 1.0, noisy.shape) * self.std
+        space = self.env.action_space
+        noisy = checked_action(self.env, action) + self.rng.normal(0.0, 1.0, space.shape) * self.std
+        if clips_actions(self.env):
+            noisy = np.clip(noisy, space.low, space.high)
         return self.env.step(noisy.astype(np.float32))
 
 
@@ -132,18 +204,22 @@ class ActionDelay(gym.Wrapper):
 
     def __init__(self, env: gym.Env, steps: int):
         super().__init__(env)
-        if int(steps) != steps or steps < 0:
+        require_box_actions(env, "ActionDelay")
+        integral = isinstance(steps, numbers.Integral) or (isinstance(steps, float) and steps.is_integer())
+        if isinstance(steps, bool) or not integral or steps < 0:
             raise ValueError(f"delay steps must be a non-negative integer, got {steps!r}")
         self.delay = int(steps)
-        self._queue: deque = deque()
+        self._queue = self._zeros()
+
+    def _zeros(self) -> deque:
+        return deque([np.zeros(self.action_space.shape, dtype=np.float32)] * self.delay)
 
     def reset(self, *, seed=None, options=None):
-        zero = np.zeros(self.action_space.shape, dtype=np.float32)
-        self._queue = deque([zero] * self.delay)
+        self._queue = self._zeros()
         return self.env.reset(seed=seed, options=options)
 
     def step(self, action):
-        self._queue.append(np.asarray(action, dtype=np.float32).reshape(self.action_space.shape))
+        self._queue.append(checked_action(self.env, action).astype(np.float32))
         return self.env.step(self._queue.popleft())
 
 
@@ -169,6 +245,7 @@ class RandomPushes(_SeededWrapper):
         return self.env.reset(seed=seed, options=options)
 
     def step(self, action):
+        checked_action(self.env, action)  # a step that will raise must not push first
         base = self.env.unwrapped
         impulse = None
         if self.magnitude > 0 and self.rng.random() < self.rate * base.control_period:
@@ -181,3 +258,13 @@ class RandomPushes(_SeededWrapper):
         obs, reward, terminated, truncated, info = self.env.step(action)
         info["push"] = impulse
         return obs, reward, terminated, truncated, info
+
+
+def _broadcast_std(std: Any, shape: tuple[int, ...], what: str) -> np.ndarray:
+    try:
+        out = np.broadcast_to(np.asarray(std, dtype=np.float64), shape).copy()
+    except (TypeError, ValueError):
+        raise ValueError(f"{what} must be a number or one number per component {shape}, got {std!r}") from None
+    if np.any(out < 0) or not np.all(np.isfinite(out)):
+        raise ValueError(f"{what} must be finite and >= 0, got {std!r}")
+    return out
