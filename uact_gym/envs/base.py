@@ -32,13 +32,42 @@ are truncated after ``episode_time`` seconds of simulated time.
 from __future__ import annotations
 
 import functools
+import inspect
+import math
+import numbers
 from typing import Any, Callable, ClassVar, Mapping
 
 import gymnasium as gym
 import numpy as np
 from gymnasium.utils import EzPickle
 
-from uact_gym.models._params import ModelParams, check_value, POSITIVE, Bound
+from uact_gym.models._params import (ModelParams, check_value, check_int, POSITIVE, Bound, UnknownArgumentError,
+                                     unknown_names_message)
+
+#: largest rendered frame side, pixels (the usual GL renderbuffer limit)
+MAX_RENDER_SIDE = 16384
+
+#: what every env class docstring says about training with stock tools (appended to it)
+TRAINING_NOTE = """
+    ## Training with stock Stable-Baselines3 / rl-zoo3
+
+    Actions are in physical units (the bounds above), observations unnormalised. A stock
+    script should rescale the actions (SB3 and Gymnasium's checker expect a symmetric,
+    normalised action space):
+    ``env = gymnasium.wrappers.RescaleAction(gymnasium.make(env_id), -1.0, 1.0)``
+    (rl-zoo3: ``env_wrapper: [{gymnasium.wrappers.RescaleAction: {min_action: -1.0,
+    max_action: 1.0}}]``); ``VecNormalize`` helps with the observation scales.
+
+    ## Episode limits
+
+    ``gymnasium.make`` wraps every id in ``TimeLimit`` with ``max_episode_steps`` =
+    ``episode_time / control_period`` (the registered default gives the same truncation
+    step as the env's own default ``episode_time``). Pass ``max_episode_steps`` to
+    lengthen or shorten episodes: the env's own limit then gives way to it (also on
+    ``env.unwrapped``). Passing ``episode_time`` (or ``control_period``) instead sets the
+    matching ``max_episode_steps``. ``episode_time=math.inf`` on the class: no limit of the
+    env's own. ``env.unwrapped.dt`` is the control period, s.
+"""
 
 
 class UActEnv(gym.Env, EzPickle):
@@ -67,8 +96,12 @@ class UActEnv(gym.Env, EzPickle):
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         """Record the arguments of the outermost constructor call for pickling (EzPickle:
-        an env is pickled as the call that made it), so no system module repeats them."""
+        an env is pickled as the call that made it), so no system module repeats them; refuse
+        unknown keyword arguments there, naming every accepted one; add the training note
+        to the class docstring."""
         super().__init_subclass__(**kwargs)
+        if cls.__doc__ and "## Version History" in cls.__doc__ and "## Training with" not in cls.__doc__:
+            cls.__doc__ = cls.__doc__.replace("    ## Version History", TRAINING_NOTE.lstrip("\n") + "\n    ## Version History")
         init = cls.__dict__.get("__init__")
         if init is None:
             return
@@ -76,6 +109,10 @@ class UActEnv(gym.Env, EzPickle):
         @functools.wraps(init)
         def recording_init(self, *args: Any, **init_kwargs: Any) -> None:
             if not hasattr(self, "_ezpickle_kwargs"):
+                unknown = set(init_kwargs) - set(type(self).accepted_kwargs())
+                if unknown:
+                    raise UnknownArgumentError(unknown_names_message(
+                        f"keyword argument(s) of {type(self).__name__}", unknown, type(self).accepted_kwargs()))
                 EzPickle.__init__(self, *args, **init_kwargs)
             init(self, *args, **init_kwargs)
 
@@ -91,32 +128,151 @@ class UActEnv(gym.Env, EzPickle):
         params: Mapping[str, Any] | None = None,
     ):
         self.control_period = check_value("control_period", control_period, POSITIVE)
-        self.episode_time = check_value("episode_time", episode_time, POSITIVE)
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
-        self.render_mode = render_mode
-        self.render_size = (int(render_size[0]), int(render_size[1]))
+        self.episode_time = check_value("episode_time", episode_time, POSITIVE, allow_inf=True)
+        self.render_mode = None if render_mode is None else check_choice(
+            "render_mode", render_mode, tuple(self.metadata["render_modes"]))
+        self.render_size = check_render_size(render_size)
         self.metadata = dict(self.metadata, render_fps=max(1, int(round(1.0 / self.control_period))))
         self.time = 0.0
         self._steps = 0
+        #: the env's own truncation, in steps (``None``: none); see :meth:`set_max_episode_steps`
+        self.max_episode_steps = self.steps_for(self.episode_time)
+        if params is not None and not isinstance(params, Mapping):
+            raise ValueError(f"params must be a mapping (field -> value), got {params!r}")
         self.nominal_params = self.params_cls().replace(**dict(params or {}))
+        self._check_params(self.nominal_params)
         self.params = self.nominal_params
         bound = np.asarray(self._action_bound(), dtype=np.float64)
         if bound.shape != (len(self.action_names),):
             raise TypeError(f"{type(self).__name__}._action_bound() must have shape ({len(self.action_names)},)")
         self.action_space = gym.spaces.Box(-bound.astype(np.float32), bound.astype(np.float32), dtype=np.float32)
         obs_dim = self._observation(np.zeros(len(self.state_names))).shape[0]
-        self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(obs_dim,), dtype=np.float32)
+        low, high = self._observation_bounds(obs_dim)
+        self.observation_space = gym.spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
         self._last_obs = np.zeros(obs_dim, dtype=np.float32)
+
+    @classmethod
+    def accepted_kwargs(cls) -> tuple[str, ...]:
+        """Every keyword argument the constructor accepts: its named arguments, then the
+        physical parameters (fields of ``params_cls``) when it takes them as ``**params``."""
+        cached = cls.__dict__.get("_accepted_kwargs")
+        if cached is None:
+            parameters = inspect.signature(cls.__init__).parameters.values()
+            named = [p.name for p in parameters if p.name != "self" and p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD)]
+            physical = list(cls.params_cls.field_names()) if any(p.kind is p.VAR_KEYWORD for p in parameters) else []
+            cached = tuple(named + [f for f in physical if f not in named])
+            cls._accepted_kwargs = cached
+        return cached
+
+    @property
+    def dt(self) -> float:
+        """Seconds of simulated time per :meth:`step` (the control period), as in Gymnasium's
+        MuJoCo envs."""
+        return self.control_period
+
+    def steps_for(self, seconds: float) -> int | None:
+        """The step at which ``seconds`` of simulated time are reached (``None`` for inf):
+        the first k with ``k * control_period >= seconds - 1e-9``."""
+        if math.isinf(seconds):
+            return None
+        dt = self.control_period
+        k = max(1, math.ceil((seconds - 1e-9) / dt))
+        while k > 1 and (k - 1) * dt >= seconds - 1e-9:
+            k -= 1
+        while k * dt < seconds - 1e-9:
+            k += 1
+        return k
+
+    def set_max_episode_steps(self, steps: int | None) -> None:
+        """Replace the env's own truncation: after ``steps`` steps (``None``: never). What
+        ``gymnasium.make(..., max_episode_steps=n)`` does, so that Gymnasium's ``TimeLimit`` is
+        the limit (see :func:`uact_gym.envs.limits`). Raises ``ValueError`` beyond
+        :meth:`longest_episode_time`."""
+        if steps is not None:
+            steps = check_int("max_episode_steps", steps, Bound(low=1, low_open=False))
+            longest = self.longest_episode_time()
+            if longest is not None and steps > self.steps_for(longest):
+                raise ValueError(
+                    f"max_episode_steps={steps} ({steps * self.control_period:g} s) is longer than a "
+                    f"{type(self).__name__} episode can be ({longest:g} s = {self.steps_for(longest)} steps)")
+        self.max_episode_steps = steps
+
+    def longest_episode_time(self) -> float | None:
+        """The longest episode the task admits, s (``None``: no bound)."""
+        return None
+
+    def _check_params(self, params: ModelParams) -> None:
+        """Constraints the simulator adds to the model's own (raise ``ValueError`` naming the
+        parameter); checked for the nominal and every episode's params."""
+
+    def fixed_params(self) -> tuple[str, ...]:
+        """Params fields that define the action or observation space: a reset cannot change
+        them for one episode (pass them to the constructor instead)."""
+        return ()
+
+    def episode_params(self, overrides: Mapping[str, Any]) -> ModelParams:
+        """The params of an episode with ``overrides`` (field -> value), checked: unknown
+        names, types, ranges, the simulator's constraints and :meth:`fixed_params`."""
+        params = self.nominal_params.replace(**dict(overrides))
+        for name in self.fixed_params():
+            if getattr(params, name) != getattr(self.nominal_params, name):
+                raise ValueError(
+                    f"parameter {name!r} defines the action or observation space "
+                    f"({getattr(self.nominal_params, name)!r} here) and cannot change for one episode; "
+                    f"pass it to the constructor: gymnasium.make(..., {name}={overrides[name]!r})")
+        self._check_params(params)
+        return params
+
+    def _observation_bounds(self, obs_dim: int) -> tuple[np.ndarray, np.ndarray]:
+        """``(low, high)`` of the observation space, float64 ``(obs_dim,)``: ±inf where an
+        entry is not physically bounded (the default), finite where it is."""
+        return np.full(obs_dim, -np.inf), np.full(obs_dim, np.inf)
 
     # ------------------------------------------------------------------ Gymnasium API
     def reset(self, *, seed: int | None = None, options: Mapping[str, Any] | None = None):
-        super().reset(seed=seed)
+        """Start an episode. Every option is checked before anything changes, and a reset that
+        raises all the same (a bad task option, a model that does not compile, a start state
+        whose observation is not finite) leaves the env as it was: params, simulator, time,
+        episode and random generator; ``step`` continues the old episode."""
+        options, params, state = self._checked_reset_options(options)
+        backup = self._backup()
+        try:
+            obs, info = self._start_episode(seed, options, params, state)
+        except BaseException:
+            self._restore(backup)
+            raise
+        if self.render_mode == "human":
+            self.render()
+        return obs, info
+
+    def _checked_reset_options(self, options: Mapping[str, Any] | None) -> tuple[dict[str, Any], ModelParams, np.ndarray | None]:
+        """``(options, params, state)``: the options as a dict, the episode's params and the
+        requested start state (float64, or ``None``), all validated; nothing is changed."""
+        if options is not None and not isinstance(options, Mapping):
+            raise ValueError(f"reset options must be a mapping (option name -> value), got {type(options).__name__}")
         options = dict(options or {})
         unknown = sorted(set(options) - set(self._reset_option_names()))
         if unknown:
-            raise ValueError(f"unknown reset option(s) {unknown}; known: {sorted(self._reset_option_names())}")
-        params = self.nominal_params.replace(**dict(options.get("params") or {}))
+            raise ValueError(unknown_names_message("reset option(s)", unknown, self._reset_option_names()))
+        overrides = options.get("params")
+        if overrides is not None and not isinstance(overrides, Mapping):
+            raise ValueError(f"reset option 'params' must be a mapping (field -> value), got {type(overrides).__name__}")
+        params = self.episode_params(overrides or {})
+        state = options.get("state")
+        if state is not None:
+            n = len(self.state_names)
+            try:
+                array = np.asarray(state)
+            except (TypeError, ValueError):
+                array = np.asarray(None)
+            if array.shape != (n,) or array.dtype.kind not in "fiu" or not np.isfinite(array).all():
+                raise ValueError(f"reset option 'state' must be {n} finite real numbers ordered {self.state_names}, got {state!r}")
+            state = array.astype(np.float64)
+        return options, params, state
+
+    def _start_episode(self, seed: int | None, options: dict[str, Any], params: ModelParams,
+                       state: np.ndarray | None) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
         if params != self.params or not self._sim_built():
             self.params = params
             self._build_sim()
@@ -124,27 +280,26 @@ class UActEnv(gym.Env, EzPickle):
             self._reset_sim()
         self.time = 0.0
         self._steps = 0
-        state = options.get("state")
         if state is None:
             state = self._initial_state()
-        else:
-            state = np.asarray(state, dtype=np.float64)
-            if state.shape != (len(self.state_names),) or not np.all(np.isfinite(state)):
-                raise ValueError(
-                    f"reset option 'state' must be finite with shape ({len(self.state_names)},) "
-                    f"ordered {self.state_names}, got {state!r}"
-                )
         self._on_reset(options)
         self.set_state(state)
         state = self.get_state()
         obs = self._observation(state)
+        if not (np.isfinite(state).all() and np.isfinite(obs).all()):
+            raise ValueError(f"the start state {state!r} gives a non-finite observation {obs!r} (float32 overflow?)")
+        zero_action = np.zeros(self.action_space.shape, dtype=np.float64)
+        self._reward_names = tuple(self._reward(state, zero_action)[1])
         self._last_obs = obs
-        info = self._info(state, reward_terms={})
-        if self.render_mode == "human":
-            self.render()
+        info = self._last_info = self._info(state, dict.fromkeys(self._reward_names, 0.0))
         return obs, info
 
     def step(self, action):
+        """One control period. ``info`` has the same keys at every step and at reset
+        (``state``, ``time``, ``reward_terms``, ``metrics``, ``is_success``), plus ``failure``
+        on the step that ends the episode on one. A simulator state, observation or reward
+        that is not finite ends the episode with that failure; the step then returns the last
+        finite observation, reward 0, and the last finite state and its metrics."""
         action = self._check_action(action)
         self._advance(action)
         self._steps += 1
@@ -152,44 +307,52 @@ class UActEnv(gym.Env, EzPickle):
         state = self.get_state()
         if self._sim_diverged():
             state = np.full_like(state, np.nan)
-        finite = bool(np.isfinite(state).all())
-        failure = None if finite else "non-finite simulator state"
-        if failure is None:
+        if np.isfinite(state).all():
             failure = self._failure(state)
-        if failure is not None and not finite:
-            obs = self._last_obs
-            reward, terms = 0.0, {}
-            info = {"time": self.time, "failure": failure, "reward_terms": terms, "is_success": False}
-        else:
             obs = self._observation(state)
             reward, terms = self._reward(state, action)
-            info = self._info(state, terms)
+            if np.isfinite(obs).all() and math.isfinite(reward):
+                info = self._info(state, terms)
+                self._last_obs, self._last_info = obs, info
+            else:
+                failure = "non-finite observation" if not np.isfinite(obs).all() else "non-finite reward"
+                obs, reward = self._last_obs, 0.0
+                info = self._info(state, dict.fromkeys(terms, 0.0))
             if failure is not None:
                 info["failure"] = failure
                 info["is_success"] = False
-        self._last_obs = obs
+        else:
+            failure = "non-finite simulator state"
+            obs, reward = self._last_obs, 0.0
+            last = self._last_info or {"state": np.zeros(len(self.state_names)), "metrics": {}}  # stepped before reset
+            info = {"state": last["state"].copy(), "time": self.time, "reward_terms": dict.fromkeys(self._reward_names, 0.0),
+                    "metrics": dict(last["metrics"]), "is_success": False, "failure": failure}
         terminated = failure is not None
-        truncated = not terminated and self.time >= self.episode_time - 1e-9
+        truncated = not terminated and self.max_episode_steps is not None and self._steps >= self.max_episode_steps
         if self.render_mode == "human":
             self.render()
         return obs, float(reward), terminated, truncated, info
 
     # ------------------------------------------------------------------ helpers
     def _check_action(self, action) -> np.ndarray:
-        try:
-            a = np.asarray(action, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise ValueError(f"action must be numeric, got {action!r}") from None
-        expected = self.action_space.shape
-        if a.shape != expected:
-            if a.size == expected[0] and a.ndim <= 2:
-                a = a.reshape(expected)
-            else:
-                raise ValueError(f"action must have shape {expected} ({', '.join(self.action_names)}), got {a.shape}")
-        if not np.isfinite(a).all():
-            raise ValueError(f"action must be finite, got {a}")
+        """``action`` as a new float64 array clipped to the bounds. Accepted: exactly the
+        action space's shape ``(n,)`` (an array, list or tuple of n numbers, as
+        ``Box.contains``), a real dtype (float or int; not bool, complex, str or object),
+        finite values; anything else raises ``ValueError``."""
+        if type(action) is not np.ndarray:
+            try:
+                action = np.asarray(action)
+            except (TypeError, ValueError):
+                action = np.asarray(None)
+        if action.shape != self.action_space.shape or action.dtype.kind not in "fiu":
+            raise ValueError(
+                f"action must be a real-valued array of shape {self.action_space.shape} ({', '.join(self.action_names)}), "
+                f"float or int dtype, got {type(action).__name__} of shape {action.shape} and dtype {action.dtype}"
+            )
+        if not np.isfinite(action).all():
+            raise ValueError(f"action must be finite, got {action}")
         # np.clip's equivalent, a new float64 array, at half its Python overhead
-        return np.minimum(np.maximum(a, self.action_space.low), self.action_space.high)
+        return np.minimum(np.maximum(action, self.action_space.low, dtype=np.float64), self.action_space.high)
 
     def _info(self, state: np.ndarray, reward_terms: Mapping[str, float]) -> dict[str, Any]:
         metrics = {k: float(v) for k, v in self._metrics(state).items()}
@@ -200,6 +363,47 @@ class UActEnv(gym.Env, EzPickle):
             "metrics": metrics,
             "is_success": bool(self._is_success(state)),
         }
+
+    # ------------------------------------------------------------------ copies and rollback
+    #: the info of the last step (or reset) whose state, observation and reward were finite
+    _last_info: dict[str, Any] | None = None
+    #: the keys of ``info["reward_terms"]`` (the reward's terms), found at reset
+    _reward_names: tuple[str, ...] = ()
+    #: attributes of rendering, never copied (a copy renders anew, lazily)
+    _transient_attributes: ClassVar[tuple[str, ...]] = ()
+
+    def __getstate__(self) -> dict[str, Any]:
+        """What ``pickle`` and ``copy.deepcopy`` keep of the env: everything that the rest of
+        the episode depends on (simulator state with the engine's internal memory, time, step
+        count, params, task attributes, random generator, last observation), so that a copy
+        continues the episode bit-identically; not the renderer. (Replaces EzPickle's
+        "call the constructor again", which gave a fresh, un-reset env.)"""
+        state = self.__dict__.copy()
+        for name in self._transient_attributes:
+            state.pop(name, None)
+        self._capture_sim(state)
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        for name in self._transient_attributes:
+            self.__dict__[name] = None
+        self._restore_sim_copy()
+
+    def _backup(self) -> tuple[dict[str, Any], Any, Any]:
+        """What :meth:`_restore` needs to undo a failed reset (attributes are replaced, not
+        changed in place, by a reset, except the random generator and the engine's data)."""
+        rng = self.__dict__.get("_np_random")
+        return self.__dict__.copy(), None if rng is None else rng.bit_generator.state, self._backup_sim()
+
+    def _restore(self, backup: tuple[dict[str, Any], Any, Any]) -> None:
+        saved, rng_state, sim = backup
+        abandoned = self.__dict__.copy()
+        self.__dict__.clear()
+        self.__dict__.update(saved)
+        if rng_state is not None:
+            saved["_np_random"].bit_generator.state = rng_state
+        self._restore_sim(sim, abandoned)
 
     def _reset_option_names(self) -> tuple[str, ...]:
         return ("params", "state")
@@ -227,6 +431,22 @@ class UActEnv(gym.Env, EzPickle):
     def _advance(self, action: np.ndarray) -> None:
         """Advance the simulator by one control period under ``action``."""
         raise NotImplementedError
+
+    def _capture_sim(self, state: dict[str, Any]) -> None:
+        """Make ``state`` (a copy of ``__dict__``) picklable: replace the simulator objects by
+        what :meth:`_restore_sim_copy` rebuilds them from, with everything the engine keeps
+        between steps (solver warm starts, contact caches)."""
+
+    def _restore_sim_copy(self) -> None:
+        """Rebuild the simulator of a copy from what :meth:`_capture_sim` kept."""
+
+    def _backup_sim(self) -> Any:
+        """What :meth:`_restore_sim` needs to undo a failed reset's changes made in place."""
+        return None
+
+    def _restore_sim(self, backup: Any, abandoned: Mapping[str, Any]) -> None:
+        """Undo a failed reset's in-place changes to the simulator; ``abandoned`` is the
+        ``__dict__`` the failed reset left (its new objects are dropped)."""
 
     # ------------------------------------------------------------------ system hooks
     def _action_bound(self) -> np.ndarray:
@@ -281,19 +501,35 @@ def per_state(method: Callable[[Any, np.ndarray], Any]) -> Callable[[Any, np.nda
 
 def split_params(params_cls: type[ModelParams], kwargs: Mapping[str, Any]) -> dict[str, Any]:
     """Validate that every kwarg names a field of ``params_cls``; return them as a dict."""
-    unknown = sorted(set(kwargs) - set(params_cls.field_names()))
+    unknown = set(kwargs) - set(params_cls.field_names())
     if unknown:
-        raise TypeError(
-            f"unknown keyword argument(s) {unknown}; physical parameters are {list(params_cls.field_names())}"
-        )
+        raise UnknownArgumentError(unknown_names_message("physical parameter(s)", unknown, params_cls.field_names()))
     return dict(kwargs)
 
 
+def _same_kind(value: Any, choice: Any) -> bool:
+    if isinstance(choice, bool) or isinstance(value, (bool, np.bool_)):
+        return isinstance(value, (bool, np.bool_)) and isinstance(choice, bool)
+    if isinstance(choice, numbers.Integral):
+        return isinstance(value, numbers.Integral)
+    return isinstance(value, type(choice))
+
+
 def check_choice(name: str, value: Any, choices: tuple) -> Any:
-    """Return ``value`` if it is one of ``choices``, else raise ``ValueError`` naming it."""
-    if value not in choices:
-        raise ValueError(f"{name} must be one of {choices}, got {value!r}")
-    return value
+    """Return the one of ``choices`` equal to ``value`` and of its kind (an int choice is not
+    matched by ``True`` or ``1.0``, a str by a list), else raise ``ValueError`` naming it."""
+    for choice in choices:
+        if _same_kind(value, choice) and choice == value:
+            return choice
+    raise ValueError(f"parameter {name!r} must be one of {choices}, got {value!r} ({type(value).__name__})")
+
+
+def check_render_size(value: Any) -> tuple[int, int]:
+    """``(width, height)`` in pixels: two integers in [1, MAX_RENDER_SIDE], else ``ValueError``."""
+    if isinstance(value, (str, bytes, Mapping)) or np.ndim(value) != 1 or len(value) != 2:
+        raise ValueError(f"parameter 'render_size' must be (width, height) in pixels, got {value!r}")
+    side = Bound(1, MAX_RENDER_SIDE, low_open=False, high_open=False)
+    return check_int("render_size", value[0], side), check_int("render_size", value[1], side)
 
 
 __all__ = ["UActEnv", "per_state", "split_params", "check_choice", "check_value", "Bound", "POSITIVE"]

@@ -15,6 +15,7 @@ than semi-implicit Euler at the same step.
 from __future__ import annotations
 
 import os
+import sys
 from typing import Any, ClassVar
 
 import mujoco
@@ -38,6 +39,20 @@ def mjcf_vector(values) -> str:
     return " ".join(mjcf_float(v) for v in values)
 
 
+#: MuJoCo's integrators, by the names the ``integrator`` argument takes
+INTEGRATORS = ("RK4", "implicitfast", "implicit", "Euler")
+
+
+def check_display() -> None:
+    """Raise ``ValueError`` when MuJoCo's ``"human"`` viewer (a GLFW window, whatever
+    ``MUJOCO_GL`` says) cannot open: on Linux without ``DISPLAY`` or ``WAYLAND_DISPLAY``,
+    where GLFW would abort the whole Python process instead of raising."""
+    if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise ValueError("render_mode='human' needs a display, and neither DISPLAY nor WAYLAND_DISPLAY is set "
+                         f"(MUJOCO_GL={os.environ.get('MUJOCO_GL')!r}); use render_mode='rgb_array' (headless with "
+                         "MUJOCO_GL=egl or osmesa) and save or show the frames")
+
+
 _BAD_STATE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQACC)
 
 
@@ -51,15 +66,19 @@ class MujocoSimEnv(UActEnv):
     #: name of the MuJoCo body that ``apply_impulse`` pushes (set by each system)
     push_body: str | None = None
 
+    _transient_attributes = ("_renderer", "_reset_backup")
+
     def __init__(self, *, timestep: float, integrator: str = "RK4", **kwargs: Any):
         self.timestep = check_value("timestep", timestep, POSITIVE)
-        self.integrator = check_choice("integrator", integrator, ("RK4", "implicitfast", "implicit", "Euler"))
+        self.integrator = check_choice("integrator", integrator, INTEGRATORS)
+        if kwargs.get("render_mode") == "human":
+            check_display()
         self.model: mujoco.MjModel | None = None
         self.data: mujoco.MjData | None = None
         self._renderer = None
         self._pending_push: np.ndarray | None = None
         self._diverged = False
-        control_period = kwargs["control_period"]
+        control_period = check_value("control_period", kwargs["control_period"], POSITIVE)
         ratio = control_period / self.timestep
         if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-6:
             raise ValueError(
@@ -94,6 +113,33 @@ class MujocoSimEnv(UActEnv):
 
     def _sim_diverged(self) -> bool:
         return self._diverged
+
+    # ------------------------------------------------------------------ copies and rollback
+    def _capture_sim(self, state: dict[str, Any]) -> None:
+        # MjModel and MjData pickle and copy whole (qpos, qvel, act, ctrl, warm start, time,
+        # xfrc_applied, warning counters...); the live view of the counters is made anew
+        state.pop("_warning_counts", None)
+
+    def _restore_sim_copy(self) -> None:
+        if self.data is not None:
+            self._warning_counts = self.data.warning.number
+
+    def _backup_sim(self) -> Any:
+        # a reset that keeps the model resets ``data`` in place: keep its bytes (a spare
+        # MjData of the same model, made once, and mj_copyData: a few µs)
+        if self.data is None:
+            return None
+        spare = self.__dict__.get("_reset_backup")
+        if spare is None or spare[0] is not self.model:
+            spare = self._reset_backup = (self.model, mujoco.MjData(self.model))
+        mujoco.mj_copyData(spare[1], self.model, self.data)
+        return self.data, spare[1]
+
+    def _restore_sim(self, backup: Any, abandoned: Any) -> None:
+        if backup is not None:
+            mujoco.mj_copyData(backup[0], self.model, backup[1])
+        if abandoned.get("model") is not self.model:
+            self._renderer = None  # the failed reset's rebuild closed it; made anew when needed
 
     def _bad_state_warnings(self) -> int:
         counts = self._warning_counts.tolist()

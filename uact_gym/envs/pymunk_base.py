@@ -9,13 +9,15 @@ action on every substep. Rendering draws every shape of the space offscreen with
 
 from __future__ import annotations
 
+import functools
+import warnings
 from typing import Any
 
 import numpy as np
 import pymunk
 
 from uact_gym.envs.base import UActEnv
-from uact_gym.models._params import check_value, Bound
+from uact_gym.models._params import check_int, Bound
 
 #: ``set_torque(body, t)`` is ``body.torque = t`` without the type-checking ``__setattr__``
 #: pymunk's bodies route every attribute through (it costs more than the call itself, and
@@ -38,9 +40,31 @@ class PymunkEnv(UActEnv):
     #: attribute name of the pymunk.Body that ``apply_impulse`` pushes (set by each system)
     push_body: str | None = None
 
+    _transient_attributes = ("_figure", "_image_artist")
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        """Log every outermost ``set_state`` call of a system (see :meth:`_capture_sim`)."""
+        super().__init_subclass__(**kwargs)
+        set_state = cls.__dict__.get("set_state")
+        if set_state is None:
+            return
+
+        @functools.wraps(set_state)
+        def logged_set_state(self, state) -> None:
+            if self.__dict__.get("_setting_state"):
+                return set_state(self, state)
+            self._setting_state = True
+            try:
+                set_state(self, state)
+            finally:
+                self._setting_state = False
+            self._sim_events.append((self._sim_count, "state", np.array(state, dtype=np.float64)))
+
+        cls.set_state = logged_set_state
+
     def __init__(self, *, substeps: int, solver_iterations: int = 30, **kwargs: Any):
-        self.substeps = int(check_value("substeps", substeps, Bound(low=1, low_open=False)))
-        self.solver_iterations = int(check_value("solver_iterations", solver_iterations, Bound(low=1, low_open=False)))
+        self.substeps = check_int("substeps", substeps, Bound(low=1, low_open=False))
+        self.solver_iterations = check_int("solver_iterations", solver_iterations, Bound(low=1, low_open=False))
         self.space: pymunk.Space | None = None
         self._figure = None
         super().__init__(**kwargs)
@@ -53,14 +77,27 @@ class PymunkEnv(UActEnv):
     def _build_sim(self) -> None:
         space = pymunk.Space()
         space.iterations = self.solver_iterations
+        before = self.__dict__.copy()
         self.space = space
         self._build_space(space)
+        #: attributes the scene made (bodies, joints, ...): a copy rebuilds them
+        self._sim_attributes = tuple(k for k, v in self.__dict__.items() if k not in before or before[k] is not v)
+        # what was done to the scene since it was built: set_state and apply_impulse calls
+        # as (actions so far, kind, argument), and every action (rows of a growing buffer)
+        self._sim_events: list[tuple[int, str, Any]] = []
+        self._sim_actions = np.empty((64, len(self.action_names)))
+        self._sim_count = 0
 
     def _reset_sim(self) -> None:
         # Chipmunk keeps contact and joint impulses for warm starting: a fresh space forgets them
         self._build_sim()
 
     def _advance(self, action: np.ndarray) -> None:
+        k = self._sim_count
+        if k == len(self._sim_actions):
+            self._sim_actions = np.concatenate([self._sim_actions, np.empty_like(self._sim_actions)])
+        self._sim_actions[k] = action
+        self._sim_count = k + 1
         apply_forces, step, dt = self._apply_forces, self.space.step, self.physics_dt
         held = self._hold(action)
         for _ in range(self.substeps):
@@ -83,6 +120,45 @@ class PymunkEnv(UActEnv):
         body = getattr(self, self.push_body)
         body.apply_impulse_at_world_point(tuple(linear), body.local_to_world(body.center_of_gravity))
         body.angular_velocity += float(angular) / body.moment
+        self._sim_events.append((self._sim_count, "impulse", (linear.copy(), float(angular))))
+
+    # ------------------------------------------------------------------ copies
+    def _capture_sim(self, state: dict[str, Any]) -> None:
+        """Chipmunk keeps constraint impulses between steps (warm starts) that pymunk can
+        neither read nor set, and its own ``Space`` copy drops them; so a copy rebuilds the
+        scene and replays what was done to it since it was built (the start state, every
+        action, every push: tens of µs per step of the episode so far), which reproduces
+        every bit of it. Changes made to the bodies by other means are not replayed (the
+        copy then warns and sets the generalized state). ``_hold``, ``_apply_forces`` and
+        ``set_state`` must depend on their arguments and ``params`` only."""
+        if self.space is None:
+            return
+        for name in ("space", *self._sim_attributes, "_sim_events", "_sim_actions", "_sim_count"):
+            state.pop(name, None)
+        state["_sim_replay"] = (self._sim_actions[: self._sim_count].copy(), list(self._sim_events), self.get_state())
+
+    def _restore_sim_copy(self) -> None:
+        replay = self.__dict__.pop("_sim_replay", None)
+        if replay is None:
+            return
+        actions, events, expected = replay
+        self._build_sim()
+        pending = iter(events + [(len(actions), "end", None)])
+        index, kind, argument = next(pending)
+        for k in range(len(actions) + 1):
+            while index == k and kind != "end":
+                if kind == "state":
+                    self.set_state(argument)
+                else:
+                    self.apply_impulse(*argument)
+                index, kind, argument = next(pending)
+            if k < len(actions):
+                self._advance(actions[k])
+        if self.get_state().tobytes() != expected.tobytes():
+            warnings.warn(f"{type(self).__name__}: the replayed copy differs from the original (its bodies were "
+                          "changed other than by set_state, step or apply_impulse); its state is set, its solver "
+                          "warm start is lost", RuntimeWarning, stacklevel=3)
+            self.set_state(expected)
 
     # ------------------------------------------------------------------ system hooks
     def _build_space(self, space: pymunk.Space) -> None:
