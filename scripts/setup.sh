@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Set up uact_gym from nothing: a virtual environment in .venv with the exact tested
-# versions (requirements/lock.txt), the package itself (editable) and its dev + train extras.
+# versions (requirements/lock.txt), the package itself (editable) and its dev, train and ray extras.
 # Safe to re-run: an existing .venv is reused and only what is missing gets installed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -14,7 +14,7 @@ PIP=".venv/bin/python -m pip --disable-pip-version-check -q"
 # torch first, from the CPU wheel: a bare 'torch' requirement resolved later would pull a
 # multi-GB CUDA build (SB3 depends on torch).
 $PIP install "torch==2.13.0"
-$PIP install -c requirements/lock.txt -e ".[dev,train]"
+$PIP install -c requirements/lock.txt -e ".[dev,train,ray]"
 
 # MuJoCo renders headless through EGL; Debian images without it get it from apt.
 if ! ldconfig -p 2>/dev/null | grep -q "libEGL.so.1"; then
