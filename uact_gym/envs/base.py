@@ -316,14 +316,14 @@ class UActEnv(gym.Env, EzPickle):
                 self._last_obs, self._last_info = obs, info
             else:
                 failure = "non-finite observation" if not np.isfinite(obs).all() else "non-finite reward"
-                obs, reward = self._last_obs, 0.0
+                obs, reward = self._last_obs.copy(), 0.0
                 info = self._info(state, dict.fromkeys(terms, 0.0))
             if failure is not None:
                 info["failure"] = failure
                 info["is_success"] = False
         else:
             failure = "non-finite simulator state"
-            obs, reward = self._last_obs, 0.0
+            obs, reward = self._last_obs.copy(), 0.0
             last = self._last_info or {"state": np.zeros(len(self.state_names)), "metrics": {}}  # stepped before reset
             info = {"state": last["state"].copy(), "time": self.time, "reward_terms": dict.fromkeys(self._reward_names, 0.0),
                     "metrics": dict(last["metrics"]), "is_success": False, "failure": failure}
