@@ -1,12 +1,12 @@
 """The 2kπ controller's constants are the paper's, and the paper's reference is a fixed
-point of the law (Lenoir, Martin, Rouchon, CDC 1998, §4–6; the 2kπ spec).
+point of the law (Lenoir, Martin, Rouchon, CDC 1998, §4–6; the 2kπ spec, ``docs/systems/two_k_pi.md``).
 
 * Constants: s_c = 0.630, T = 1.238 s (printed, three digits); τ₁, τ₂, τ₃ = 150, 225, 675 ms
   at hover, i.e. 1.4715, 2.2073, 6.6218 in the time scale s_r (|ṡ_r| = g); the 66 ms speed
   loop; the robot's 4 ms measurement period as the default control period.
 * Fixed point: on the exact reference state at t_k (S = S^r, V_S = V_S^r, u = u^r,
   u̇ = u̇^r, ζ = 1, ξ = V_H^r·u^r) every feedback term vanishes, so without feed-forward the
-  speed set-point is the arm's own joint rate J⁻¹V_S^r: equal to 1e-12 (measured ≤ 7e-15). A controller reading
+  speed set-point is the arm's own joint rate J⁻¹V_S^r: equal within 1e-12 (measured ≤ 7e-15). A controller reading
   its reference one step early or late sees the state of t_k against the reference of
   t_k±1 and fails this by orders of magnitude (checked below).
 * Gains at hover, derived from the law (6)–(7) with u^r = k, ṡ_r = g, ζ = 1, ξ = 0: a
