@@ -3,7 +3,8 @@ gains) are the source's values: each entry below names where its numbers come fr
 registered env must use them too (``gym.make(id)`` with no kwargs), so a default changed in
 an env's constructor shows as well as one changed in a model's ``Params``.
 
-g = 9.81 m/s² everywhere: every spec states it.
+g = 9.81 m/s² everywhere: every spec states it. "The <system> spec" is the system's page
+``docs/systems/<system>.md``.
 """
 
 import math

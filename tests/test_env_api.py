@@ -1,4 +1,4 @@
-"""API conventions every registered env must follow (DESIGN.md, "Conventions every env follows")."""
+"""API conventions every registered env must follow (docs/design.md, "Conventions every env follows")."""
 
 import pickle
 import re

@@ -1,4 +1,4 @@
-"""The slides' three scenarios under the adaptive sliding-mode controller (spec: What must hold)."""
+"""The slides' three scenarios under the adaptive sliding-mode controller (``docs/systems/unicycle.md``)."""
 
 import numpy as np
 import pytest

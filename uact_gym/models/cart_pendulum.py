@@ -1,5 +1,5 @@
 """N identical, mechanically independent cart-pendulums (Shiriaev, Freidovich, Gusev, ACC 2009,
-slides 28–29; spec ``systems/cart_pendulum_sync.md``).
+slides 28–29; spec ``docs/systems/cart_pendulum_sync.md``).
 
 Each system: a cart of mass ``M`` on its own horizontal track (position ``x_i``, force
 ``u_i``) carrying a point bob of mass ``m`` on a massless rod of length ``l``; ``θ_i`` is
@@ -15,7 +15,7 @@ and its Euler–Lagrange equations (the slides' form with M = m = l = 1)::
 
 Coordinates of the array: ``q = [x_1..x_N, θ_1..θ_N]`` (m, rad), state ``s = [q, q̇]``.
 
-The target orbit (spec, "Orbit and constraints"): VHC ``x_i = c θ₁`` for every cart and
+The target orbit (spec, "Goal and target orbit"): VHC ``x_i = c θ₁`` for every cart and
 ``θ_i = θ₁`` (i ≥ 2), motion generator ``θ = θ₁``, reduced dynamics
 ``α = m l (l + c cos θ)``, ``β = 0``, ``γ = −m g l sin θ``; ``c`` is chosen so the orbit
 through the turning point ``θ₀ = amplitude`` has the requested period.
