@@ -1,0 +1,331 @@
+"""Train a grid of agents (envs × algorithms × seeds) in parallel, or search hyperparameters.
+
+    python train/campaign.py --name grid1 --envs UAct/HeavyTop-v0 UAct/Unicycle-v0 --algos ppo sac --seeds 0 1 2
+    python train/campaign.py --name grid1 ... --resume            # after an interruption: continue every run
+    python train/campaign.py --name grid1 ... --backend ray --address auto      # the same grid on a Ray cluster
+    python train/campaign.py --name tune1 --envs UAct/HeavyTop-v0 --algos ppo --optimize --trials 40
+
+Every run is one unit of ``uact_gym.execution.run_units`` (local processes by default,
+``--workers`` of them, or Ray tasks), trained by ``train.py``'s own ``train()`` with one
+torch thread, in its own folder ``<root>/<name>/<env>/<algo>_seed<k>`` (TensorBoard logs,
+checkpoints, evaluations, ``model.zip``, ``meta.json``). ``--resume`` passes ``--resume`` to
+every run, so each continues from its newest checkpoint; runs that already reached their
+step budget are not touched. A run that fails is reported with its env, algorithm and
+seed; the other runs go on. The end prints a table (steps, wall-clock, score on the fixed
+score seeds) and writes it to ``<root>/<name>/summary.json``.
+
+``--optimize`` searches hyperparameters with **Optuna** instead of training a grid: one
+study per (env, algorithm), sampled with rl-zoo3's search spaces
+(``rl_zoo3.hyperparams_opt.HYPERPARAMS_SAMPLER``) over the entry of ``--hyperparams-dir``
+and scored by the trained agent's mean return on the score seeds. Trials are asked for in
+batches of ``--workers``, each batch trained as parallel units (Optuna's ask-and-tell
+interface), and told back. Why Optuna rather than Ray Tune: it is rl-zoo3's tool, so the
+search spaces and the YAML entries it produces are the ones this project already trains
+from; it is a light dependency that runs the same locally (no Ray needed) and scales out
+through a shared storage (the study lives in ``--storage``, SQLite by default, any RDB
+URL for several machines), which also makes ``--resume`` of a search free (completed
+trials are kept; trials an interruption left running are marked failed and re-sampled);
+and its trials are ordinary units of this project's execution layer, so the Ray backend
+still distributes them. Ray Tune would add its own scheduler, trial folders and
+checkpoint format beside train.py's.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import sys
+from pathlib import Path
+from typing import Any
+
+TRAIN_DIR = Path(__file__).resolve().parent
+if str(TRAIN_DIR) not in sys.path:
+    sys.path.insert(0, str(TRAIN_DIR))
+
+import train as trainer  # noqa: E402  (train/train.py)
+
+from uact_gym.execution import run_units  # noqa: E402
+
+
+@dataclasses.dataclass(frozen=True)
+class TrainUnit:
+    """One training run: ``train.py``'s command line for it, as data.
+
+    Attributes:
+        env_id, algo, seed: what the run trains.
+        out: its folder.
+        argv: the arguments ``train.parse_args`` gets.
+        target_steps: its step budget.
+        trial: the Optuna trial number (``None`` in a grid).
+        train_dir: where ``train.py`` is on the machine that planned the run.
+    """
+
+    env_id: str
+    algo: str
+    seed: int
+    out: str
+    argv: tuple[str, ...]
+    target_steps: int
+    trial: int | None = None
+    train_dir: str = str(TRAIN_DIR)
+
+    def describe(self) -> str:
+        trial = f", trial {self.trial}" if self.trial is not None else ""
+        return f"env {self.env_id}, algo {self.algo}, seed {self.seed}{trial}, out {self.out}"
+
+
+def run_train_unit(unit: TrainUnit) -> dict[str, Any]:
+    """Train one run with ``train.train`` (in a worker process); returns its summary row."""
+    import torch
+
+    torch.set_num_threads(1)
+    if unit.train_dir not in sys.path:
+        sys.path.insert(0, unit.train_dir)
+    import train as worker_trainer
+
+    meta = worker_trainer.train(worker_trainer.parse_args(list(unit.argv)))
+    return _row(unit, meta, "resumed" if meta.get("resumed_from") else "trained")
+
+
+def _row(unit: TrainUnit, meta: dict[str, Any], status: str) -> dict[str, Any]:
+    score = meta.get("score", {})
+    return {"env_id": unit.env_id, "algo": unit.algo, "seed": unit.seed, "trial": unit.trial, "status": status,
+            "worker_pid": os.getpid() if status in ("trained", "resumed") else None,
+            "timesteps": meta.get("timesteps"), "resumed_from": meta.get("resumed_from"),
+            "wall_clock_s": meta.get("wall_clock_s"), "mean_return": score.get("mean_return"),
+            "success_rate": score.get("success_rate"), "out": unit.out}
+
+
+def _finished(unit: TrainUnit) -> dict[str, Any] | None:
+    """The record of a run that already reached its budget, else ``None``."""
+    meta_path = Path(unit.out) / "meta.json"
+    if not meta_path.exists():
+        return None
+    try:
+        meta = json.loads(meta_path.read_text())
+    except (OSError, json.JSONDecodeError):
+        return None
+    return meta if int(meta.get("timesteps") or 0) >= unit.target_steps else None
+
+
+def _hyperparams_path(args, algo: str) -> Path:
+    path = Path(args.hyperparams_dir) / f"{algo}.yml"
+    if not path.is_file():
+        raise ValueError(f"no hyperparameter file {path} for {algo}")
+    return path
+
+
+def _train_argv(args, env_id: str, algo: str, seed: int, out: Path, hyperparams: Path) -> tuple[str, ...]:
+    argv = ["--env", env_id, "--algo", algo, "--seed", str(seed), "--out", str(out), "--hyperparams", str(hyperparams),
+            "--eval-freq", str(args.eval_freq), "--eval-episodes", str(args.eval_episodes),
+            "--checkpoint-freq", str(args.checkpoint_freq), "--threads", "1", "--no-progress"]
+    if args.timesteps is not None:
+        argv += ["--timesteps", str(args.timesteps)]
+    if args.resume:
+        argv.append("--resume")
+    for pair in args.env_kwarg:
+        argv += ["--env-kwarg", pair]
+    return tuple(argv)
+
+
+def _budget(args, env_id: str, algo: str, hyperparams: Path) -> int:
+    entry = trainer.load_hyperparams(env_id, algo, hyperparams)
+    return int(args.timesteps or entry["n_timesteps"])
+
+
+def plan_grid(args) -> list[TrainUnit]:
+    """Every (env, algo, seed) run of the campaign, in that order."""
+    units = []
+    for env_id in args.envs:
+        for algo in args.algos:
+            hyperparams = _hyperparams_path(args, algo)
+            budget = _budget(args, env_id, algo, hyperparams)
+            for seed in args.seeds:
+                out = _campaign_dir(args) / env_id.replace("/", "_") / f"{algo}_seed{seed}"
+                units.append(TrainUnit(env_id, algo, seed, str(out), _train_argv(args, env_id, algo, seed, out, hyperparams),
+                                       budget))
+    return units
+
+
+def _campaign_dir(args) -> Path:
+    return Path(args.root) / args.name
+
+
+def _execute(args, units: list[TrainUnit], label: str) -> tuple[list[dict], list[str]]:
+    """Run the units not yet finished; rows for all of them (plan order) and failure lines."""
+    rows: list[dict | None] = [None] * len(units)
+    todo = []
+    for i, unit in enumerate(units):
+        meta = _finished(unit) if args.resume else None
+        if meta is not None:
+            rows[i] = _row(unit, meta, "complete")
+        else:
+            todo.append(i)
+    report = run_units([units[i] for i in todo], run_train_unit, backend=args.backend, workers=args.workers,
+                       address=args.address, progress=args.progress, label=label, ray_init=_ray_init(args))
+    failures = []
+    for i, result in zip(todo, report.results):
+        rows[i] = result
+    for failure in report.failures:
+        unit = units[todo[failure.index]]
+        rows[todo[failure.index]] = {**_row(unit, {}, "failed"), "error": failure.error}
+        failures.append(f"{unit.describe()}: {failure.error}")
+    return rows, failures
+
+
+def _ray_init(args) -> dict[str, Any]:
+    """Ray workers import this folder's ``train.py``; put it on their path."""
+    if args.backend != "ray":
+        return {}
+    path = os.pathsep.join(p for p in (str(TRAIN_DIR), os.environ.get("PYTHONPATH", "")) if p)
+    return {"runtime_env": {"env_vars": {"PYTHONPATH": path}}}
+
+
+def _policy_kwargs_text(policy_kwargs: dict[str, Any]) -> str:
+    """A sampled ``policy_kwargs`` dict in rl-zoo3's string form (``nn.Tanh`` for classes)."""
+
+    def text(value):
+        if isinstance(value, type):
+            return f"nn.{value.__name__}"
+        if isinstance(value, dict):
+            return "dict(" + ", ".join(f"{k}={text(v)}" for k, v in value.items()) + ")"
+        if isinstance(value, list):
+            return "[" + ", ".join(text(v) for v in value) + "]"
+        return repr(value)
+
+    return text(policy_kwargs)
+
+
+def sampled_entry(trial, algo: str, base: dict[str, Any], n_actions: int) -> dict[str, Any]:
+    """``base`` (an rl-zoo3 entry) with rl-zoo3's sampled hyperparameters for ``trial``."""
+    from rl_zoo3.hyperparams_opt import HYPERPARAMS_SAMPLER
+
+    sampled = HYPERPARAMS_SAMPLER[algo](trial, n_actions, int(base.get("n_envs", 1)), {"using_her_replay_buffer": False})
+    if "action_noise" in sampled:  # an object; train.py takes rl-zoo3's noise keys instead
+        del sampled["action_noise"]
+        sampled["noise_type"], sampled["noise_std"] = trial.params["noise_type"], trial.params["noise_std"]
+    if "policy_kwargs" in sampled:
+        sampled["policy_kwargs"] = _policy_kwargs_text(sampled["policy_kwargs"])
+    return {**base, **sampled}
+
+
+def optimize(args) -> tuple[list[dict], list[str]]:
+    """One Optuna study per (env, algo), ``args.trials`` trials each, batches of ``workers``."""
+    import gymnasium as gym
+    import optuna
+    import yaml
+
+    from uact_gym.execution import default_workers
+
+    folder = _campaign_dir(args)
+    folder.mkdir(parents=True, exist_ok=True)
+    storage = args.storage or f"sqlite:///{(folder / 'optuna.db').resolve()}"
+    batch = args.workers or default_workers()
+    rows, failures = [], []
+    for env_id in args.envs:
+        n_actions = gym.make(env_id).action_space.shape[0]
+        for algo in args.algos:
+            hyperparams = _hyperparams_path(args, algo)
+            base = trainer.load_hyperparams(env_id, algo, hyperparams)
+            study = optuna.create_study(study_name=f"{env_id}:{algo}", storage=storage, direction="maximize",
+                                        sampler=optuna.samplers.TPESampler(seed=args.seeds[0]), load_if_exists=True)
+            for stale in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
+                study.tell(stale.number, state=optuna.trial.TrialState.FAIL)  # left running by an interruption
+            done = lambda: len(study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,  # noqa: E731
+                                                                         optuna.trial.TrialState.FAIL)))
+            while done() < args.trials:
+                trials, units = [], []
+                for _ in range(min(batch, args.trials - done())):
+                    trial = study.ask()
+                    out = folder / env_id.replace("/", "_") / f"{algo}_trial{trial.number}"
+                    out.mkdir(parents=True, exist_ok=True)
+                    entry_path = out / "hyperparams.yml"
+                    entry_path.write_text(yaml.safe_dump({env_id: sampled_entry(trial, algo, base, n_actions)}))
+                    argv = _train_argv(argparse.Namespace(**{**vars(args), "resume": False}), env_id, algo,
+                                       args.seeds[0], out, entry_path)
+                    units.append(TrainUnit(env_id, algo, args.seeds[0], str(out), argv,
+                                           _budget(args, env_id, algo, hyperparams), trial.number))
+                    trials.append(trial)
+                report = run_units(units, run_train_unit, backend=args.backend, workers=args.workers, address=args.address,
+                                   progress=args.progress, label=f"{env_id} {algo} trials", ray_init=_ray_init(args))
+                for trial, unit, result in zip(trials, units, report.results):
+                    if result is not None and result["mean_return"] is not None:
+                        study.tell(trial, result["mean_return"])
+                        rows.append(result)
+                failed = {f.index: f for f in report.failures}
+                for index, failure in failed.items():
+                    study.tell(trials[index], state=optuna.trial.TrialState.FAIL)
+                    rows.append({**_row(units[index], {}, "failed"), "error": failure.error})
+                    failures.append(f"{units[index].describe()}: {failure.error}")
+            if study.best_trial is not None and any(t.state == optuna.trial.TrialState.COMPLETE for t in study.trials):
+                best = study.best_trial
+                print(f"{env_id} {algo}: best trial {best.number}, mean return {best.value:.4g}, "
+                      f"entry in {folder / env_id.replace('/', '_') / f'{algo}_trial{best.number}' / 'hyperparams.yml'}")
+    return rows, failures
+
+
+def print_summary(name: str, rows: list[dict]) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table(title=f"campaign {name}: {len(rows)} runs")
+    for column in ("env", "algo", "seed/trial", "status", "steps", "wall s", "mean return", "success"):
+        table.add_column(column, justify="left" if column in ("env", "algo", "status") else "right")
+    for row in rows:
+        who = f"trial {row['trial']}" if row.get("trial") is not None else str(row["seed"])
+        number = lambda v, fmt: "–" if v is None else format(v, fmt)  # noqa: E731
+        table.add_row(row["env_id"], row["algo"], who, row["status"], number(row["timesteps"], "d"),
+                      number(row["wall_clock_s"], ".1f"), number(row["mean_return"], ".4g"),
+                      "–" if row["success_rate"] is None else f"{100 * row['success_rate']:.0f} %")
+    Console().print(table)
+
+
+def parse_args(argv=None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--name", required=True, help="campaign name: its folder is <root>/<name>")
+    parser.add_argument("--envs", nargs="+", required=True)
+    parser.add_argument("--algos", nargs="+", default=["ppo"], choices=["ppo", "sac", "td3", "a2c"])
+    parser.add_argument("--seeds", nargs="+", type=int, default=[0], help="training seeds (--optimize: the first)")
+    parser.add_argument("--timesteps", type=int, default=None, help="steps per run (default: each entry's n_timesteps)")
+    parser.add_argument("--hyperparams-dir", default=str(trainer.HYPERPARAMS_DIR), help="folder of <algo>.yml files")
+    parser.add_argument("--env-kwarg", action="append", default=[], metavar="KEY=VALUE")
+    parser.add_argument("--eval-freq", type=int, default=10_000)
+    parser.add_argument("--eval-episodes", type=int, default=5)
+    parser.add_argument("--checkpoint-freq", type=int, default=20_000)
+    parser.add_argument("--resume", action="store_true", help="continue every run from its newest checkpoint")
+    parser.add_argument("--root", default=str(Path("runs") / "campaign"))
+    parser.add_argument("--workers", type=int, default=None, help="parallel runs (default: the cores)")
+    parser.add_argument("--backend", default="loky", choices=["loky", "serial", "ray"])
+    parser.add_argument("--address", default=None, help="Ray address: auto, ray://HOST:PORT (default: RAY_ADDRESS)")
+    parser.add_argument("--optimize", action="store_true", help="search hyperparameters with Optuna")
+    parser.add_argument("--trials", type=int, default=20, help="--optimize: trials per (env, algo)")
+    parser.add_argument("--storage", default=None, help="--optimize: Optuna storage URL (default sqlite in the folder)")
+    parser.add_argument("--no-progress", dest="progress", action="store_false")
+    args = parser.parse_args(argv)
+    if args.workers is not None and args.workers < 1:
+        parser.error("--workers must be at least 1")
+    if args.trials < 1:
+        parser.error("--trials must be at least 1")
+    return args
+
+
+def main(argv=None) -> int:
+    args = parse_args(argv)
+    try:
+        rows, failures = optimize(args) if args.optimize else _execute(args, plan_grid(args), f"campaign {args.name}")
+    except (ValueError, KeyError, FileNotFoundError) as error:  # bad grid, bad address, missing entry
+        print(f"campaign: {error}", file=sys.stderr)
+        return 2
+    print_summary(args.name, rows)
+    folder = _campaign_dir(args)
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "summary.json").write_text(json.dumps(rows, indent=1, default=str))
+    for line in failures:
+        print(f"campaign: failed: {line}", file=sys.stderr)
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
