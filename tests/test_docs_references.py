@@ -75,6 +75,23 @@ def test_every_markdown_reference_exists_and_nothing_outside_is_named():
     assert not broken, f"{len(broken)} broken reference(s):\n" + "\n".join(broken)
 
 
+#: a repository path named in the documentation (``uact_gym/baselines/transverse.py``, ``docs/systems/``)
+CODE_PATH = re.compile(r"(?<![\w./<>{}*-])((?:uact_gym|tests|train|benchmarks|scripts|requirements|docs)/[\w./<>{}*-]*[\w/])")
+
+
+def test_every_repository_path_the_documentation_names_exists():
+    """The docs pages and the README point readers at modules and tests by path; a renamed
+    or moved file must take its mentions along. Name patterns (``<system>.py``) are skipped."""
+    missing = []
+    for path in [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]:
+        for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), start=1):
+            for match in CODE_PATH.finditer(line):
+                named = match.group(1)
+                if not any(c in named for c in "<>{}*") and not (ROOT / named).exists():
+                    missing.append(f"{path.relative_to(ROOT)}:{number}: {named}")
+    assert not missing, "paths that do not exist:\n" + "\n".join(missing)
+
+
 @pytest.mark.parametrize("text, broken", [
     ("spec ``systems/unicycle.md``", True),              # the old, unshipped location
     ("see docs/systems/unicycle.md", False),
