@@ -2,12 +2,24 @@
 
     uact-eval UAct/Unicycle-v0 --episodes 20 --seed 0
     uact-eval UAct/Unicycle-v0 --env-kwarg scenario=3 --env-kwarg episode_time=30 --video
+    uact-eval UAct/Unicycle-v0 --policy analytic --policy ppo --sweep param:M=0.8,1,1.2
 
-Prints a table (return, success, the env's task metrics, peak effort, time per action),
-and writes to ``--out`` (default ``runs/eval/<env>``): ``episodes.csv`` and
-``episodes.json`` (one row per episode), ``summary.json``, ``timeseries.png`` of a
-representative episode (median return), the env's own figures, and with ``--video`` an
-MP4 (GIF if no ffmpeg) of that episode.
+A policy is ``analytic`` (the env's published controller), the algorithm of an agent
+shipped for the env (``ppo``, ``sac``, ...: see ``uact_gym.agents``) or a path to an SB3
+``.zip``. Episode i of every policy uses seed SEED + i, so policies meet the same starts.
+
+Prints a table (return, success, the env's task metrics, peak effort, time per action)
+and one per sweep. Each run writes to a folder of its own: by default
+``runs/eval/<env>/<UTC date_time>/``, with ``runs/eval/<env>/latest`` pointing to the
+newest; or ``--out DIR``, which must be new or empty (``--overwrite`` replaces an earlier
+uact-eval run there, and only its files). It holds ``episodes.csv`` and
+``episodes.json`` (one row per episode), ``summary.json`` (what was run — env kwargs,
+policies, seeds, sweeps, package version, git commit — and the results),
+``timeseries.png`` of a representative episode (median return), the env's own figures,
+``sweep_<axis>.csv`` and ``.png`` per sweep, and with ``--video`` an MP4 (GIF without
+ffmpeg) of that episode.
+
+A bad argument ends the command with one line on stderr and exit status 2.
 """
 
 from __future__ import annotations
@@ -15,10 +27,16 @@ from __future__ import annotations
 import argparse
 import ast
 import csv
+import dataclasses
+import datetime
+import difflib
 import json
+import os
+import subprocess
 import sys
+import tempfile
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import gymnasium as gym
 
@@ -27,98 +45,454 @@ from uact_gym.evaluation import figures, plots
 from uact_gym.evaluation.policies import PolicyLoadError, load_policy
 from uact_gym.evaluation.rollout import Episode, run_episode
 from uact_gym.evaluation.summary import aggregate, episode_row, representative
-from uact_gym.evaluation.sweep import parse_sweep
+from uact_gym.evaluation.sweep import Sweep, parse_sweep
+
+#: default output root; a run writes to ``DEFAULT_ROOT/<env>/<UTC date_time>/``
+DEFAULT_ROOT = Path("runs") / "eval"
+#: env kwargs the command sets itself
+RESERVED_KWARGS = {"render_mode": "--video renders the representative episode"}
+#: what an earlier run may have written (its files, when its summary.json does not list them)
+_OUTPUT_PATTERNS = ("episodes.csv", "episodes.json", "summary.json", "*.png", "episode_*.mp4", "episode_*.gif",
+                    "sweep_*.csv")
+
+
+class UsageError(ValueError):
+    """A command line that cannot run; the message is the one line the user sees."""
+
+
+@dataclasses.dataclass
+class RunConfig:
+    """A checked command line: everything one evaluation run needs."""
+
+    env_id: str
+    env_kwargs: dict[str, Any]
+    policies: list[str]
+    labels: list[str]
+    algo: str | None
+    episodes: int
+    seed: int
+    sweeps: list[tuple[str, Sweep]]  # (as written, parsed)
+    out: str | None
+    overwrite: bool
+    video: bool
+    plots: bool
+    argv: list[str]
+
+    @property
+    def seeds(self) -> list[int]:
+        return list(range(self.seed, self.seed + self.episodes))
+
+
+# ------------------------------------------------------------------ command line
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # one line (argparse's default adds the usage), status 2
+        self.exit(2, f"{self.prog}: {message} (see {self.prog} --help)\n")
+
+
+class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+    """The description as written, and each option's default where it has one."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        if action.default is None or action.default is False or action.default == []:
+            return action.help
+        return super()._get_help_string(action)
+
+
+def _count(minimum: int) -> Callable[[str], int]:
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"must be at least {minimum}, got {value}")
+        return value
+
+    return parse
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="uact-eval", description=__doc__, formatter_class=_HelpFormatter)
+    parser.add_argument("env_id", help=f"one of {sorted(uact_gym.ENV_IDS)}")
+    parser.add_argument("--policy", action="append", default=None, metavar="POLICY",
+                        help="'analytic' (the default), a shipped agent's algorithm ('ppo', 'sac', ...) "
+                             "or a path to an SB3 .zip; repeat to compare several on the same seeds")
+    parser.add_argument("--algo", default=None,
+                        help="SB3 algorithm of a .zip policy (default: read from the file)")
+    parser.add_argument("--episodes", type=_count(1), default=10, help="episodes per policy (and per sweep value)")
+    parser.add_argument("--seed", type=_count(0), default=0, help="episode i uses seed SEED + i (paired across policies)")
+    parser.add_argument("--env-kwarg", action="append", default=[], metavar="KEY=VALUE",
+                        help="gymnasium.make kwarg (VALUE read as a Python literal, else a string); repeatable")
+    parser.add_argument("--out", default=None, metavar="DIR",
+                        help="output folder, new or empty (default: a new runs/eval/<env>/<UTC date_time>/)")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="let --out replace an earlier uact-eval run in DIR (its files only)")
+    parser.add_argument("--video", action="store_true", help="save a video of the representative episode")
+    parser.add_argument("--sweep", action="append", default=[], metavar="SPEC",
+                        help="robustness sweep, e.g. param:M=0.8,1,1.2 | obs_noise=0,0.01 | act_noise=0,0.05 | "
+                             "delay=0,1,2 | push=0,10,20 (repeatable; see uact_gym.evaluation.sweep)")
+    parser.add_argument("--no-plots", action="store_true", help="write no figures")
+    return parser
 
 
 def parse_kwargs(pairs: Sequence[str]) -> dict[str, Any]:
-    """``["scenario=3", "name=swingup"]`` -> ``{"scenario": 3, "name": "swingup"}``."""
+    """``["scenario=3", "name=swingup"]`` -> ``{"scenario": 3, "name": "swingup"}``.
+
+    A value is read as a Python literal, else kept as a string; an empty or repeated key
+    is a ``ValueError``."""
     out: dict[str, Any] = {}
     for pair in pairs:
-        if "=" not in pair:
+        key, sep, text = pair.partition("=")
+        key = key.strip()
+        if not sep or not key:
             raise ValueError(f"expected KEY=VALUE, got {pair!r}")
-        key, text = pair.split("=", 1)
+        if key in out:
+            raise ValueError(f"{key!r} is given twice")
         try:
             out[key] = ast.literal_eval(text)
-        except (ValueError, SyntaxError):
+        except (ValueError, SyntaxError, MemoryError, RecursionError):
             out[key] = text
     return out
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="uact-eval", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("env_id", help=f"one of {sorted(uact_gym.ENV_IDS)}")
-    parser.add_argument("--policy", action="append", default=None,
-                        help="'analytic' (default) or a path to an SB3 .zip; repeat to compare several")
-    parser.add_argument("--algo", default=None, help="SB3 algorithm of a .zip policy (default: read from the file)")
-    parser.add_argument("--episodes", type=int, default=10)
-    parser.add_argument("--seed", type=int, default=0, help="episode i uses seed SEED + i (paired across policies)")
-    parser.add_argument("--env-kwarg", action="append", default=[], metavar="KEY=VALUE", help="gymnasium.make kwarg")
-    parser.add_argument("--out", default=None, help="output folder (default runs/eval/<env>)")
-    parser.add_argument("--video", action="store_true", help="save a video of the representative episode")
-    parser.add_argument("--sweep", action="append", default=[], metavar="SPEC",
-                        help="robustness sweep, e.g. param:M=0.8,1,1.2 | obs_noise=0,0.01 | act_noise=0,0.05 | "
-                             "delay=0,1,2 | push=0,10,20 (repeatable)")
-    parser.add_argument("--no-plots", action="store_true")
-    return parser
+def parse_args(argv: Sequence[str] | None = None) -> RunConfig:
+    """The command line, checked against the env (``UsageError`` says what is wrong).
+
+    Builds the env once with its kwargs, checks each sweep on it and loads each policy,
+    so a run that starts does not fail on its arguments half-way."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    args = build_parser().parse_args(argv)
+    if args.env_id not in gym.registry:
+        close = difflib.get_close_matches(args.env_id, list(uact_gym.ENV_IDS), n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise UsageError(f"unknown env id {args.env_id!r}{hint}; known: {sorted(uact_gym.ENV_IDS)}")
+    try:
+        env_kwargs = parse_kwargs(args.env_kwarg)
+    except ValueError as error:
+        raise UsageError(f"--env-kwarg: {error}") from None
+    for key, why in RESERVED_KWARGS.items():
+        if key in env_kwargs:
+            raise UsageError(f"--env-kwarg {key} is set by uact-eval itself ({why})")
+    probe = _make_env(args.env_id, env_kwargs)
+    sweeps: list[tuple[str, Sweep]] = []
+    for spec in args.sweep:
+        try:
+            axis = parse_sweep(spec)
+            axis.check(probe)
+        except ValueError as error:
+            raise UsageError(f"--sweep {spec}: {error}") from None
+        if any(axis.key == other.key for _, other in sweeps):
+            raise UsageError(f"--sweep {axis.key} is given twice; put all its values in one sweep")
+        sweeps.append((spec, axis))
+    policies = args.policy or ["analytic"]
+    if any(not name.strip() for name in policies):
+        raise UsageError("--policy needs a name: 'analytic', a shipped agent's algorithm or a path to an SB3 .zip")
+    if args.algo is not None and not any(name.endswith(".zip") or Path(name).is_file() for name in policies):
+        raise UsageError("--algo names the algorithm of a .zip policy, and no --policy is a .zip file")
+    if args.out is not None and not args.out.strip():
+        raise UsageError("--out needs a folder name")
+    for name in policies:
+        try:
+            load_policy(name, probe, algo=args.algo)
+        except (PolicyLoadError, ValueError, TypeError) as error:
+            raise UsageError(f"--policy {name}: {error}") from None
+    probe.close()
+    return RunConfig(env_id=args.env_id, env_kwargs=env_kwargs, policies=policies, labels=unique_labels(policies),
+                     algo=args.algo, episodes=args.episodes, seed=args.seed, sweeps=sweeps, out=args.out,
+                     overwrite=args.overwrite, video=args.video, plots=not args.no_plots, argv=argv)
 
 
+def _make_env(env_id: str, env_kwargs: dict[str, Any]) -> gym.Env:
+    from uact_gym.envs.base import UActEnv
+
+    try:
+        env = gym.make(env_id, **env_kwargs)
+    except (ValueError, TypeError, gym.error.Error) as error:
+        raise UsageError(f"{env_id}: {_one_line(error)}") from None
+    if not isinstance(env.unwrapped, UActEnv):
+        env.close()
+        raise UsageError(f"{env_id} is not a uact_gym env; known: {sorted(uact_gym.ENV_IDS)}")
+    return env
+
+
+def policy_label(policy_name: str) -> str:
+    """A policy's name in tables and files: ``analytic``, ``ppo`` or a zip's file stem."""
+    return policy_name if "/" not in policy_name and not policy_name.endswith(".zip") else Path(policy_name).stem
+
+
+def unique_labels(policies: Sequence[str]) -> list[str]:
+    """:func:`policy_label` of each, a repeated one numbered by position (``analytic#2``)."""
+    labels: list[str] = []
+    for i, name in enumerate(policies):
+        label = policy_label(name)
+        labels.append(f"{label}#{i + 1}" if label in labels else label)
+    return labels
+
+
+# ------------------------------------------------------------------ evaluation
 def evaluate(env_id: str, policy_name: str, episodes: int, seed: int, env_kwargs: dict, algo: str | None = None,
-             progress=None, wrapper=None, reset_options: dict | None = None) -> list[Episode]:
+             progress: Callable[[], None] | None = None, wrapper: Callable[[gym.Env], gym.Env] | None = None,
+             reset_options: dict | None = None, label: str | None = None) -> list[Episode]:
     """Run ``episodes`` episodes of ``policy_name`` on ``env_id`` with seeds seed, seed+1, ...
 
     ``wrapper`` (env -> env) adds a perturbation; ``reset_options`` (e.g. other physical
     parameters) apply to every episode. The policy is built on the nominal env first, so a
-    reference controller keeps its nominal model under a parameter change.
+    reference controller keeps its nominal model under a parameter change. ``progress`` is
+    called after each episode; ``label`` names the policy in the episodes (default
+    :func:`policy_label`).
     """
     env = gym.make(env_id, **env_kwargs)
-    policy = load_policy(policy_name, env, algo=algo)
-    if wrapper is not None:
-        env = wrapper(env)
-    label = policy_label(policy_name)
-    recorded = []
-    for i in range(episodes):
-        recorded.append(run_episode(env, policy, seed=seed + i, policy_name=label, env_id=env_id,
-                                    reset_options=reset_options))
-        if progress is not None:
-            progress()
-    env.close()
+    try:
+        policy = load_policy(policy_name, env, algo=algo)
+        if wrapper is not None:
+            env = wrapper(env)
+        label = label or policy_label(policy_name)
+        recorded = []
+        for i in range(episodes):
+            recorded.append(run_episode(env, policy, seed=seed + i, policy_name=label, env_id=env_id,
+                                        reset_options=reset_options))
+            if progress is not None:
+                progress()
+    finally:
+        env.close()
     return recorded
 
 
-def policy_label(policy_name: str) -> str:
-    return policy_name if "/" not in policy_name and not policy_name.endswith(".zip") else Path(policy_name).stem
+def evaluate_policies(config: RunConfig, progress: Callable[[str, int], Callable[[], None]] | None = None
+                      ) -> dict[str, list[Episode]]:
+    """Every policy of ``config`` on its seeds: label -> episodes. ``progress(title, total)``
+    returns the per-episode callback of a progress display (optional)."""
+    results = {}
+    for name, label in zip(config.policies, config.labels):
+        tick = progress(f"{label} on {config.env_id}", config.episodes) if progress else None
+        results[label] = evaluate(config.env_id, name, config.episodes, config.seed, config.env_kwargs, config.algo,
+                                  progress=tick, label=label)
+    return results
 
 
-def run_sweeps(args, env_kwargs: dict, policies: list[str], metric_reductions, out: Path, progress) -> list[Path]:
-    """Evaluate every policy at every value of every ``--sweep``; write CSV and plots."""
-    nominal = gym.make(args.env_id, **env_kwargs).unwrapped.nominal_params
-    written = []
-    for spec in args.sweep:
-        axis = parse_sweep(spec)
-        if axis.kind == "param" and axis.name not in nominal.field_names():
-            raise ValueError(f"unknown parameter {axis.name!r} in sweep {spec!r}; known: {list(nominal.field_names())}")
-        rows, curves = [], {}
-        task = progress.add_task(f"sweep {spec}", total=len(axis.values) * len(policies))
-        for value in axis.values:
-            for name in policies:
-                eps = evaluate(args.env_id, name, args.episodes, args.seed, env_kwargs, args.algo,
-                               wrapper=axis.wrapper(value), reset_options=axis.reset_options(value, nominal))
-                summary = aggregate([episode_row(e, metric_reductions) for e in eps])
-                rows.append({"sweep": spec.split("=")[0], "value": value, "policy": policy_label(name),
-                             **{k: m for k, (m, _) in summary.items()}})
-                curve = curves.setdefault(policy_label(name), {})
-                for key in ["success"] + [k for k in summary if "(" in k][:2]:
-                    curve.setdefault(key, []).append(summary[key][0])
-                progress.advance(task)
-        stem = "sweep_" + spec.split("=")[0].replace(":", "_")
-        with open(out / f"{stem}.csv", "w", newline="") as handle:
-            writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
-            writer.writeheader()
-            writer.writerows(rows)
-        written.append(out / f"{stem}.csv")
-        if not args.no_plots:
-            plots.save(plots.sweep(axis.label, axis.values, curves), out / f"{stem}.png")
-            written.append(out / f"{stem}.png")
+def run_sweep(env_id: str, axis: Sweep, policies: Sequence[str], episodes: int, seed: int, env_kwargs: dict,
+              algo: str | None = None, labels: Sequence[str] | None = None,
+              progress: Callable[[], None] | None = None) -> list[dict[str, Any]]:
+    """One row per (value, policy): the mean of every summary column over the episodes,
+    with the same seeds at every value; the perturbation is applied exactly as written
+    (``param:NAME``: that field times the value, through ``reset`` options)."""
+    base = gym.make(env_id, **env_kwargs).unwrapped
+    nominal, reductions = base.nominal_params, base.metric_reductions
+    base.close()
+    labels = list(labels) if labels is not None else unique_labels(policies)
+    rows = []
+    for value in axis.values:
+        for name, label in zip(policies, labels):
+            eps = evaluate(env_id, name, episodes, seed, env_kwargs, algo, progress=progress, label=label,
+                           wrapper=axis.wrapper(value), reset_options=axis.reset_options(value, nominal))
+            summary = aggregate([episode_row(e, reductions) for e in eps])
+            rows.append({"sweep": axis.key, "value": value, "policy": label, **{k: m for k, (m, _) in summary.items()}})
+    return rows
+
+
+def sweep_curves(rows: list[dict[str, Any]]) -> dict[str, dict[str, list[float]]]:
+    """policy -> {success, the first two task metrics} -> one value per sweep value."""
+    curves: dict[str, dict[str, list[float]]] = {}
+    for row in rows:
+        keys = ["success"] + [k for k in row if "(" in k][:2]
+        curve = curves.setdefault(row["policy"], {})
+        for key in keys:
+            curve.setdefault(key, []).append(row[key])
+    return curves
+
+
+# ------------------------------------------------------------------ output folder
+def prepare_output(out: str | None, env_id: str, overwrite: bool = False) -> Path:
+    """The run's folder, created and writable (``UsageError`` if it cannot be).
+
+    ``out=None``: a new ``DEFAULT_ROOT/<env>/<UTC date_time>[_n]/``. Else ``out`` itself,
+    which must be new or empty, or, with ``overwrite``, hold an earlier uact-eval run,
+    whose files are removed (nothing else is)."""
+    if out is None:
+        root = DEFAULT_ROOT / env_id.replace("/", "_")
+        stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d_%H-%M-%S")
+        try:
+            root.mkdir(parents=True, exist_ok=True)
+            for n in range(1, 1000):
+                folder = root / (stamp if n == 1 else f"{stamp}_{n}")
+                try:
+                    folder.mkdir()
+                    break
+                except FileExistsError:
+                    continue
+        except OSError as error:
+            raise UsageError(f"cannot create an output folder in {root}: {error.strerror or error}") from None
+        _check_writable(folder)
+        return folder
+    folder = Path(out)
+    if folder.exists() and not folder.is_dir():
+        raise UsageError(f"--out {out} is a file, not a folder")
+    if folder.is_dir() and any(folder.iterdir()):
+        if not overwrite:
+            raise UsageError(f"--out {out} is not empty; choose a new folder, or pass --overwrite to replace "
+                             f"the earlier uact-eval run there")
+        _remove_earlier_run(folder)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise UsageError(f"cannot create --out {out}: {error.strerror or error}") from None
+    _check_writable(folder)
+    return folder
+
+
+def _check_writable(folder: Path) -> None:
+    try:
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as error:
+        raise UsageError(f"cannot write to {folder}: {error.strerror or error}") from None
+
+
+def _remove_earlier_run(folder: Path) -> None:
+    summary = folder / "summary.json"
+    if not summary.is_file():
+        raise UsageError(f"--out {folder} is not empty and holds no uact-eval run (no summary.json); "
+                         f"--overwrite replaces only an earlier uact-eval run")
+    try:
+        listed = json.loads(summary.read_text()).get("files")
+    except (OSError, ValueError, AttributeError):
+        listed = None
+    if isinstance(listed, list):
+        paths = [folder / Path(str(name)).name for name in listed]
+    else:
+        paths = [p for pattern in _OUTPUT_PATTERNS for p in folder.glob(pattern)]
+    try:
+        for path in {*paths, summary}:
+            if path.is_file():
+                path.unlink()
+    except OSError as error:
+        raise UsageError(f"cannot replace the earlier run in {folder}: {error.strerror or error}") from None
+
+
+def _point_latest(folder: Path) -> None:
+    """``<env folder>/latest`` -> the newest run (a symlink; ``latest.txt`` where links fail)."""
+    link = folder.parent / "latest"
+    try:
+        temporary = folder.parent / f".latest-{os.getpid()}"
+        if temporary.is_symlink():
+            temporary.unlink()
+        temporary.symlink_to(folder.name, target_is_directory=True)
+        os.replace(temporary, link)
+    except OSError:
+        (folder.parent / "latest.txt").write_text(folder.name + "\n")
+
+
+# ------------------------------------------------------------------ provenance and files
+def git_commit(path: Path | None = None) -> tuple[str | None, bool | None]:
+    """``(commit, dirty)`` of the git checkout holding ``path`` (default: this package);
+    ``(None, None)`` outside a checkout or without git."""
+    where = Path(path or Path(uact_gym.__file__).resolve().parent)
+    try:
+        commit = subprocess.run(["git", "-C", str(where), "rev-parse", "HEAD"], capture_output=True, text=True,
+                                timeout=10)
+        if commit.returncode != 0:
+            return None, None
+        status = subprocess.run(["git", "-C", str(where), "status", "--porcelain", "--untracked-files=no"],
+                                capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return None, None
+    return commit.stdout.strip() or None, (bool(status.stdout.strip()) if status.returncode == 0 else None)
+
+
+def describe_policy(name: str, label: str, env: gym.Env, algo: str | None = None) -> dict[str, Any]:
+    """What a policy argument resolved to: label, argument, kind, SB3 algorithm, file."""
+    if name == "analytic":
+        return {"label": label, "name": name, "kind": "analytic", "algo": None, "path": None,
+                "controller": getattr(env.unwrapped, "reference_controller", None)}
+    policy = load_policy(name, env, algo=algo)
+    model = getattr(policy, "model", policy)
+    path = Path(name)
+    if not path.is_file():
+        from uact_gym.evaluation import policies
+
+        path = policies.shipped_agent_path(env.spec.id, name)
+    return {"label": label, "name": name, "kind": "sb3", "algo": type(model).__name__,
+            "path": str(path.resolve()) if path.is_file() else None}
+
+
+def run_record(config: RunConfig) -> dict[str, Any]:
+    """The configuration part of ``summary.json``."""
+    env = gym.make(config.env_id, **config.env_kwargs)
+    try:
+        described = [describe_policy(n, l, env, config.algo) for n, l in zip(config.policies, config.labels)]
+    finally:
+        env.close()
+    commit, dirty = git_commit()
+    return {
+        "env_id": config.env_id,
+        "env_kwargs": config.env_kwargs,
+        "policies": described,
+        "episodes": config.episodes,
+        "seed": config.seed,
+        "seeds": config.seeds,
+        "sweeps": [spec for spec, _ in config.sweeps],
+        "uact_gym_version": uact_gym.__version__,
+        "git_commit": commit,
+        "git_dirty": dirty,
+        "command": ["uact-eval", *config.argv],
+        "created_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+    }
+
+
+def _write_csv(path: Path, rows: list[dict[str, Any]]) -> Path:
+    with open(path, "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    return path
+
+
+def write_results(config: RunConfig, out: Path, results: dict[str, list[Episode]],
+                  sweep_rows: dict[str, list[dict[str, Any]]]) -> list[Path]:
+    """Every file of the run (see the module docstring); returns their paths."""
+    reductions = gym.make(config.env_id, **config.env_kwargs).unwrapped.metric_reductions
+    rows = [episode_row(e, reductions) for eps in results.values() for e in eps]
+    summaries = {label: aggregate([episode_row(e, reductions) for e in eps]) for label, eps in results.items()}
+    written = [_write_csv(out / "episodes.csv", rows)]
+    (out / "episodes.json").write_text(json.dumps(rows, indent=1))
+    written.append(out / "episodes.json")
+    for spec, axis in config.sweeps:
+        written.append(_write_csv(out / f"{axis.stem}.csv", sweep_rows[spec]))
+        if config.plots:
+            plots.save(plots.sweep(axis.label, axis.values, sweep_curves(sweep_rows[spec])), out / f"{axis.stem}.png")
+            written.append(out / f"{axis.stem}.png")
+    written += write_figures(config, out, results)
+    written.append(out / "summary.json")
+    summary = {**run_record(config),
+               "results": {label: {k: {"mean": m, "std": s} for k, (m, s) in summ.items()}
+                           for label, summ in summaries.items()},
+               "files": [p.name for p in written]}
+    (out / "summary.json").write_text(json.dumps(summary, indent=1, default=str))
+    return written
+
+
+def write_figures(config: RunConfig, out: Path, results: dict[str, list[Episode]]) -> list[Path]:
+    """Comparison, time-series and the env's own figures (unless ``--no-plots``), videos."""
+    written: list[Path] = []
+    base = gym.make(config.env_id, **config.env_kwargs).unwrapped
+    if config.plots and len(results) > 1:
+        plots.save(plots.comparison([eps[0] for eps in results.values()]), out / "comparison.png")
+        written.append(out / "comparison.png")
+    for (label, eps), name in zip(results.items(), config.policies):
+        chosen = representative(eps)
+        suffix = "" if len(results) == 1 else f"_{label}"
+        if config.plots:
+            path = out / f"timeseries{suffix}.png"
+            plots.save(plots.time_series(chosen, base.log_scale_metrics), path)
+            written.append(path)
+            for fig_name, fn, many in figures.figures_for(config.env_id):
+                path = out / f"{fig_name}{suffix}.png"
+                plots.save(fn(eps) if many else fn(chosen), path)
+                written.append(path)
+        if config.video:
+            written.append(record_video(config.env_id, config.env_kwargs, name, config.algo, chosen.seed,
+                                        out / f"episode_{label}"))
+    base.close()
     return written
 
 
@@ -141,99 +515,86 @@ def record_video(env_id: str, env_kwargs: dict, policy_name: str, algo: str | No
         return path.with_suffix(".gif")
 
 
+# ------------------------------------------------------------------ terminal
+def _cell(key: str, mean: float, std: float | None = None) -> str:
+    if key == "success":
+        return f"{100 * mean:.0f} %"
+    return f"{mean:.4g}" if std is None else f"{mean:.4g} ± {std:.2g}"
+
+
 def print_table(env_id: str, summaries: dict[str, dict[str, tuple[float, float]]], episodes: int) -> None:
     from rich.console import Console
+    from rich.markup import escape
     from rich.table import Table
 
-    table = Table(title=f"{env_id}: {episodes} episodes per policy (mean ± std)")
+    table = Table(title=escape(f"{env_id}: {episodes} episodes per policy (mean ± std)"))
     table.add_column("quantity", no_wrap=True)
     for name in summaries:
-        table.add_column(name, justify="right")
+        table.add_column(escape(name), justify="right")
     keys = list(next(iter(summaries.values())))
     for key in keys:
-        cells = []
-        for summary in summaries.values():
-            mean, std = summary.get(key, (float("nan"), float("nan")))
-            cells.append(f"{100 * mean:.0f} %" if key == "success" else f"{mean:.4g} ± {std:.2g}")
-        table.add_row(key.replace("us_per_action", "µs per action"), *cells)
+        cells = [_cell(key, *summary.get(key, (float("nan"), float("nan")))) for summary in summaries.values()]
+        table.add_row(escape(key.replace("us_per_action", "µs per action")), *cells)
     Console().print(table)
 
 
+def print_sweep_table(axis: Sweep, rows: list[dict[str, Any]], episodes: int) -> None:
+    """value × policy: success, return and the first two task metrics (means)."""
+    from rich.console import Console
+    from rich.markup import escape
+    from rich.table import Table
+
+    keys = ["success", "return"] + [k for k in rows[0] if "(" in k][:2]
+    table = Table(title=escape(f"sweep {axis.key}: {axis.label}, {episodes} episodes per cell (means)"))
+    table.add_column("value", justify="right")
+    table.add_column("policy")
+    for key in keys:
+        table.add_column(key, justify="right")
+    for row in rows:
+        table.add_row(f"{row['value']:g}", escape(row["policy"]), *(_cell(k, row[k]) for k in keys))
+    Console().print(table)
+
+
+def _one_line(error: BaseException) -> str:
+    return " ".join(str(error).split()) or type(error).__name__
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    if args.env_id not in uact_gym.ENV_IDS and args.env_id not in gym.registry:
-        print(f"uact-eval: unknown env id {args.env_id!r}; known: {sorted(uact_gym.ENV_IDS)}", file=sys.stderr)
-        return 2
-    if args.episodes < 1:
-        print("uact-eval: --episodes must be at least 1", file=sys.stderr)
-        return 2
     try:
-        env_kwargs = parse_kwargs(args.env_kwarg)
-        for spec in args.sweep:
-            parse_sweep(spec)
-    except ValueError as error:
-        print(f"uact-eval: {error}", file=sys.stderr)
+        config = parse_args(argv)
+        out = prepare_output(config.out, config.env_id, config.overwrite)
+    except UsageError as error:
+        print(f"uact-eval: {_one_line(error)}", file=sys.stderr)
         return 2
-    policies = args.policy or ["analytic"]
-    out = Path(args.out or Path("runs") / "eval" / args.env_id.replace("/", "_"))
-    out.mkdir(parents=True, exist_ok=True)
-    from rich.progress import Progress
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-    all_episodes: dict[str, list[Episode]] = {}
-    sweep_files: list[Path] = []
+    sweep_rows: dict[str, list[dict[str, Any]]] = {}
     try:
-        base = gym.make(args.env_id, **env_kwargs).unwrapped
-        with Progress(transient=True) as progress:
-            for name in policies:
-                task = progress.add_task(f"{name} on {args.env_id}", total=args.episodes)
-                eps = evaluate(args.env_id, name, args.episodes, args.seed, env_kwargs, args.algo,
-                               progress=lambda: progress.advance(task))
-                label = eps[0].policy_name
-                if label in all_episodes:  # the same policy twice: keep both runs apart
-                    label = f"{label}#{len(all_episodes) + 1}"
-                    for episode in eps:
-                        episode.policy_name = label
-                all_episodes[label] = eps
-            if args.sweep:
-                sweep_files = run_sweeps(args, env_kwargs, policies, base.metric_reductions, out, progress)
+        with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
+                      transient=True) as progress:
+            def tracker(title: str, total: int) -> Callable[[], None]:
+                task = progress.add_task(title, total=total)
+                return lambda: progress.advance(task)
+
+            results = evaluate_policies(config, progress=tracker)
+            for spec, axis in config.sweeps:
+                tick = tracker(f"sweep {axis.key}", len(axis.values) * len(config.policies) * config.episodes)
+                sweep_rows[spec] = run_sweep(config.env_id, axis, config.policies, config.episodes, config.seed,
+                                             config.env_kwargs, config.algo, labels=config.labels, progress=tick)
     except (PolicyLoadError, ValueError, TypeError) as error:
-        print(f"uact-eval: {error}", file=sys.stderr)
+        print(f"uact-eval: {_one_line(error)}", file=sys.stderr)
+        if out.is_dir() and not any(out.iterdir()):
+            out.rmdir()
         return 2
-    rows = [episode_row(e, base.metric_reductions) for eps in all_episodes.values() for e in eps]
-    summaries = {name: aggregate([episode_row(e, base.metric_reductions) for e in eps]) for name, eps in all_episodes.items()}
-    print_table(args.env_id, summaries, args.episodes)
-
-    with open(out / "episodes.csv", "w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    (out / "episodes.json").write_text(json.dumps(rows, indent=1))
-    (out / "summary.json").write_text(json.dumps(
-        {"env_id": args.env_id, "env_kwargs": env_kwargs, "episodes": args.episodes, "seed": args.seed,
-         "policies": {name: {k: {"mean": m, "std": s} for k, (m, s) in summ.items()} for name, summ in summaries.items()}},
-        indent=1, default=str))
-    written = [out / "episodes.csv", out / "episodes.json", out / "summary.json"] + sweep_files
-    if not args.no_plots and len(all_episodes) > 1:
-        same_start = [eps[0] for eps in all_episodes.values()]
-        plots.save(plots.comparison(same_start), out / "comparison.png")
-        written.append(out / "comparison.png")
-    if not args.no_plots:
-        for name, eps in all_episodes.items():
-            chosen = representative(eps)
-            suffix = "" if len(all_episodes) == 1 else f"_{name}"
-            path = out / f"timeseries{suffix}.png"
-            plots.save(plots.time_series(chosen, base.log_scale_metrics), path)
-            written.append(path)
-            for fig_name, fn, many in figures.figures_for(args.env_id):
-                path = out / f"{fig_name}{suffix}.png"
-                plots.save(fn(eps) if many else fn(chosen), path)
-                written.append(path)
-    if args.video:
-        for name, eps in all_episodes.items():
-            chosen = representative(eps)
-            policy_arg = policies[list(all_episodes).index(name)]
-            written.append(record_video(args.env_id, env_kwargs, policy_arg, args.algo, chosen.seed, out / f"episode_{name}"))
-    print("wrote " + ", ".join(str(p) for p in written))
+    reductions = gym.make(config.env_id, **config.env_kwargs).unwrapped.metric_reductions
+    print_table(config.env_id, {label: aggregate([episode_row(e, reductions) for e in eps])
+                                for label, eps in results.items()}, config.episodes)
+    for spec, axis in config.sweeps:
+        print_sweep_table(axis, sweep_rows[spec], config.episodes)
+    written = write_results(config, out, results, sweep_rows)
+    if config.out is None:
+        _point_latest(out)
+    print(f"wrote {len(written)} files to {out}: " + ", ".join(p.name for p in written))
     return 0
 
 

@@ -209,17 +209,19 @@ class ActionDelay(gym.Wrapper):
         if isinstance(steps, bool) or not integral or steps < 0:
             raise ValueError(f"delay steps must be a non-negative integer, got {steps!r}")
         self.delay = int(steps)
-        self._queue = self._zeros()
-
-    def _zeros(self) -> deque:
-        return deque([np.zeros(self.action_space.shape, dtype=np.float32)] * self.delay)
+        self._zero = np.zeros(self.action_space.shape, dtype=np.float32)
+        self._queue: deque = deque()
+        self._zeros_due = self.delay  # zero actions still to apply (not stored: a delay may be long)
 
     def reset(self, *, seed=None, options=None):
-        self._queue = self._zeros()
+        self._queue, self._zeros_due = deque(), self.delay
         return self.env.reset(seed=seed, options=options)
 
     def step(self, action):
         self._queue.append(checked_action(self.env, action).astype(np.float32))
+        if self._zeros_due:
+            self._zeros_due -= 1
+            return self.env.step(self._zero)
         return self.env.step(self._queue.popleft())
 
 
