@@ -92,6 +92,14 @@ def test_every_repository_path_the_documentation_names_exists():
     assert not missing, "paths that do not exist:\n" + "\n".join(missing)
 
 
+def test_the_documentation_index_lists_every_document():
+    """``docs/README.md`` links every Markdown file under ``docs/`` (a new page gets a line)."""
+    index = (ROOT / "docs" / "README.md").read_text(encoding="utf-8")
+    linked = {match.group(1) for match in re.finditer(r"\]\(([^)#]+\.md)\)", index)}
+    pages = {p.relative_to(ROOT / "docs").as_posix() for p in (ROOT / "docs").rglob("*.md")} - {"README.md"}
+    assert not pages - linked, f"not listed in docs/README.md: {sorted(pages - linked)}"
+
+
 @pytest.mark.parametrize("text, broken", [
     ("spec ``systems/unicycle.md``", True),              # the old, unshipped location
     ("see docs/systems/unicycle.md", False),
