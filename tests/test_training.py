@@ -1,7 +1,10 @@
 """Training entry point: a short run, a checkpoint, a resume, an evaluation; rl-zoo3 reads
-our hyperparameter files; every shipped agent still reaches the score its file claims."""
+our hyperparameter files; every shipped agent still reaches the score its file claims;
+shipping never silently replaces a better agent; checkpoints are written atomically and
+``--resume`` skips a truncated one."""
 
 import json
+import shutil
 import sys
 from pathlib import Path
 
@@ -14,10 +17,22 @@ sys.path.insert(0, str(ROOT / "train"))
 import train as trainer  # noqa: E402
 
 import uact_gym  # noqa: E402
+from uact_gym.agents import zoo  # noqa: E402
 from uact_gym.evaluation.policies import load_sb3  # noqa: E402
 from uact_gym.evaluation.rollout import run_episode  # noqa: E402
 
-SHIPPED = sorted((ROOT / "train" / "agents").glob("*/*.json"))
+SHIPPED = [folder / "meta.json" for folder in zoo.shipped_folders()]
+#: a tiny PPO run: 2048 steps (4 envs), evaluations and checkpoints every 1024 steps
+TINY = ["--env", "UAct/Unicycle-v0", "--algo", "ppo", "--seed", "0", "--eval-episodes", "1", "--no-progress",
+        "--env-kwarg", "episode_time=2.0", "--checkpoint-freq", "1024"]
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    """(out folder, meta) of one tiny run, shared by the shipping tests (copy before changing it)."""
+    out = tmp_path_factory.mktemp("tiny") / "run"
+    meta = trainer.train(trainer.parse_args(TINY + ["--out", str(out), "--timesteps", "2048", "--eval-freq", "1024"]))
+    return out, meta
 
 
 def test_short_training_checkpoints_resumes_and_scores(tmp_path):
@@ -37,17 +52,18 @@ def test_short_training_checkpoints_resumes_and_scores(tmp_path):
     assert np.isfinite(meta["score"]["mean_return"]) and meta["command"].startswith("python")
 
 
-def test_ship_copies_the_best_checkpoint_with_its_own_score(tmp_path, monkeypatch):
-    out = tmp_path / "run"
-    common = ["--env", "UAct/Unicycle-v0", "--algo", "ppo", "--seed", "0", "--out", str(out), "--timesteps", "2048",
-              "--eval-freq", "1024", "--checkpoint-freq", "1024", "--eval-episodes", "1", "--no-progress",
-              "--env-kwarg", "episode_time=2.0"]
-    meta = trainer.train(trainer.parse_args(common))
-    monkeypatch.setattr(trainer, "AGENTS_DIR", tmp_path / "agents")
-    shipped = trainer.ship(out, meta, "best")
-    record = json.loads(shipped.with_suffix(".json").read_text())
+def test_ship_copies_the_best_checkpoint_with_its_own_score(tmp_path, tiny_run, capsys):
+    out, meta = tiny_run
+    shipped = trainer.ship(out, meta, "best", agents_dir=tmp_path / "agents")
+    assert shipped == zoo.model_path("UAct/Unicycle-v0", "ppo", tmp_path / "agents")
+    record = json.loads((shipped.parent / "meta.json").read_text())
     assert record["shipped"] == "best evaluation checkpoint"
+    assert record["shipped_step"] in (1024, 2048)
+    assert f"shipped the best evaluation checkpoint (step {record['shipped_step']:,} of 2,048" in capsys.readouterr().out
     assert shipped.read_bytes() == (out / "eval" / "best_model.zip").read_bytes()
+    card = (shipped.parent / "README.md").read_text()  # --ship writes the model card and rl-zoo3 files
+    assert f"saved at step {record['shipped_step']:,}" in card and "RescaleAction" in card
+    assert (shipped.parent / "UAct-Unicycle-v0" / "config.yml").is_file()
     env = __import__("gymnasium").make("UAct/Unicycle-v0", episode_time=2.0)
     agent = load_sb3(shipped, env, "ppo")
     again = [run_episode(env, agent, seed=s).episode_return for s in record["score"]["seeds"]]
@@ -89,13 +105,13 @@ def test_rl_zoo3_reads_our_hyperparameter_files(tmp_path):
     np.testing.assert_array_equal(wrapped.action_space.high, [1.0])
 
 
-@pytest.mark.parametrize("meta_path", SHIPPED, ids=[p.parent.name + "/" + p.stem for p in SHIPPED])
+@pytest.mark.parametrize("meta_path", SHIPPED, ids=[p.parent.parent.name + "/" + p.parent.name for p in SHIPPED])
 def test_shipped_agent_reaches_its_claimed_score(meta_path):
     import gymnasium as gym
 
     meta = json.loads(meta_path.read_text())
     env = gym.make(meta["env_id"], **meta["score"]["env_kwargs"])
-    agent = load_sb3(meta_path.with_suffix(".zip"), env, meta["algo"])
+    agent = load_sb3(zoo.model_path(meta["env_id"], meta["algo"]), env, meta["algo"])
     seeds = meta["score"]["seeds"][:3]
     returns = [run_episode(env, agent, seed=s).episode_return for s in seeds]
     claimed = meta["score"].get("per_seed_return")
@@ -113,3 +129,93 @@ def test_comparison_table_has_a_row_per_policy(tmp_path):
     rows = [line for line in table.splitlines() if line.startswith("| `UAct/Unicycle-v0`")]
     assert [r.split("|")[2].strip() for r in rows] == ["analytic", "ppo"]
     assert (tmp_path / "comparison.md").exists() and (tmp_path / "comparison.png").exists()
+
+
+def test_ship_refuses_to_replace_a_shipped_agent_that_scores_better(tmp_path, tiny_run, capsys):
+    """The incident: a 300k-step agent replaced by a 2k-step one without a word."""
+    out, meta = tiny_run
+    agents = tmp_path / "agents"
+    real = zoo.agent_dir("UAct/Unicycle-v0", "ppo")
+    shutil.copytree(real, zoo.agent_dir("UAct/Unicycle-v0", "ppo", agents))
+    target = zoo.model_path("UAct/Unicycle-v0", "ppo", agents)
+    before = target.read_bytes()
+    with pytest.raises(trainer.ShipError, match="scores better.*--force"):
+        trainer.ship(out, meta, "best", agents_dir=agents)
+    assert target.read_bytes() == before
+    assert json.loads((target.parent / "meta.json").read_text())["timesteps"] > 100_000
+    trainer.ship(out, meta, "best", agents_dir=agents, force=True)
+    assert target.read_bytes() == (out / "eval" / "best_model.zip").read_bytes()
+    assert "--force: replacing a shipped agent that scores better" in capsys.readouterr().out
+
+
+def test_ship_best_without_any_evaluation_refuses_and_final_ships_the_last_weights(tmp_path):
+    out, agents = tmp_path / "run", tmp_path / "agents"
+    args = TINY + ["--out", str(out), "--timesteps", "2048", "--eval-freq", "100000", "--ship", "--agents-dir", str(agents)]
+    with pytest.raises(trainer.ShipError, match="no periodic evaluation ran.*--ship-model final"):
+        trainer.train(trainer.parse_args(args))
+    assert not (out / "eval" / "best_model.zip").exists() and not agents.exists()
+    meta = json.loads((out / "meta.json").read_text())  # the run itself is kept
+    shipped = trainer.ship(out, meta, "final", agents_dir=agents)
+    record = json.loads((shipped.parent / "meta.json").read_text())
+    assert record["shipped"] == "final weights" and record["shipped_step"] == meta["timesteps"] == 2048
+    assert shipped.read_bytes() == (out / "model.zip").read_bytes()
+
+
+def test_a_fresh_run_refuses_a_folder_that_holds_one(tmp_path):
+    (tmp_path / "checkpoints").mkdir()
+    (tmp_path / "checkpoints" / "model_1024_steps.zip").write_bytes(b"an earlier run")
+    with pytest.raises(FileExistsError, match="--resume"):
+        trainer.train(trainer.parse_args(TINY + ["--out", str(tmp_path), "--timesteps", "1024"]))
+
+
+def test_resume_skips_a_truncated_checkpoint_and_keeps_the_evaluation_record(tmp_path, tiny_run):
+    out = tmp_path / "run"
+    shutil.copytree(tiny_run[0], out)
+    newest = out / "checkpoints" / "model_2048_steps.zip"
+    newest.write_bytes(newest.read_bytes()[: newest.stat().st_size // 2])  # killed mid-write by a plain save
+    with pytest.warns(UserWarning, match="model_2048_steps.zip does not load"):
+        meta = trainer.train(trainer.parse_args(TINY + ["--out", str(out), "--timesteps", "3072", "--eval-freq", "1024",
+                                                        "--resume"]))
+    assert meta["resumed_from"] == 1024 and meta["timesteps"] == 3072
+    with np.load(out / "eval" / "evaluations.npz") as record:  # the first session's evaluation at 1024 is kept
+        assert list(record["timesteps"]) == [1024, 2048, 3072]
+
+
+class Killed(Exception):
+    pass
+
+
+def test_checkpoints_are_written_atomically(tmp_path, monkeypatch):
+    """A save killed halfway leaves no checkpoint file behind (SB3's own callback would
+    leave a truncated model_2048_steps.zip that --resume then picks first)."""
+    from stable_baselines3 import PPO
+
+    real_save = PPO.save
+
+    def dying_save(self, path, *args, **kwargs):
+        if self.num_timesteps >= 2048:
+            half = b"PK\x03\x04 half a zip"
+            path.write(half) if hasattr(path, "write") else Path(path).with_suffix(".zip").write_bytes(half)
+            raise Killed
+        return real_save(self, path, *args, **kwargs)
+
+    monkeypatch.setattr(PPO, "save", dying_save)
+    with pytest.raises(Killed):
+        trainer.train(trainer.parse_args(TINY + ["--out", str(tmp_path), "--timesteps", "2048", "--eval-freq", "100000"]))
+    assert [p.name for p in (tmp_path / "checkpoints").iterdir()] == ["model_1024_steps.zip"]
+    monkeypatch.setattr(PPO, "save", real_save)
+    assert PPO.load(tmp_path / "checkpoints" / "model_1024_steps.zip").num_timesteps == 1024
+
+
+def test_an_atomic_write_that_fails_keeps_the_old_file(tmp_path):
+    from uact_gym.agents import files
+
+    path = files.write_json(tmp_path / "meta.json", {"steps": 1})
+
+    def fail(f):
+        f.write(b'{"steps": ')
+        raise Killed
+
+    with pytest.raises(Killed):
+        files.write_atomically(path, fail)
+    assert json.loads(path.read_text()) == {"steps": 1} and [p.name for p in tmp_path.iterdir()] == ["meta.json"]

@@ -2,7 +2,7 @@
 
     python train/compare.py --episodes 10 --readme
 
-For each registered env with at least one agent in ``train/agents/<env>/``, runs the
+For each registered env with at least one shipped agent (``uact_gym.agents.available()``), runs the
 analytic controller and each agent on the same seeds and reports: success rate, the env's
 first task metric, mean peak effort (as a fraction of the action bound), success under
 two robustness conditions apart (every physical parameter ×U(0.9, 1.1) per episode,
@@ -14,20 +14,19 @@ agent's training cost. Writes ``docs/comparison.md`` and ``docs/comparison.png``
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 
 import uact_gym
+from uact_gym import agents
 from uact_gym.evaluation.policies import load_policy
 from uact_gym.evaluation.rollout import run_episode
 from uact_gym.evaluation.summary import episode_row
 from uact_gym.wrappers import ActionNoise, RandomizeParams
 
 ROOT = Path(__file__).resolve().parents[1]
-AGENTS = ROOT / "train" / "agents"
 PARAM_SPREAD = (0.9, 1.1)
 ACTION_NOISE = 0.05
 MARKERS = ("<!-- comparison:start -->", "<!-- comparison:end -->")
@@ -85,8 +84,7 @@ def measure(env_id: str, policy_name: str, seeds: list[int]) -> dict[str, float]
 
 
 def training_cost(env_id: str, algo: str) -> str:
-    meta_path = AGENTS / env_id.replace("/", "_") / f"{algo}.json"
-    meta = json.loads(meta_path.read_text())
+    meta = agents.meta(env_id, algo)
     return f"{meta['timesteps'] / 1e3:.0f} k steps, {meta['wall_clock_s'] / 60:.0f} min"
 
 
@@ -104,9 +102,9 @@ def main(argv=None) -> str:
         "|---|---|---|---|---|" + "---|" * len(CONDITIONS) + "---|---|",
     ]
     results = {}
+    shipped = agents.available()
     for env_id in sorted(args.env or uact_gym.ENV_IDS):
-        folder = AGENTS / env_id.replace("/", "_")
-        algos = sorted(p.stem for p in folder.glob("*.zip")) if folder.is_dir() else []
+        algos = shipped.get(env_id, [])
         if not algos:
             continue
         for name in ["analytic"] + algos:

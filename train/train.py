@@ -2,7 +2,7 @@
 
     python train/train.py --env UAct/Unicycle-v0 --algo sac --seed 0
     python train/train.py --env UAct/Unicycle-v0 --algo sac --seed 0 --resume   # after an interruption
-    python train/train.py --env UAct/Unicycle-v0 --algo sac --seed 0 --ship     # copy to train/agents/
+    python train/train.py --env UAct/Unicycle-v0 --algo sac --seed 0 --ship     # ship in uact_gym/agents/zoo/
 
 Hyperparameters come from ``train/hyperparams/<algo>.yml`` in rl-zoo3's format (keyed by
 env id: ``n_timesteps``, ``policy``, ``n_envs``, ``env_wrapper``, ``env_kwargs``,
@@ -16,6 +16,17 @@ checkpoints (``checkpoints/``, with the replay buffer for off-policy algorithms,
 (``eval/``, best model), the final ``model.zip`` and ``meta.json`` (command, seed, steps,
 wall-clock, evaluation score). Actions are normalised to [-1, 1] for the agent by
 Gymnasium's ``RescaleAction`` wrapper (the env keeps its physical units).
+
+Every file is written atomically (temporary file, then rename), so an interrupted run
+leaves no truncated checkpoint; ``--resume`` continues from the newest checkpoint that
+loads (warning about any it skips) and keeps the earlier evaluations' record and best model.
+A fresh run refuses a folder that already holds one.
+
+``--ship`` puts the agent, its record, rl-zoo3 files and model card into the shipped agents'
+folder (``uact_gym/agents/zoo/``, see ``uact_gym.agents.zoo``). ``--ship-model best`` (the
+default) ships the checkpoint the periodic evaluation rated highest and refuses when no
+evaluation ran (then pass ``--ship-model final``); it never replaces a shipped agent that
+scores better on the same seeds (success rate, then mean return) unless ``--force``.
 """
 
 from __future__ import annotations
@@ -26,7 +37,6 @@ import json
 import platform
 import re
 import shlex
-import shutil
 import sys
 import time
 import warnings
@@ -41,9 +51,11 @@ import yaml
 warnings.filterwarnings("ignore", message=".*precision lowered by casting to float32.*")
 
 import uact_gym  # noqa: F401  (registers the ids)
+from uact_gym.agents import files, zoo
 
 HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
-AGENTS_DIR = Path(__file__).resolve().parent / "agents"
+#: where ``--ship`` puts agents by default (package data of uact_gym)
+AGENTS_DIR = zoo.ZOO_DIR
 #: keys of an rl-zoo3 entry that configure the run rather than the algorithm
 RUN_KEYS = ("n_timesteps", "policy", "n_envs", "env_wrapper", "env_kwargs", "normalize")
 
@@ -106,15 +118,112 @@ def make_vec(env_id: str, n_envs: int, seed: int, env_kwargs: dict, wrap: Callab
     return make_vec_env(env_id, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs, wrapper_class=wrap)
 
 
+class ShipError(RuntimeError):
+    """``--ship`` refused (the message says why and what to pass instead)."""
+
+
+def checkpoints(folder: Path) -> list[tuple[Path, int]]:
+    """The model checkpoints in ``folder`` as (path, steps), newest first."""
+    found = [(p, int(m.group(1))) for p in folder.glob("model_*_steps.zip") if (m := re.fullmatch(r"model_(\d+)_steps\.zip", p.name))]
+    return sorted(found, key=lambda item: item[1], reverse=True)
+
+
 def latest_checkpoint(folder: Path) -> tuple[Path, int] | None:
-    found = [(p, int(m.group(1))) for p in folder.glob("model_*_steps.zip") if (m := re.search(r"_(\d+)_steps", p.name))]
-    return max(found, key=lambda item: item[1]) if found else None
+    found = checkpoints(folder)
+    return found[0] if found else None
+
+
+def load_newest_intact(Algo: type, folder: Path, off_policy: bool, **load_kwargs) -> tuple[Any, int] | None:
+    """The newest checkpoint in ``folder`` that loads (with its replay buffer, for an
+    off-policy algorithm), as (model, steps); warns about each one it has to skip."""
+    for path, steps in checkpoints(folder):
+        try:
+            model = Algo.load(path, device="cpu", **load_kwargs)
+        except Exception as error:  # noqa: BLE001 - a truncated zip fails in many ways
+            warnings.warn(f"checkpoint {path} does not load ({type(error).__name__}: {error}); trying the previous one",
+                          stacklevel=2)
+            continue
+        buffer = folder / f"model_replay_buffer_{steps}_steps.pkl"
+        if off_policy and buffer.exists():
+            try:
+                model.load_replay_buffer(buffer)
+            except Exception as error:  # noqa: BLE001
+                warnings.warn(f"replay buffer {buffer} does not load ({type(error).__name__}: {error}); "
+                              "trying the previous checkpoint", stacklevel=2)
+                continue
+        elif off_policy:
+            warnings.warn(f"no replay buffer beside {path}; resuming with an empty one", stacklevel=2)
+        return model, steps
+    return None
+
+
+def _callbacks():
+    """The checkpoint and evaluation callbacks, written atomically (built lazily: SB3 is optional)."""
+    from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
+
+    class AtomicCheckpointCallback(CheckpointCallback):
+        """SB3's ``CheckpointCallback`` writing each file atomically, the replay buffer
+        before the model, so a model checkpoint that exists is whole and has its buffer."""
+
+        def _on_step(self) -> bool:
+            if self.n_calls % self.save_freq == 0:
+                if self.save_replay_buffer and getattr(self.model, "replay_buffer", None) is not None:
+                    files.write_atomically(self._checkpoint_path("replay_buffer_", extension="pkl"),
+                                           self.model.save_replay_buffer)
+                files.write_atomically(self._checkpoint_path(extension="zip"), self.model.save)
+            return True
+
+    class SaveBest(BaseCallback):
+        """Called by ``EvalCallback`` on a new best: saves the model atomically."""
+
+        def __init__(self, path: Path):
+            super().__init__()
+            self.path = path
+
+        def _on_step(self) -> bool:
+            files.write_atomically(self.path, self.model.save)
+            return True
+
+    class ResumableEvalCallback(EvalCallback):
+        """SB3's ``EvalCallback`` that, on a resumed run, keeps the earlier evaluations in
+        ``evaluations.npz`` (up to the resume step) and their best as the bar to beat, so
+        ``best_model.zip`` is replaced only by a better model."""
+
+        def __init__(self, eval_env, folder: Path, resumed_from: int | None, **kwargs):
+            super().__init__(eval_env, callback_on_new_best=SaveBest(folder / "best_model.zip"),
+                             log_path=str(folder), best_model_save_path=None, **kwargs)
+            if resumed_from is not None:
+                self._restore(folder, resumed_from)
+
+        def _restore(self, folder: Path, resumed_from: int) -> None:
+            path = folder / "evaluations.npz"
+            if not path.exists():
+                return
+            try:
+                with np.load(path) as old:
+                    timesteps, results, lengths = old["timesteps"], old["results"], old["ep_lengths"]
+                    successes = old["successes"] if "successes" in old else None
+            except Exception as error:  # noqa: BLE001
+                warnings.warn(f"{path} does not load ({error}); the evaluation record starts afresh", stacklevel=2)
+                return
+            keep = timesteps <= resumed_from
+            self.evaluations_timesteps = [int(t) for t in timesteps[keep]]
+            self.evaluations_results = [list(r) for r in results[keep]]
+            self.evaluations_length = [list(n) for n in lengths[keep]]
+            if successes is not None and len(successes) == len(timesteps):
+                self.evaluations_successes = [list(x) for x in successes[keep]]
+            if (folder / "best_model.zip").exists() and len(results):
+                self.best_mean_reward = float(np.max(np.mean(results, axis=1)))
+
+    return AtomicCheckpointCallback, ResumableEvalCallback
 
 
 def train(args: argparse.Namespace) -> dict[str, Any]:
     import torch
     import stable_baselines3
-    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
+    from stable_baselines3.common.callbacks import CallbackList
+
+    AtomicCheckpointCallback, ResumableEvalCallback = _callbacks()
 
     torch.set_num_threads(args.threads)
     entry = load_hyperparams(args.env, args.algo, args.hyperparams)
@@ -123,6 +232,8 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     steps = int(args.timesteps or run["n_timesteps"])
     wrap = wrapper_factory(run.get("env_wrapper"))
     out = Path(args.out or Path("runs") / "train" / args.env.replace("/", "_") / f"{args.algo}_seed{args.seed}")
+    if not args.resume and (checkpoints(out / "checkpoints") or (out / "model.zip").exists()):
+        raise FileExistsError(f"{out} already holds a training run; continue it with --resume or choose another --out")
     (out / "checkpoints").mkdir(parents=True, exist_ok=True)
     n_envs = int(run.get("n_envs", 1))
     env = make_vec(args.env, n_envs, args.seed, env_kwargs, wrap)
@@ -138,22 +249,20 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
         algo_kwargs["action_noise"] = noise_cls(mean=np.zeros(n_act), sigma=noise_std * np.ones(n_act))
 
     resumed_from = None
-    checkpoint = latest_checkpoint(out / "checkpoints") if args.resume else None
-    if checkpoint is not None:
-        path, done_steps = checkpoint
-        model = Algo.load(path, env=env, device="cpu", tensorboard_log=str(out / "tb"))
-        buffer = out / "checkpoints" / f"model_replay_buffer_{done_steps}_steps.pkl"
-        if off_policy and buffer.exists():
-            model.load_replay_buffer(buffer)
-        resumed_from = done_steps
+    loaded = load_newest_intact(Algo, out / "checkpoints", off_policy, env=env, tensorboard_log=str(out / "tb")) \
+        if args.resume else None
+    if args.resume and loaded is None:
+        warnings.warn(f"--resume: no checkpoint in {out / 'checkpoints'} loads; training from scratch", stacklevel=2)
+    if loaded is not None:
+        model, resumed_from = loaded
     else:
         model = Algo(run.get("policy", "MlpPolicy"), env, seed=args.seed, device="cpu", verbose=0,
                      tensorboard_log=str(out / "tb"), **algo_kwargs)
     callbacks = CallbackList([
-        CheckpointCallback(save_freq=max(args.checkpoint_freq // n_envs, 1), save_path=str(out / "checkpoints"),
-                           name_prefix="model", save_replay_buffer=off_policy),
-        EvalCallback(eval_env, eval_freq=max(args.eval_freq // n_envs, 1), n_eval_episodes=args.eval_episodes,
-                     best_model_save_path=str(out / "eval"), log_path=str(out / "eval"), deterministic=True, verbose=0),
+        AtomicCheckpointCallback(save_freq=max(args.checkpoint_freq // n_envs, 1), save_path=str(out / "checkpoints"),
+                                 name_prefix="model", save_replay_buffer=off_policy),
+        ResumableEvalCallback(eval_env, out / "eval", resumed_from, eval_freq=max(args.eval_freq // n_envs, 1),
+                              n_eval_episodes=args.eval_episodes, deterministic=True, verbose=0),
     ])
     remaining = steps - (resumed_from or 0)
     tic = time.perf_counter()
@@ -161,7 +270,7 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
         model.learn(total_timesteps=remaining, callback=callbacks, progress_bar=args.progress,
                     reset_num_timesteps=resumed_from is None, tb_log_name=args.algo)
     wall = time.perf_counter() - tic
-    model.save(out / "model.zip")
+    files.write_atomically(out / "model.zip", model.save)
     score = score_agent(out / "model.zip", args.env, env_kwargs, args.algo, seeds=range(args.seed + 20_000, args.seed + 20_000 + args.eval_episodes))
     command = "python " + " ".join(shlex.quote(a) for a in sys.argv)
     # a resumed run continues the earlier runs in this folder: their commands and time count
@@ -171,36 +280,76 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     meta = {
         "env_id": args.env, "algo": args.algo, "seed": args.seed, "timesteps": int(model.num_timesteps),
         "wall_clock_s": round(sum(x["wall_clock_s"] for x in sessions), 1), "resumed_from": resumed_from,
-        "command": command, "sessions": sessions,
+        "command": command, "sessions": sessions, "eval_freq": args.eval_freq, "eval_episodes": args.eval_episodes,
         "env_kwargs": env_kwargs, "hyperparams": entry, "threads": args.threads,
         "score": score,
         "machine": f"{platform.machine()} {platform.processor() or ''}".strip(),
         "versions": {"python": platform.python_version(), "stable_baselines3": stable_baselines3.__version__,
                      "torch": torch.__version__, "uact_gym": uact_gym.__version__},
     }
-    (out / "meta.json").write_text(json.dumps(meta, indent=1, default=str))
+    files.write_json(out / "meta.json", meta)
     if args.ship:
-        ship(out, meta, args.ship_model)
+        ship(out, meta, args.ship_model, agents_dir=args.agents_dir, force=args.force)
     return meta
 
 
-def ship(out: Path, meta: dict[str, Any], which: str = "best") -> Path:
-    """Copy the run's agent and its record to ``train/agents/<env>/<algo>.{zip,json}``.
+def _rank(score: dict[str, Any]) -> tuple[float, float]:
+    """What "scores better" means when shipping: success rate first, then mean return."""
+    return score["success_rate"], score["mean_return"]
+
+
+def _describe(score: dict[str, Any]) -> str:
+    seeds = score["seeds"]
+    return (f"success {score['success_rate']:.0%}, mean return {score['mean_return']:.1f} "
+            f"on seeds {seeds[0]}–{seeds[-1]}")
+
+
+def ship(out: Path, meta: dict[str, Any], which: str = "best", agents_dir: str | Path | None = None,
+         force: bool = False) -> Path:
+    """Put the run's agent into the shipped agents' folder (``uact_gym.agents.zoo``):
+    model, training record, rl-zoo3 files and model card. Returns the shipped zip.
 
     ``which="best"``: the checkpoint the periodic evaluation (on its own env and seeds)
-    rated highest, when there is one — the last weights of an RL run are not always its
-    best; ``"final"``: the weights at the end. The record's score is that of the shipped
-    file, on the fixed score seeds.
+    rated highest — the last weights of an RL run are not always its best; refuses with
+    :class:`ShipError` when no evaluation ran. ``"final"``: the weights at the end. The
+    record's score is that of the shipped file on the fixed score seeds; a shipped agent
+    that scores better there (success rate, then mean return) is kept unless ``force``.
     """
+    if which not in ("best", "final"):
+        raise ValueError(f"which must be 'best' or 'final', not {which!r}")
     best = out / "eval" / "best_model.zip"
-    source = best if which == "best" and best.exists() else out / "model.zip"
-    meta = dict(meta, shipped=("best evaluation checkpoint" if source == best else "final weights"))
-    meta["score"] = score_agent(source, meta["env_id"], meta["env_kwargs"], meta["algo"], meta["score"]["seeds"])
-    target = AGENTS_DIR / meta["env_id"].replace("/", "_")
-    target.mkdir(parents=True, exist_ok=True)
-    shutil.copy(source, target / f"{meta['algo']}.zip")
-    (target / f"{meta['algo']}.json").write_text(json.dumps(meta, indent=1, default=str))
-    return target / f"{meta['algo']}.zip"
+    if which == "best":
+        if not best.exists():
+            raise ShipError(
+                f"--ship-model best: no periodic evaluation ran in {out} (every {meta.get('eval_freq', '?')} steps, "
+                f"{meta['timesteps']} trained), so there is no best checkpoint. Ship the final weights with "
+                "--ship-model final (add --resume to reuse this run without training), or train with a smaller --eval-freq"
+            )
+        source, how = best, "best evaluation checkpoint"
+        why = "the periodic evaluation rated it highest"
+    else:
+        source, how, why = out / "model.zip", "final weights", "--ship-model final"
+    step = zoo.checkpoint_step(source)
+    env_id, algo, env_kwargs = meta["env_id"], meta["algo"], meta["env_kwargs"]
+    score = meta["score"] if which == "final" else score_agent(source, env_id, env_kwargs, algo, meta["score"]["seeds"])
+    target = zoo.model_path(env_id, algo, agents_dir)
+    if target.exists():
+        old_path = target.parent / "meta.json"
+        old = json.loads(old_path.read_text()) if old_path.exists() else {}
+        old_score = old.get("score") or {}
+        if old_score.get("seeds") != score["seeds"] or old_score.get("env_kwargs", {}) != env_kwargs:
+            old_score = score_agent(target, env_id, env_kwargs, algo, score["seeds"])  # same seeds, same env
+        if _rank(old_score) > _rank(score) and not force:
+            raise ShipError(
+                f"not replacing the shipped agent {target} ({old.get('timesteps', '?')} steps; {_describe(old_score)}) "
+                f"with this run's {how} ({_describe(score)}): the shipped one scores better. Pass --force to replace it."
+            )
+        if _rank(old_score) > _rank(score):
+            print(f"--force: replacing a shipped agent that scores better ({_describe(old_score)})")
+    record = dict(meta, shipped=how, shipped_step=step, score=score)
+    shipped = zoo.write_agent(source, record, agents_dir)
+    print(f"shipped the {how} (step {step:,} of {meta['timesteps']:,}; {why}) to {shipped}: {_describe(score)}")
+    return shipped
 
 
 def score_agent(path: Path, env_id: str, env_kwargs: dict, algo: str, seeds) -> dict[str, Any]:
@@ -236,9 +385,12 @@ def parse_args(argv=None) -> argparse.Namespace:
     parser.add_argument("--checkpoint-freq", type=int, default=20_000)
     parser.add_argument("--threads", type=int, default=1, help="torch threads (1 suits a 2-core machine)")
     parser.add_argument("--no-progress", dest="progress", action="store_false")
-    parser.add_argument("--ship", action="store_true", help=f"copy model and meta to {AGENTS_DIR}/<env>/")
+    parser.add_argument("--ship", action="store_true", help="put the agent, its record and model card into --agents-dir")
     parser.add_argument("--ship-model", choices=["best", "final"], default="best",
-                        help="ship the best periodic-evaluation checkpoint (default) or the final weights")
+                        help="ship the best periodic-evaluation checkpoint (default; refused if no evaluation ran) "
+                             "or the final weights")
+    parser.add_argument("--force", action="store_true", help="--ship even over a shipped agent that scores better")
+    parser.add_argument("--agents-dir", default=str(AGENTS_DIR), help="shipped agents' folder (default: %(default)s)")
     args = parser.parse_args(argv)
     from uact_gym.evaluation.cli import parse_kwargs
 
@@ -247,5 +399,8 @@ def parse_args(argv=None) -> argparse.Namespace:
 
 
 if __name__ == "__main__":
-    result = train(parse_args())
+    try:
+        result = train(parse_args())
+    except (ShipError, FileExistsError) as error:
+        sys.exit(f"train.py: {error}")
     print(json.dumps({k: result[k] for k in ("env_id", "algo", "timesteps", "wall_clock_s", "score")}))

@@ -1,0 +1,255 @@
+"""The shipped agents' folder, laid out as rl-zoo3 expects, and their model cards.
+
+One agent per (algorithm, env id), in ``uact_gym/agents/zoo/`` (package data)::
+
+    <algo>/<Env>_1/<Env>.zip           the SB3 model (acts in [-1, 1], see config.yml)
+    <algo>/<Env>_1/<Env>/config.yml    rl-zoo3 hyperparameters, with the env_wrapper it needs
+    <algo>/<Env>_1/<Env>/args.yml      rl-zoo3 run arguments (env_kwargs)
+    <algo>/<Env>_1/meta.json           the training record written by train/train.py
+    <algo>/<Env>_1/README.md           the model card, generated from meta.json
+
+``<Env>`` is the env id with ``/`` replaced by ``-`` (rl-zoo3's ``EnvironmentName``), so
+
+    python -m rl_zoo3.enjoy --algo ppo --env UAct/Unicycle-v0 --gym-packages uact_gym -f <zoo folder>
+
+runs a shipped agent with its wrappers. ``python -m uact_gym.agents`` regenerates the
+cards and rl-zoo3 files from the ``meta.json`` files (``--spaces`` also re-records the
+current envs' spaces in the zips, weights untouched).
+"""
+
+from __future__ import annotations
+
+import json
+import zipfile
+from pathlib import Path
+from typing import Any
+
+from uact_gym.agents import files
+from uact_gym.agents.sb3 import ALGORITHMS, PolicyLoadError
+
+#: the folder of shipped agents (``-f`` for rl-zoo3)
+ZOO_DIR = Path(__file__).resolve().parent / "zoo"
+
+
+def env_name(env_id: str) -> str:
+    """rl-zoo3's file name of an env id: ``UAct/Unicycle-v0`` -> ``UAct-Unicycle-v0``."""
+    return env_id.replace("/", "-")
+
+
+def agent_dir(env_id: str, algo: str, zoo: str | Path | None = None) -> Path:
+    """The folder of the (env id, algorithm) agent in ``zoo`` (default: the shipped one)."""
+    return Path(zoo or ZOO_DIR) / algo.lower() / f"{env_name(env_id)}_1"
+
+
+def model_path(env_id: str, algo: str, zoo: str | Path | None = None) -> Path:
+    """The SB3 zip of the agent (may not exist; see :func:`available`)."""
+    return agent_dir(env_id, algo, zoo) / f"{env_name(env_id)}.zip"
+
+
+def available(zoo: str | Path | None = None) -> dict[str, list[str]]:
+    """Shipped agents: env id -> sorted algorithm names (lower case)."""
+    found: dict[str, list[str]] = {}
+    for meta_path in sorted(Path(zoo or ZOO_DIR).glob("*/*_1/meta.json")):
+        meta = json.loads(meta_path.read_text())
+        if model_path(meta["env_id"], meta["algo"], zoo).is_file():
+            found.setdefault(meta["env_id"], []).append(meta["algo"].lower())
+    return {env_id: sorted(algos) for env_id, algos in sorted(found.items())}
+
+
+def find(env_id: str, algo: str = "ppo", zoo: str | Path | None = None) -> Path:
+    """The zip of the shipped agent; :class:`PolicyLoadError` naming the shipped ones if none."""
+    path = model_path(env_id, algo, zoo)
+    if not path.is_file():
+        shipped = available(zoo).get(env_id, [])
+        raise PolicyLoadError(
+            f"no shipped {algo} agent for {env_id} (looked for {path}); "
+            + (f"shipped for it: {', '.join(shipped)}" if shipped else "none is shipped for this env")
+        )
+    return path
+
+
+def meta(env_id: str, algo: str = "ppo", zoo: str | Path | None = None) -> dict[str, Any]:
+    """The training record of the shipped agent (see ``train/train.py``)."""
+    return json.loads((find(env_id, algo, zoo).parent / "meta.json").read_text())
+
+
+def card(env_id: str, algo: str = "ppo", zoo: str | Path | None = None) -> str:
+    """The shipped agent's model card (markdown)."""
+    return (find(env_id, algo, zoo).parent / "README.md").read_text()
+
+
+# ---- writing the folder -------------------------------------------------------------
+
+
+def rl_zoo_config(record: dict[str, Any]) -> dict[str, Any]:
+    """rl-zoo3's ``config.yml`` for a training record: its hyperparameters and env kwargs."""
+    return {**record["hyperparams"], "env_kwargs": dict(record.get("env_kwargs") or {})}
+
+
+def rl_zoo_args(record: dict[str, Any]) -> dict[str, Any]:
+    """rl-zoo3's ``args.yml`` (the keys ``rl_zoo3.enjoy`` reads, and where the run came from)."""
+    return {"algo": record["algo"].lower(), "env": record["env_id"], "seed": record["seed"],
+            "n_timesteps": record["timesteps"], "env_kwargs": dict(record.get("env_kwargs") or {})}
+
+
+def wrapper_specs(record: dict[str, Any]) -> list[tuple[str, dict[str, Any]]]:
+    """The record's rl-zoo3 ``env_wrapper`` as a list of (dotted class name, kwargs)."""
+    spec = record["hyperparams"].get("env_wrapper")
+    items = [] if spec is None else (spec if isinstance(spec, list) else [spec])
+    return [(item, {}) if isinstance(item, str) else next(iter(item.items())) for item in items]
+
+
+def checkpoint_step(path: str | Path) -> int:
+    """The training step at which an SB3 zip was saved (its recorded ``num_timesteps``)."""
+    with zipfile.ZipFile(path) as archive:
+        return int(json.loads(archive.read("data"))["num_timesteps"])
+
+
+def _loading_snippet(record: dict[str, Any], zip_name: str, seed: int) -> str:
+    algo = {a.lower(): a for a in ALGORITHMS}[record["algo"].lower()]
+    package = ALGORITHMS[algo]
+    imports = ["import gymnasium as gym", "import uact_gym  # registers the UAct/ ids"]
+    env = f"gym.make({record['env_id']!r}" + "".join(f", {k}={v!r}" for k, v in (record.get("env_kwargs") or {}).items()) + ")"
+    for name, kwargs in wrapper_specs(record):
+        module, _, cls = name.rpartition(".")
+        imports.append(f"from {module} import {cls}")
+        env = f"{cls}({env}" + "".join(f", {k}={v!r}" for k, v in kwargs.items()) + ")"
+    imports.append(f"from {package} import {algo}")
+    return "\n".join(imports + [
+        "",
+        f"env = {env}",
+        f"model = {algo}.load({zip_name!r})",
+        f"obs, info = env.reset(seed={seed})",
+        "done = False",
+        "while not done:",
+        "    obs, reward, terminated, truncated, info = env.step(model.predict(obs, deterministic=True)[0])",
+        "    done = terminated or truncated",
+        'print("success:", info["is_success"])',
+    ])
+
+
+def model_card(record: dict[str, Any], shipped_step: int | None = None) -> str:
+    """The model card (markdown) of an agent from its training record."""
+    env_id, algo = record["env_id"], record["algo"].lower()
+    score = record["score"]
+    seeds = score["seeds"]
+    zip_name = f"{env_name(env_id)}.zip"
+    wrappers = wrapper_specs(record)
+    wrapper_text = ", then ".join(
+        f"`{name}({', '.join(f'{k}={v!r}' for k, v in kwargs.items())})`" for name, kwargs in wrappers) or "none"
+    successes = round(score["success_rate"] * len(seeds))
+    weights = record.get("shipped", "final weights")
+    if shipped_step is not None:
+        weights += f", saved at step {shipped_step:,}"
+    sessions = record.get("sessions") or [{"command": record["command"]}]
+    commands = "\n".join(s["command"] for s in sessions)
+    per_seed = ", ".join(f"{s}: {r:.1f}" for s, r in zip(seeds, score["per_seed_return"]))
+    import yaml  # only needed to write cards (pyyaml comes with the train extra)
+
+    hyper = yaml.safe_dump(record["hyperparams"], sort_keys=False).rstrip()
+    versions = ", ".join(f"{k} {v}" for k, v in record.get("versions", {}).items())
+    return f"""# {algo.upper()} agent for `{env_id}`
+
+Generated from `meta.json` by `python -m uact_gym.agents`; do not edit by hand.
+
+| | |
+|---|---|
+| env | `{env_id}`, env kwargs `{record.get('env_kwargs') or {}}` |
+| wrappers it needs | {wrapper_text} — the agent acts in [-1, 1]; on the plain env it is wrong |
+| algorithm | {algo.upper()} (`{record['hyperparams'].get('policy', 'MlpPolicy')}`), training seed {record['seed']} |
+| steps | {record['timesteps']:,} trained; shipped: {weights} |
+| training time | {record['wall_clock_s'] / 60:.1f} min wall-clock, {record.get('threads', 1)} torch thread(s), {record.get('machine', '?')} |
+| score | success {successes}/{len(seeds)}, mean return {score['mean_return']:.1f} on seeds {seeds[0]}–{seeds[-1]} |
+| versions | {versions} |
+
+## Load it with plain Gymnasium and SB3
+
+```python
+{_loading_snippet(record, zip_name, seeds[0])}
+```
+
+`uact_gym.agents.load({env_id!r}, {algo!r})` gives the same agent acting in the env's
+physical units on the plain env; `uact-eval {env_id} --policy {algo}` evaluates it; with
+rl-zoo3: `python -m rl_zoo3.enjoy --algo {algo} --env {env_id} --gym-packages uact_gym -f <this zoo folder>`.
+
+## Score
+
+Deterministic actions, one episode per seed, returns per seed: {per_seed}.
+Success is the env's own criterion (`info["is_success"]`) at the episode's last step.
+
+## Training
+
+```bash
+{commands}
+```
+
+Hyperparameters (rl-zoo3 format, also in `{env_name(env_id)}/config.yml`):
+
+```yaml
+{hyper}
+```
+"""
+
+
+def write_sidecars(folder: Path) -> list[Path]:
+    """(Re)write ``config.yml``, ``args.yml`` and the card of the agent in ``folder`` from its
+    ``meta.json``; returns the files that changed."""
+    import yaml
+
+    record = json.loads((folder / "meta.json").read_text())
+    name = env_name(record["env_id"])
+    contents = {
+        folder / name / "config.yml": yaml.safe_dump(rl_zoo_config(record), sort_keys=True),
+        folder / name / "args.yml": yaml.safe_dump(rl_zoo_args(record), sort_keys=True),
+        folder / "README.md": model_card(record, checkpoint_step(folder / f"{name}.zip")),
+    }
+    changed = []
+    for path, text in contents.items():
+        if not path.is_file() or path.read_text() != text:
+            files.write_text(path, text)
+            changed.append(path)
+    return changed
+
+
+def write_agent(source_zip: str | Path, record: dict[str, Any], zoo: str | Path | None = None) -> Path:
+    """Put the model ``source_zip`` and its training ``record`` into the zoo (every file
+    atomically), with its rl-zoo3 files and model card; returns the zip's new path."""
+    target = model_path(record["env_id"], record["algo"], zoo)
+    files.copy_file(source_zip, target)
+    files.write_json(target.parent / "meta.json", record)
+    write_sidecars(target.parent)
+    return target
+
+
+def shipped_folders(zoo: str | Path | None = None) -> list[Path]:
+    return sorted(p.parent for p in Path(zoo or ZOO_DIR).glob("*/*_1/meta.json"))
+
+
+def make_training_env(record: dict[str, Any]):
+    """The env an agent was trained on: ``gym.make`` with its kwargs, then its wrappers."""
+    import importlib
+
+    import gymnasium as gym
+
+    import uact_gym  # noqa: F401  (registers the ids)
+
+    env = gym.make(record["env_id"], **(record.get("env_kwargs") or {}))
+    for name, kwargs in wrapper_specs(record):
+        module, _, cls = name.rpartition(".")
+        env = getattr(importlib.import_module(module), cls)(env, **(kwargs or {}))
+    return env
+
+
+def refresh_spaces(zoo: str | Path | None = None) -> list[Path]:
+    """Re-record every shipped zip's spaces as its training env's current ones (bounds may
+    change, shapes may not; weights untouched). Returns the zips that changed."""
+    from uact_gym.agents.sb3 import rewrite_recorded_spaces
+
+    changed = []
+    for folder in shipped_folders(zoo):
+        record = json.loads((folder / "meta.json").read_text())
+        env = make_training_env(record)
+        path = folder / f"{env_name(record['env_id'])}.zip"
+        if rewrite_recorded_spaces(path, env.observation_space, env.action_space):
+            changed.append(path)
+    return changed
