@@ -12,7 +12,7 @@ from uact_gym.envs.base import split_params
 from uact_gym.envs.orbit_task import OrbitTask
 from uact_gym.envs.pymunk_base import PymunkEnv
 from uact_gym.models import cart_pendulum as model
-from uact_gym.models._params import Bound, NONNEGATIVE, POSITIVE, check_value
+from uact_gym.models._params import Bound, NONNEGATIVE, POSITIVE, check_int, check_value
 
 #: drawing sizes relative to the rod length l (the dynamics do not depend on them)
 _CART_SIZE = (0.3, 0.12)
@@ -144,9 +144,7 @@ class CartPendulumSyncEnv(OrbitTask, PymunkEnv):
         render_size: tuple[int, int] = (480, 360),
         **params: Any,
     ):
-        self.n_carts = int(check_value("n_carts", n_carts, Bound(low=1, low_open=False)))
-        if self.n_carts != n_carts:
-            raise ValueError(f"n_carts must be an integer, got {n_carts!r}")
+        self.n_carts = check_int("n_carts", n_carts, Bound(low=1, low_open=False))
         self.amplitude = check_value("amplitude", amplitude, Bound(0.0, np.pi / 2))
         self.period = check_value("period", period, POSITIVE)
         self.force_limit = check_value("force_limit", force_limit, POSITIVE)

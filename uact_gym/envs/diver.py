@@ -11,7 +11,7 @@ from uact_gym.envs.base import check_choice, per_state, split_params
 from uact_gym.envs import pymunk_links as links
 from uact_gym.envs.pymunk_base import PymunkEnv
 from uact_gym.models import diver as model
-from uact_gym.models._params import Bound, NONNEGATIVE, POSITIVE, check_value
+from uact_gym.models._params import Bound, NONNEGATIVE, POSITIVE, check_value, check_vector
 
 TASKS = ("profile", "entry")
 #: joint-angle error (rad) at which the tracking reward falls to e⁻¹
@@ -199,12 +199,10 @@ class DiverEnv(PymunkEnv):
         self.task = check_choice("task", task, TASKS)
         self.t_f = check_value("t_f", t_f, POSITIVE)
         self.takeoff_spin = check_value("takeoff_spin", takeoff_spin)
-        self.takeoff_velocity = None if takeoff_velocity is None else self._check_pair("takeoff_velocity", takeoff_velocity)
+        self.takeoff_velocity = None if takeoff_velocity is None else check_vector("takeoff_velocity", takeoff_velocity, 2)
         self.joint_limit = check_value("joint_limit", joint_limit, Bound(0.0, np.pi, high_open=False))
-        amplitude = self._check_pair("profile_amplitude", profile_amplitude)
-        for value in amplitude:
-            check_value("profile_amplitude", value, Bound(-self.joint_limit, self.joint_limit))
-        self.profile_amplitude = amplitude
+        self.profile_amplitude = check_vector("profile_amplitude", profile_amplitude, 2,
+                                              Bound(-self.joint_limit, self.joint_limit))
         self.entry_angle = check_value("entry_angle", entry_angle)
         self.max_torque = check_value("max_torque", max_torque, POSITIVE)
         self.reset_noise_scale = check_value("reset_noise_scale", reset_noise_scale, NONNEGATIVE)
@@ -229,13 +227,6 @@ class DiverEnv(PymunkEnv):
             params=split_params(model.Params, params),
         )
 
-    @staticmethod
-    def _check_pair(name: str, value: Sequence[float]) -> tuple[float, float]:
-        values = tuple(np.asarray(value, dtype=np.float64).ravel()) if np.ndim(value) else ()
-        if len(values) != 2:
-            raise ValueError(f"{name} must be a pair of numbers, got {value!r}")
-        return (check_value(name, values[0]), check_value(name, values[1]))
-
     # ------------------------------------------------------------------ task
     def reference(self, time: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The shape profile ``(φ_d, φ̇_d, φ̈_d)`` (rad, rad/s, rad/s²; each (2,)) at ``time``
@@ -244,6 +235,21 @@ class DiverEnv(PymunkEnv):
 
     def _action_bound(self) -> np.ndarray:
         return np.full(2, self.max_torque)
+
+    def longest_episode_time(self) -> float:
+        return self.t_f  # the water entry
+
+    def _observation_bounds(self, obs_dim: int) -> tuple[np.ndarray, np.ndarray]:
+        low, high = super()._observation_bounds(obs_dim)
+        amplitude = np.array(self.profile_amplitude)
+        rate = np.abs(amplitude) * np.pi / self.t_f
+        low[0], high[0] = 0.0, self.steps_for(self.t_f) * self.control_period  # time
+        low[7:9], high[7:9] = np.minimum(amplitude, 0.0), np.maximum(amplitude, 0.0)  # φ_d = A sin²(π t/t_f)
+        # φ̇_d = A (π/t_f) sin(2π t/t_f): one float32 step wider, for the rounding of 2 sin cos
+        low[9:11], high[9:11] = np.nextafter(-rate.astype(np.float32), -np.inf), np.nextafter(rate.astype(np.float32), np.inf)
+        if self.task == "entry":
+            low[11] = high[11] = self.entry_angle
+        return low, high
 
     def _initial_state(self) -> np.ndarray:
         p = self.params

@@ -11,7 +11,7 @@ from uact_gym.envs import pymunk_links as links
 from uact_gym.envs.base import check_choice, split_params
 from uact_gym.envs.pymunk_base import PymunkEnv, set_torque
 from uact_gym.models import double_pendulum as model
-from uact_gym.models._params import Bound, NONNEGATIVE, POSITIVE, check_value
+from uact_gym.models._params import Bound, NONNEGATIVE, POSITIVE, check_value, check_vector
 
 TASKS = ("stabilise", "track")
 #: angle error (rad) at which the tracking reward falls to e⁻¹
@@ -134,9 +134,9 @@ class DoublePendulumEnv(PymunkEnv):
     ):
         self.task = check_choice("task", task, TASKS)
         self.fall_angle = check_value("fall_angle", fall_angle, Bound(0.0, np.pi, high_open=False))
-        self.amplitude = self._check_pair("amplitude", amplitude, Bound(-self.fall_angle, self.fall_angle))
+        self.amplitude = check_vector("amplitude", amplitude, 2, Bound(-self.fall_angle, self.fall_angle))
         self.frequency = check_value("frequency", frequency, NONNEGATIVE)
-        self.phase = self._check_pair("phase", phase)
+        self.phase = check_vector("phase", phase, 2)
         self.initial_angle = check_value("initial_angle", initial_angle, Bound(0.0, self.fall_angle, low_open=False))
         self.max_torque = check_value("max_torque", max_torque, POSITIVE)
         self._bodies: list[pymunk.Body] = []
@@ -147,13 +147,6 @@ class DoublePendulumEnv(PymunkEnv):
             params=split_params(model.Params, params),
         )
 
-    @staticmethod
-    def _check_pair(name: str, value: Sequence[float], bound: Bound | None = None) -> tuple[float, float]:
-        values = tuple(np.asarray(value, dtype=np.float64).ravel()) if np.ndim(value) else ()
-        if len(values) != 2:
-            raise ValueError(f"{name} must be a pair of numbers, got {value!r}")
-        return (check_value(name, values[0], bound), check_value(name, values[1], bound))
-
     # ------------------------------------------------------------------ task
     def reference(self, time: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(θ_d, θ̇_d, θ̈_d)`` (rad, rad/s, rad/s²; each (2,)) at ``time`` (default: now)."""
@@ -163,6 +156,18 @@ class DoublePendulumEnv(PymunkEnv):
 
     def _action_bound(self) -> np.ndarray:
         return np.full(2, self.max_torque)
+
+    def _observation_bounds(self, obs_dim: int) -> tuple[np.ndarray, np.ndarray]:
+        low, high = super()._observation_bounds(obs_dim)
+        low[0] = 0.0  # time
+        if self.task == "stabilise":
+            low[5:9] = high[5:9] = 0.0  # no reference
+        else:
+            amplitude = np.abs(np.array(self.amplitude))
+            low[5:7], high[5:7] = -amplitude, amplitude  # θ_d = A sin(Ω t + ψ)
+            rate = np.abs(np.array(self.amplitude) * self.frequency)  # θ̇_d = A Ω cos(Ω t + ψ)
+            low[7:9], high[7:9] = -rate, rate
+        return low, high
 
     def _initial_state(self) -> np.ndarray:
         theta_d, theta_d_dot, _ = self.reference(0.0)

@@ -10,7 +10,7 @@ import numpy as np
 from uact_gym.envs.base import per_state, split_params
 from uact_gym.envs.mujoco_base import MujocoSimEnv, mjcf_vector
 from uact_gym.models import heavy_top as model
-from uact_gym.models._params import Bound, POSITIVE, check_value
+from uact_gym.models._params import Bound, POSITIVE, check_value, check_vector
 
 #: reward weights (see the class docstring): the two uprightness terms share 1, the
 #: penalties at most 0.1 each, so a step's reward lies in [−0.2, 1]
@@ -104,6 +104,7 @@ class HeavyTopEnv(MujocoSimEnv):
     | ``tilt_scale`` | 0.05 | tilt giving a precision reward of e⁻¹·0.5, rad |
     | ``control_period`` | 0.01 | s |
     | ``timestep`` | 0.001 | MuJoCo step, s (RK4; the fastest closed-loop mode is ≈ 27 rad/s) |
+    | ``integrator`` | ``"RK4"`` | MuJoCo's integrator: ``"RK4"``, ``"implicitfast"``, ``"implicit"`` or ``"Euler"`` |
     | ``episode_time`` | 10.0 | s |
     | physical parameters | see ``models.heavy_top.Params`` | ``M, h, g, lambda1, lambda2, I3bar, J1, J2, rotor_mass, rotor_height, rotor_transverse_ratio`` |
 
@@ -136,16 +137,16 @@ class HeavyTopEnv(MujocoSimEnv):
         tilt_scale: float = 0.05,
         control_period: float = 0.01,
         timestep: float = 0.001,
+        integrator: str = "RK4",
         episode_time: float = 10.0,
         render_mode: str | None = None,
         render_size: tuple[int, int] = (480, 360),
         **params: Any,
     ):
         self.fall_angle = check_value("fall_angle", fall_angle, Bound(0.0, np.pi, high_open=True))
-        if len(tuple(tilt_range)) != 2:
-            raise ValueError(f"tilt_range must be (low, high) in rad, got {tilt_range!r}")
-        low = check_value("tilt_range low", tilt_range[0], Bound(0.0, self.fall_angle, low_open=False))
-        high = check_value("tilt_range high", tilt_range[1], Bound(low, self.fall_angle, low_open=False))
+        low, high = check_vector("tilt_range", tilt_range, 2)
+        low = check_value("tilt_range", low, Bound(0.0, self.fall_angle, low_open=False))
+        high = check_value("tilt_range", high, Bound(low, self.fall_angle, low_open=False))
         self.tilt_range = (low, high)
         self.spin_fraction = check_value("spin_fraction", spin_fraction, Bound(0.0, 1.0, low_open=False))
         self.max_torque = check_value("max_torque", max_torque, POSITIVE)
@@ -154,6 +155,7 @@ class HeavyTopEnv(MujocoSimEnv):
         self.tilt_scale = check_value("tilt_scale", tilt_scale, POSITIVE)
         super().__init__(
             timestep=timestep,
+            integrator=integrator,
             control_period=control_period,
             episode_time=episode_time,
             render_mode=render_mode,
@@ -178,6 +180,11 @@ class HeavyTopEnv(MujocoSimEnv):
 
     def _action_bound(self) -> np.ndarray:
         return np.full(2, self.max_torque)
+
+    def _observation_bounds(self, obs_dim: int) -> tuple[np.ndarray, np.ndarray]:
+        low, high = super()._observation_bounds(obs_dim)
+        low[3:6], high[3:6] = -1.0, 1.0  # Γ, a unit vector
+        return low, high
 
     def _initial_state(self) -> np.ndarray:
         tilt = self.np_random.uniform(*self.tilt_range)

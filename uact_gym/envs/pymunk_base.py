@@ -28,6 +28,14 @@ _BACKGROUND = (250, 250, 247)
 _COLOURS = [(40, 90, 170), (200, 80, 40), (60, 150, 80), (140, 70, 160), (190, 150, 30)]
 
 
+def _can_show_windows(backend: str) -> bool:
+    """Whether matplotlib's ``backend`` is interactive (a third-party one is assumed to be)."""
+    from matplotlib.backends import BackendFilter, backend_registry
+
+    name = backend.lower()
+    return name.startswith("module://") or name in backend_registry.list_builtin(BackendFilter.INTERACTIVE)
+
+
 class PymunkEnv(UActEnv):
     """pymunk engine base. Args as :class:`UActEnv`, plus ``substeps`` (pymunk steps per
     control period, each ``control_period / substeps`` seconds) and ``solver_iterations``
@@ -226,6 +234,14 @@ class PymunkEnv(UActEnv):
         import matplotlib.pyplot as plt
 
         if self._figure is None:
+            if not _can_show_windows(plt.get_backend()):
+                if not self.__dict__.get("_warned_no_window"):
+                    self._warned_no_window = True
+                    warnings.warn(
+                        f"render_mode='human': matplotlib's backend {plt.get_backend()!r} cannot open a window "
+                        "(no display?), so frames are not shown; use render_mode='rgb_array' to get them",
+                        RuntimeWarning, stacklevel=4)
+                return
             plt.ion()
             self._figure, ax = plt.subplots()
             ax.set_axis_off()

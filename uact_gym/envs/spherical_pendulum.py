@@ -97,6 +97,7 @@ class SphericalPendulumEnv(OrbitTask, MujocoSimEnv):
     | ``success_distance`` | 0.02 | |
     | ``control_period`` | 0.01 | s |
     | ``timestep`` | 0.002 | MuJoCo step (RK4), s |
+    | ``integrator`` | ``"RK4"`` | MuJoCo's integrator: ``"RK4"``, ``"implicitfast"``, ``"implicit"`` or ``"Euler"`` |
     | ``episode_time`` | 20.0 | s |
     | physical parameters | see ``models.spherical_pendulum.Params`` | ``M, m, l, g`` |
 
@@ -132,6 +133,7 @@ class SphericalPendulumEnv(OrbitTask, MujocoSimEnv):
         success_distance: float = 0.02,
         control_period: float = 0.01,
         timestep: float = 0.002,
+        integrator: str = "RK4",
         episode_time: float = 20.0,
         render_mode: str | None = None,
         render_size: tuple[int, int] = (480, 360),
@@ -151,7 +153,7 @@ class SphericalPendulumEnv(OrbitTask, MujocoSimEnv):
         self.success_distance = check_value("success_distance", success_distance, POSITIVE)
         self.orbit = None
         super().__init__(
-            timestep=timestep, control_period=control_period, episode_time=episode_time, render_mode=render_mode,
+            timestep=timestep, integrator=integrator, control_period=control_period, episode_time=episode_time, render_mode=render_mode,
             render_size=render_size, params=split_params(model.Params, params),
         )
         self._update_orbit()

@@ -12,7 +12,7 @@ import numpy as np
 from uact_gym.envs.base import check_choice, per_state, split_params
 from uact_gym.envs.mujoco_base import MujocoSimEnv, mjcf_vector
 from uact_gym.models import two_k_pi as model
-from uact_gym.models._params import Bound, NONNEGATIVE, POSITIVE, check_value
+from uact_gym.models._params import Bound, NONNEGATIVE, POSITIVE, check_value, check_vector, unknown_names_message
 
 TASKS = ("swingup", "stabilize", "cycle")
 ACTUATIONS = ("velocity", "torque")
@@ -150,6 +150,7 @@ class TwoKPiEnv(MujocoSimEnv):
     | ``success_tilt``, ``success_distance`` | 0.1, 0.05 | success thresholds, rad, m |
     | ``control_period`` | 0.004 | s (the robot's measurement period) |
     | ``timestep`` | 0.001 | MuJoCo step, s (RK4; halving it changes the swing-up's metrics by < 1e-8) |
+    | ``integrator`` | ``"RK4"`` | MuJoCo's integrator: ``"RK4"``, ``"implicitfast"``, ``"implicit"`` or ``"Euler"`` |
     | ``episode_time`` | ``None`` | s; ``None``: 4 s (``swingup``, ``stabilize``), 2T + ``hold_time`` + 1.5 s (``cycle``) |
     | physical parameters | see ``models.two_k_pi.Params`` | arm lengths, masses, drive inertia, speed-loop time, limits, ``g`` … |
 
@@ -193,6 +194,7 @@ class TwoKPiEnv(MujocoSimEnv):
         success_distance: float = 0.05,
         control_period: float = 0.004,
         timestep: float = 0.001,
+        integrator: str = "RK4",
         episode_time: float | None = None,
         render_mode: str | None = None,
         render_size: tuple[int, int] = (480, 360),
@@ -213,9 +215,10 @@ class TwoKPiEnv(MujocoSimEnv):
         self._schedule_for(model.Params().replace(**checked))
         self.time = 0.0
         if episode_time is None:
-            episode_time = _EPISODE_TIME.get(self.task, 2 * self.schedule.swing.T + self.hold_time + _CYCLE_REST)
+            episode_time = self._default_episode_time()
         super().__init__(
             timestep=timestep,
+            integrator=integrator,
             control_period=control_period,
             episode_time=episode_time,
             render_mode=render_mode,
@@ -225,6 +228,10 @@ class TwoKPiEnv(MujocoSimEnv):
         self._build_sim()  # now, so that ``speed_loop_gains`` exist before the first reset
 
     # ------------------------------------------------------------------ task
+    def _default_episode_time(self) -> float:
+        """``episode_time=None``'s value, s: 4 s (swingup, stabilize), 2T + hold_time + 1.5 s (cycle)."""
+        return _EPISODE_TIME.get(self.task, 2 * self.schedule.swing.T + self.hold_time + _CYCLE_REST)
+
     def _schedule_for(self, params: model.Params) -> None:
         self.schedule = model.ReferenceSchedule.for_task(params, self.task, self.hold_time)
         T = self.schedule.swing.T
@@ -249,7 +256,8 @@ class TwoKPiEnv(MujocoSimEnv):
         dt = self.control_period
         table = self._centre_table
         if table is None or table[0] is not self.schedule:
-            n = int(math.ceil(self.episode_time / dt)) + 2
+            horizon = self.episode_time if math.isfinite(self.episode_time) else self._default_episode_time()
+            n = int(math.ceil(horizon / dt)) + 2
             table = self._centre_table = (self.schedule, [tuple(h) for h in self.schedule.on_grid(dt, n).H.tolist()])
         k = int(round(self.time / dt))
         rows = table[1]
@@ -263,9 +271,12 @@ class TwoKPiEnv(MujocoSimEnv):
     def _on_reset(self, options: Mapping[str, Any]) -> None:
         push = options.get("push")
         if push is not None:
-            force = np.asarray(push.get("force", (0.0, 0.0, 0.0)), dtype=np.float64)
-            if force.shape != (3,) or not np.all(np.isfinite(force)):
-                raise ValueError(f"push force must be a finite (Fx, Fy, Fz) in N, got {push.get('force')!r}")
+            if not isinstance(push, Mapping):
+                raise ValueError(f"reset option 'push' must be a mapping with 'time', 'force', 'duration', got {push!r}")
+            unknown = set(push) - {"time", "force", "duration"}
+            if unknown:
+                raise ValueError(unknown_names_message("key(s) of reset option 'push'", unknown, ("time", "force", "duration")))
+            force = np.array(check_vector("push force", push.get("force", (0.0, 0.0, 0.0)), 3))
             push = {"time": check_value("push time", push.get("time", 0.0), NONNEGATIVE),
                     "duration": check_value("push duration", push.get("duration", self.control_period), POSITIVE),
                     "force": force}
@@ -275,6 +286,27 @@ class TwoKPiEnv(MujocoSimEnv):
         p = self.params
         bound = p.max_joint_speed if self.actuation == "velocity" else p.max_joint_torque
         return np.full(3, bound)
+
+    def fixed_params(self) -> tuple[str, ...]:
+        # the action bound (and the servos' or motors' ctrlrange, and the effort reward's scale)
+        return ("max_joint_speed",) if self.actuation == "velocity" else ("max_joint_torque",)
+
+    def _check_params(self, params: model.Params) -> None:
+        # MuJoCo's bodies are rigid: principal inertias obey A + B >= C. The pendulum's are
+        # (I_C, I_C, ROD_AXIAL_INERTIA), so I_C must be at least half the rod's axial inertia;
+        # I_C -> 0 as rod_mass -> 0 (a point tip on a massless rod has no inertia about its
+        # centre of mass), which MuJoCo refuses to compile
+        if 2.0 * params.I_C < ROD_AXIAL_INERTIA:
+            raise ValueError(
+                f"parameter 'rod_mass' = {params.rod_mass:g} is too small for a rigid pendulum in MuJoCo: its "
+                f"inertia about its centre of mass I_C = {params.I_C:.3g} kg·m² must be at least half the rod's "
+                f"axial inertia {ROD_AXIAL_INERTIA:g} kg·m² (rod_mass of order 1e-8 kg or more with the default tip)")
+
+    def _observation_bounds(self, obs_dim: int) -> tuple[np.ndarray, np.ndarray]:
+        low, high = super()._observation_bounds(obs_dim)
+        low[6:9], high[6:9] = -1.0, 1.0  # u, a unit vector
+        low[12] = 0.0  # time since the start of the episode
+        return low, high
 
     def _initial_state(self) -> np.ndarray:
         p = self.params

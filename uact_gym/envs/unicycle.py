@@ -10,7 +10,7 @@ import pymunk
 from uact_gym.envs.base import check_choice, split_params
 from uact_gym.envs.pymunk_base import PymunkEnv, set_torque
 from uact_gym.models import unicycle as model
-from uact_gym.models._params import Bound, NONNEGATIVE, POSITIVE, check_value
+from uact_gym.models._params import Bound, NONNEGATIVE, POSITIVE, check_value, check_vector
 
 #: the paper's scenarios: commanded wheel speed (rad/s) and whether the reference
 #: controller's model includes the plant's friction
@@ -61,6 +61,8 @@ class UnicycleEnv(PymunkEnv):
     | 2   | wheel speed φ̇ (> 0 rolls toward +x)  | rad/s |
     | 3   | commanded wheel speed φ̇_d            | rad/s |
 
+    Entry 3 is bounded in the observation space by the smallest and largest command
+    (``wheel_speed_command`` and the schedule's speeds); the others are unbounded.
     ``info["state"]`` is ``[θ, φ, θ̇, φ̇]`` (rad, rad, rad/s, rad/s).
 
     ## Rewards
@@ -131,7 +133,8 @@ class UnicycleEnv(PymunkEnv):
     ):
         self.scenario = None if scenario is None else check_choice("scenario", scenario, tuple(SCENARIOS))
         preset = SCENARIOS.get(self.scenario, {})
-        self.wheel_speed_command = check_value("wheel_speed_command", preset.get("wheel_speed_command", wheel_speed_command))
+        wheel_speed_command = check_value("wheel_speed_command", wheel_speed_command)
+        self.wheel_speed_command = preset.get("wheel_speed_command", wheel_speed_command)
         self.controller_knows_friction = preset.get("controller_knows_friction", True)
         self.speed_schedule = None if speed_schedule is None else self._check_schedule(speed_schedule)
         self.max_torque = check_value("max_torque", max_torque, POSITIVE)
@@ -151,11 +154,12 @@ class UnicycleEnv(PymunkEnv):
 
     @staticmethod
     def _check_schedule(schedule: Sequence[tuple[float, float]]) -> tuple[tuple[float, float], ...]:
+        if isinstance(schedule, (str, bytes, dict)) or not hasattr(schedule, "__iter__"):
+            raise ValueError(f"parameter 'speed_schedule' must be a sequence of (time, speed) pairs, got {schedule!r}")
         checked = []
         for entry in schedule:
-            if len(entry) != 2:
-                raise ValueError(f"speed_schedule entries must be (time, speed) pairs, got {entry!r}")
-            checked.append((check_value("speed_schedule time", entry[0], NONNEGATIVE), check_value("speed_schedule speed", entry[1])))
+            time, speed = check_vector("speed_schedule", entry, 2)
+            checked.append((check_value("speed_schedule", time, NONNEGATIVE), speed))
         times = [t for t, _ in checked]
         if times != sorted(times):
             raise ValueError(f"speed_schedule times must be increasing, got {times}")
@@ -173,6 +177,12 @@ class UnicycleEnv(PymunkEnv):
 
     def _action_bound(self) -> np.ndarray:
         return np.array([self.max_torque])
+
+    def _observation_bounds(self, obs_dim: int) -> tuple[np.ndarray, np.ndarray]:
+        low, high = super()._observation_bounds(obs_dim)
+        commands = [self.wheel_speed_command] + [speed for _, speed in self.speed_schedule or ()]
+        low[3], high[3] = min(commands), max(commands)  # the commanded wheel speed
+        return low, high
 
     def _initial_state(self) -> np.ndarray:
         if self.scenario is not None:
