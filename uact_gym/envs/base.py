@@ -147,8 +147,10 @@ class UActEnv(gym.Env, EzPickle):
             raise TypeError(f"{type(self).__name__}._action_bound() must have shape ({len(self.action_names)},)")
         self.action_space = gym.spaces.Box(-bound.astype(np.float32), bound.astype(np.float32), dtype=np.float32)
         obs_dim = self._observation(np.zeros(len(self.state_names))).shape[0]
-        low, high = self._observation_bounds(obs_dim)
-        self.observation_space = gym.spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
+        low, high = (b.astype(np.float32) for b in self._observation_bounds(obs_dim))
+        constant = low == high  # left unbounded: Gymnasium's checker warns on equal bounds
+        low[constant], high[constant] = -np.inf, np.inf
+        self.observation_space = gym.spaces.Box(low, high, dtype=np.float32)
         self._last_obs = np.zeros(obs_dim, dtype=np.float32)
 
     @classmethod
