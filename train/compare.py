@@ -21,6 +21,7 @@ import numpy as np
 
 import uact_gym
 from uact_gym import agents
+from uact_gym.agents import files
 from uact_gym.evaluation.policies import load_policy
 from uact_gym.evaluation.rollout import run_episode
 from uact_gym.evaluation.summary import episode_row
@@ -34,10 +35,12 @@ MARKERS = ("<!-- comparison:start -->", "<!-- comparison:end -->")
 
 def randomized_params(env: gym.Env) -> gym.Env:
     """Model mismatch: every positive physical parameter that admits ±10 % on its own (not,
-    e.g., a ratio already at its bound) ×U(0.9, 1.1) per episode, unknown to the policy."""
+    e.g., a ratio already at its bound, nor one that defines the spaces) ×U(0.9, 1.1) per
+    episode, unknown to the policy."""
     nominal = env.unwrapped.nominal_params
+    fixed = set(getattr(env.unwrapped, "fixed_params", tuple)())  # they define the spaces: not per episode
     names = [n for n in nominal.field_names() if isinstance(getattr(nominal, n), float) and getattr(nominal, n) > 0
-             and _admits(nominal, n)]
+             and n not in fixed and _admits(nominal, n)]
     return RandomizeParams(env, {n: PARAM_SPREAD for n in names})
 
 
@@ -123,12 +126,12 @@ def main(argv=None) -> str:
             f"{ACTION_NOISE:.0%} of the bound. Produced by `python train/compare.py --readme`.\n")
     docs = Path(args.out)
     docs.mkdir(parents=True, exist_ok=True)
-    (docs / "comparison.md").write_text(table + note)
+    files.write_text(docs / "comparison.md", table + note)
     plot(results, docs / "comparison.png")
     if args.readme:
         readme = (ROOT / "README.md").read_text()
         start, end = readme.index(MARKERS[0]) + len(MARKERS[0]), readme.index(MARKERS[1])
-        (ROOT / "README.md").write_text(readme[:start] + "\n" + table + note + readme[end:])
+        files.write_text(ROOT / "README.md", readme[:start] + "\n" + table + note + readme[end:])
     print(table + note)
     return table
 

@@ -218,6 +218,18 @@ def _callbacks():
     return AtomicCheckpointCallback, ResumableEvalCallback
 
 
+def _earlier_sessions(path: Path) -> list[dict[str, Any]]:
+    """The sessions recorded in an interrupted run's ``meta.json`` (none, with a warning, if it
+    does not read)."""
+    if not path.exists():
+        return []
+    try:
+        return list(json.loads(path.read_text()).get("sessions", []))
+    except (json.JSONDecodeError, UnicodeDecodeError, AttributeError) as error:
+        warnings.warn(f"{path} does not read ({error}); the earlier sessions' record is lost", stacklevel=2)
+        return []
+
+
 def train(args: argparse.Namespace) -> dict[str, Any]:
     import torch
     import stable_baselines3
@@ -274,7 +286,7 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     score = score_agent(out / "model.zip", args.env, env_kwargs, args.algo, seeds=range(args.seed + 20_000, args.seed + 20_000 + args.eval_episodes))
     command = "python " + " ".join(shlex.quote(a) for a in sys.argv)
     # a resumed run continues the earlier runs in this folder: their commands and time count
-    earlier = json.loads((out / "meta.json").read_text()).get("sessions", []) if resumed_from and (out / "meta.json").exists() else []
+    earlier = _earlier_sessions(out / "meta.json") if resumed_from is not None else []
     sessions = earlier + [{"command": command, "from_timesteps": resumed_from or 0,
                            "to_timesteps": int(model.num_timesteps), "wall_clock_s": round(wall, 1)}]
     meta = {
