@@ -17,16 +17,22 @@ specific to it:
 ``_metrics(state)``        task metrics for ``info`` (floats)
 ``_failure(state)``        ``None`` or a short reason (leaving the documented envelope)
 ``_is_success(state)``     the task's success criterion at the current step
+``_observation_bounds(n)`` optional: finite observation bounds where physically bounded
+``fixed_params()``         optional: Params fields that define a space (not per episode)
+``_check_params(params)``  optional: the simulator's constraints beyond the model's
 =========================  ==============================================================
 
 The hooks of one step all receive the same state: a method deriving what several of them
 need (a direction, a distance) is decorated with :func:`per_state` and computed once.
 
-Conventions (see DESIGN.md): physical parameters are constructor kwargs and may be
+Conventions (see docs/design.md): physical parameters are constructor kwargs and may be
 replaced for one episode with ``reset(options={"params": {...}})``; actions are clipped to
 their bounds, while NaN/inf or a wrong shape raise ``ValueError``; a diverging simulation
 terminates with ``info["failure"]`` and never hands out a non-finite observation; episodes
-are truncated after ``episode_time`` seconds of simulated time.
+are truncated after ``episode_time`` seconds of simulated time (``max_episode_steps`` steps;
+``gymnasium.make``'s ``max_episode_steps`` replaces it, see :mod:`uact_gym.envs.limits`).
+Every constructor kwarg and physical parameter is checked for type and range
+(``ValueError`` naming it); an unknown name lists every accepted one.
 """
 
 from __future__ import annotations
@@ -75,7 +81,8 @@ class UActEnv(gym.Env, EzPickle):
 
     Args:
         control_period: seconds between two actions.
-        episode_time: simulated seconds after which the episode is truncated.
+        episode_time: simulated seconds after which the episode is truncated (``math.inf``:
+            never by the env itself; ``gymnasium.make``'s ``TimeLimit`` still applies).
         render_mode: ``None``, ``"rgb_array"`` or ``"human"``.
         render_size: ``(width, height)`` of rendered frames in pixels.
         params: physical parameters overriding the model defaults (field -> value).
@@ -313,11 +320,11 @@ class UActEnv(gym.Env, EzPickle):
             failure = self._failure(state)
             obs = self._observation(state)
             reward, terms = self._reward(state, action)
-            if np.isfinite(obs).all() and math.isfinite(reward):
+            if all_finite(obs) and math.isfinite(reward):
                 info = self._info(state, terms)
                 self._last_obs, self._last_info = obs, info
             else:
-                failure = "non-finite observation" if not np.isfinite(obs).all() else "non-finite reward"
+                failure = "non-finite observation" if not all_finite(obs) else "non-finite reward"
                 obs, reward = self._last_obs.copy(), 0.0
                 info = self._info(state, dict.fromkeys(terms, 0.0))
             if failure is not None:
@@ -351,7 +358,9 @@ class UActEnv(gym.Env, EzPickle):
                 f"action must be a real-valued array of shape {self.action_space.shape} ({', '.join(self.action_names)}), "
                 f"float or int dtype, got {type(action).__name__} of shape {action.shape} and dtype {action.dtype}"
             )
-        if not np.isfinite(action).all():
+        # the sum of the entries as Python floats is finite when they all are (an
+        # overflowing sum of huge finite ones is told apart by the exact test)
+        if not math.isfinite(sum(action.tolist())) and not np.isfinite(action).all():
             raise ValueError(f"action must be finite, got {action}")
         # np.clip's equivalent, a new float64 array, at half its Python overhead
         return np.minimum(np.maximum(action, self.action_space.low, dtype=np.float64), self.action_space.high)
@@ -478,6 +487,15 @@ class UActEnv(gym.Env, EzPickle):
 
     def _is_success(self, state: np.ndarray) -> bool:
         return False
+
+
+def all_finite(array: np.ndarray) -> bool:
+    """Whether every entry of ``array`` is finite. For float32 (an observation) it sums the
+    values as Python floats, which cannot overflow (|x| < 3.5e38): the sum is finite
+    exactly when every entry is, at a fifth of ``np.isfinite(array).all()``'s time."""
+    if array.dtype.itemsize <= 4:
+        return math.isfinite(sum(array.tolist()))
+    return bool(np.isfinite(array).all())
 
 
 def per_state(method: Callable[[Any, np.ndarray], Any]) -> Callable[[Any, np.ndarray], Any]:
