@@ -230,3 +230,17 @@ def test_well_formed_actions_of_any_real_type_give_the_same_step(env_id):
     caller = values * 100.0
     clipped = env._check_action(caller)
     assert clipped is not caller and np.all(np.abs(clipped) <= high) and np.all(caller == values * 100.0)
+
+
+def test_all_finite_is_exact_for_float32_and_float64():
+    from uact_gym.envs.base import all_finite
+
+    big = np.finfo(np.float32).max
+    assert all_finite(np.full(1000, big, dtype=np.float32)) and all_finite(np.full(3, -big, dtype=np.float32))
+    for bad in (np.inf, -np.inf, np.nan):
+        for dtype in (np.float32, np.float64):
+            array = np.zeros(13, dtype=dtype)
+            array[7] = bad
+            assert not all_finite(array)
+    assert not all_finite(np.array([np.inf, -np.inf], dtype=np.float32))  # inf - inf is nan, not 0
+    assert all_finite(np.array([1e308, 1e308]))  # float64: checked entry by entry, no overflowing sum
