@@ -11,8 +11,8 @@ which ``gymnasium.make`` applies outside ``TimeLimit``. It makes the two limits 
   env's own step count, so both end the episode at ``episode_time``;
 * ``max_episode_steps=-1`` (no ``TimeLimit``): the env's own ``episode_time`` limit alone.
 
-Only a ``max_episode_steps`` equal to the registered default, passed together with an
-``episode_time`` that differs from it, cannot be told from the default: ``episode_time`` wins.
+A ``max_episode_steps`` passed together with ``episode_time`` wins over it, except one equal
+to the registered default, which cannot be told from the default: then ``episode_time`` wins.
 """
 
 from __future__ import annotations
