@@ -244,3 +244,14 @@ def test_all_finite_is_exact_for_float32_and_float64():
             assert not all_finite(array)
     assert not all_finite(np.array([np.inf, -np.inf], dtype=np.float32))  # inf - inf is nan, not 0
     assert all_finite(np.array([1e308, 1e308]))  # float64: checked entry by entry, no overflowing sum
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_huge_finite_actions_are_clipped_not_refused(env_id):
+    """1e308 in every entry overflows a sum of the entries: still finite, so clipped."""
+    env_a, env_b = gym.make(env_id).unwrapped, gym.make(env_id).unwrapped
+    env_a.reset(seed=1)
+    env_b.reset(seed=1)
+    n = env_a.action_space.shape[0]
+    np.testing.assert_array_equal(env_a.step(np.full(n, 1e308))[0], env_b.step(env_b.action_space.high)[0])
+
