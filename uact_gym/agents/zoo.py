@@ -118,7 +118,7 @@ def _loading_snippet(record: dict[str, Any], zip_name: str, seed: int) -> str:
     return "\n".join(imports + [
         "",
         f"env = {env}",
-        f"model = {algo}.load({zip_name!r})",
+        f"model = {algo}.load({zip_name!r})  # beside this card; uact_gym.agents.path() gives the full path",
         f"obs, info = env.reset(seed={seed})",
         "done = False",
         "while not done:",
@@ -155,7 +155,7 @@ Generated from `meta.json` by `python -m uact_gym.agents`; do not edit by hand.
 | | |
 |---|---|
 | env | `{env_id}`, env kwargs `{record.get('env_kwargs') or {}}` |
-| wrappers it needs | {wrapper_text} — the agent acts in [-1, 1]; on the plain env it is wrong |
+| wrappers it needs | {wrapper_text} — the agent acts in [-1, 1]; on the plain env those numbers would be read as physical units |
 | algorithm | {algo.upper()} (`{record['hyperparams'].get('policy', 'MlpPolicy')}`), training seed {record['seed']} |
 | steps | {record['timesteps']:,} trained; shipped: {weights} |
 | training time | {record['wall_clock_s'] / 60:.1f} min wall-clock, {record.get('threads', 1)} torch thread(s), {record.get('machine', '?')} |
