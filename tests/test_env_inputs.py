@@ -441,3 +441,15 @@ def test_docstring_says_how_to_train_with_stock_sb3_and_checker_warns_only_of_th
     messages = {re.sub(r"\x1b\[\d+m", "", str(w.message)) for w in caught}
     allowed = ("symmetric and normalized space", "is infinity", "is -infinity")
     assert all(any(a in m for a in allowed) for m in messages), messages
+
+
+@pytest.mark.parametrize("env_id", [i for i in ENV_IDS if env_class(i).push_body is not None])
+def test_apply_impulse_refuses_malformed_pushes_naming_them(env_id):
+    env = gym.make(env_id).unwrapped
+    env.reset(seed=0)
+    dim = 2 if isinstance(env, PymunkEnv) else 3
+    for bad in ("ab", ["1"] * dim, [True] * dim, [math.nan] * dim, [1.0] * (dim + 1), np.ones((1, dim))):
+        with pytest.raises(ValueError, match="linear impulse"):
+            env.apply_impulse(bad)
+    with pytest.raises(ValueError, match="angular impulse"):
+        env.apply_impulse(np.zeros(dim), "0" if dim == 2 else ["0"] * 3)

@@ -22,7 +22,7 @@ import mujoco
 import numpy as np
 
 from uact_gym.envs.base import UActEnv, check_choice
-from uact_gym.models._params import check_value, POSITIVE
+from uact_gym.models._params import check_value, check_vector, POSITIVE
 
 
 #: smallest offscreen buffer compiled into every model (pixels), so default renders fit
@@ -173,10 +173,8 @@ class MujocoSimEnv(UActEnv):
         constant force/torque over the first physics step of the next ``step``."""
         if self.push_body is None:
             raise NotImplementedError(f"{type(self).__name__} names no push_body")
-        wrench = np.concatenate([np.asarray(linear, dtype=np.float64).reshape(3),
-                                 np.zeros(3) if angular is None else np.asarray(angular, dtype=np.float64).reshape(3)])
-        if not np.all(np.isfinite(wrench)):
-            raise ValueError(f"impulse must be finite, got {wrench}")
+        wrench = np.array(check_vector("linear impulse", linear, 3)
+                          + ((0.0,) * 3 if angular is None else check_vector("angular impulse", angular, 3)))
         self._pending_push = wrench if self._pending_push is None else self._pending_push + wrench
 
     # ------------------------------------------------------------------ system hooks

@@ -17,7 +17,7 @@ import numpy as np
 import pymunk
 
 from uact_gym.envs.base import UActEnv
-from uact_gym.models._params import check_int, Bound
+from uact_gym.models._params import check_int, check_value, check_vector, Bound
 
 #: ``set_torque(body, t)`` is ``body.torque = t`` without the type-checking ``__setattr__``
 #: pymunk's bodies route every attribute through (it costs more than the call itself, and
@@ -122,9 +122,8 @@ class PymunkEnv(UActEnv):
         ``push_body`` and an angular impulse (N·m·s, counter-clockwise) on it, applied now."""
         if self.push_body is None:
             raise NotImplementedError(f"{type(self).__name__} names no push_body")
-        linear = np.asarray(linear, dtype=np.float64).reshape(2)
-        if not np.all(np.isfinite(linear)) or not np.isfinite(angular):
-            raise ValueError(f"impulse must be finite, got {linear}, {angular}")
+        linear = np.array(check_vector("linear impulse", linear, 2))  # real, finite: else ValueError
+        angular = check_value("angular impulse", angular)
         body = getattr(self, self.push_body)
         body.apply_impulse_at_world_point(tuple(linear), body.local_to_world(body.center_of_gravity))
         body.angular_velocity += float(angular) / body.moment
