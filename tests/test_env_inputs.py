@@ -453,3 +453,11 @@ def test_apply_impulse_refuses_malformed_pushes_naming_them(env_id):
             env.apply_impulse(bad)
     with pytest.raises(ValueError, match="angular impulse"):
         env.apply_impulse(np.zeros(dim), "0" if dim == 2 else ["0"] * 3)
+
+
+def test_two_k_pi_runs_past_its_default_episode_time_with_its_controller():
+    from uact_gym.envs.two_k_pi import TwoKPiEnv
+
+    for env, steps in ((gym.make("UAct/2kPi-v0", max_episode_steps=1500), 1500), (TwoKPiEnv(episode_time=math.inf), 1200)):
+        k, terminated, truncated = run_controlled(env, limit=steps)
+        assert (k, terminated) == (steps, False)

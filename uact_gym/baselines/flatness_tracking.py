@@ -207,7 +207,8 @@ def make_two_k_pi_controller(env: Any, params: model.Params, **overrides: Any) -
     """Factory for ``UAct/2kPi-v0``: reads the env's ``task``, ``hold_time``,
     ``control_period``, ``episode_time``, ``actuation`` and ``speed_loop_gains``."""
     schedule = model.ReferenceSchedule.for_task(params, env.task, env.hold_time)
-    options = dict(control_period=env.control_period, horizon=env.episode_time, actuation=env.actuation,
+    horizon = env.episode_time if math.isfinite(env.episode_time) else env.default_episode_time()  # table length
+    options = dict(control_period=env.control_period, horizon=horizon, actuation=env.actuation,
                    speed_loop_gains=np.array(env.speed_loop_gains, dtype=np.float64))
     options.update(overrides)
     return FlatnessTrackingController(params, schedule, action_low=env.action_space.low,

@@ -215,7 +215,7 @@ class TwoKPiEnv(MujocoSimEnv):
         self._schedule_for(model.Params().replace(**checked))
         self.time = 0.0
         if episode_time is None:
-            episode_time = self._default_episode_time()
+            episode_time = self.default_episode_time()
         super().__init__(
             timestep=timestep,
             integrator=integrator,
@@ -228,7 +228,7 @@ class TwoKPiEnv(MujocoSimEnv):
         self._build_sim()  # now, so that ``speed_loop_gains`` exist before the first reset
 
     # ------------------------------------------------------------------ task
-    def _default_episode_time(self) -> float:
+    def default_episode_time(self) -> float:
         """``episode_time=None``'s value, s: 4 s (swingup, stabilize), 2T + hold_time + 1.5 s (cycle)."""
         return _EPISODE_TIME.get(self.task, 2 * self.schedule.swing.T + self.hold_time + _CYCLE_REST)
 
@@ -256,7 +256,7 @@ class TwoKPiEnv(MujocoSimEnv):
         dt = self.control_period
         table = self._centre_table
         if table is None or table[0] is not self.schedule:
-            horizon = self.episode_time if math.isfinite(self.episode_time) else self._default_episode_time()
+            horizon = self.episode_time if math.isfinite(self.episode_time) else self.default_episode_time()
             n = int(math.ceil(horizon / dt)) + 2
             table = self._centre_table = (self.schedule, [tuple(h) for h in self.schedule.on_grid(dt, n).H.tolist()])
         k = int(round(self.time / dt))
