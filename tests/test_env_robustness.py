@@ -49,7 +49,10 @@ def test_float32_overflow_of_the_observation_ends_the_episode():
     with pytest.warns(RuntimeWarning, match="overflow"):
         obs, reward, terminated, truncated, info = env.step(np.array([1e6]))
     assert terminated and info["failure"] == "non-finite observation"
-    assert np.isfinite(info["state"]).all() and np.abs(info["state"]).max() > 3.5e38  # finite in float64 only
+    assert np.abs(env.unwrapped.get_state()).max() > 3.5e38  # finite, but not in float32
+    _, reset_info = env.reset(seed=0)
+    np.testing.assert_array_equal(info["state"], reset_info["state"])  # the last representable state
+    assert info["metrics"] == reset_info["metrics"]
     assert np.isfinite(obs).all() and math.isfinite(reward)
     np.testing.assert_array_equal(obs, obs0)  # the last finite observation, a new array
     assert obs is not obs0
@@ -82,7 +85,8 @@ def test_non_finite_observation_or_reward_never_leaves_the_env(env_id, what, mon
     assert reward == 0.0 and info["is_success"] is False
     assert set(info) == INFO_KEYS | {"failure"}
     assert all(v == 0.0 for v in info["reward_terms"].values())
-    assert all(math.isfinite(v) for v in info["metrics"].values())
+    np.testing.assert_array_equal(info["state"], last_info["state"])
+    assert info["metrics"] == last_info["metrics"]
 
 
 # ------------------------------------------------------------------ item 10: info keys

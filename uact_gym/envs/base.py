@@ -308,7 +308,8 @@ class UActEnv(gym.Env, EzPickle):
         (``state``, ``time``, ``reward_terms``, ``metrics``, ``is_success``), plus ``failure``
         on the step that ends the episode on one. A simulator state, observation or reward
         that is not finite ends the episode with that failure; the step then returns the last
-        finite observation, reward 0, and the last finite state and its metrics."""
+        finite observation, reward 0, and the state and metrics of the last step (or reset)
+        whose state, observation and reward were finite."""
         action = self._check_action(action)
         self._advance(action)
         self._steps += 1
@@ -316,22 +317,27 @@ class UActEnv(gym.Env, EzPickle):
         state = self.get_state()
         if self._sim_diverged():
             state = np.full_like(state, np.nan)
+        failure = non_finite = None
         if np.isfinite(state).all():
             failure = self._failure(state)
             obs = self._observation(state)
-            reward, terms = self._reward(state, action)
-            if all_finite(obs) and math.isfinite(reward):
-                info = self._info(state, terms)
-                self._last_obs, self._last_info = obs, info
+            if all_finite(obs):
+                reward, terms = self._reward(state, action)
+                if math.isfinite(reward):
+                    info = self._info(state, terms)
+                    self._last_obs, self._last_info = obs, info
+                    if failure is not None:
+                        info["failure"] = failure
+                        info["is_success"] = False
+                else:
+                    non_finite = "reward"
             else:
-                failure = "non-finite observation" if not all_finite(obs) else "non-finite reward"
-                obs, reward = self._last_obs.copy(), 0.0
-                info = self._info(state, dict.fromkeys(terms, 0.0))
-            if failure is not None:
-                info["failure"] = failure
-                info["is_success"] = False
+                non_finite = "observation"
         else:
-            failure = "non-finite simulator state"
+            non_finite = "simulator state"
+        if non_finite is not None:
+            # no hook sees a state it cannot represent: the last finite step's info stands
+            failure = f"non-finite {non_finite}"
             obs, reward = self._last_obs.copy(), 0.0
             last = self._last_info or {"state": np.zeros(len(self.state_names)), "metrics": {}}  # stepped before reset
             info = {"state": last["state"].copy(), "time": self.time, "reward_terms": dict.fromkeys(self._reward_names, 0.0),
