@@ -219,3 +219,18 @@ def test_an_atomic_write_that_fails_keeps_the_old_file(tmp_path):
     with pytest.raises(Killed):
         files.write_atomically(path, fail)
     assert json.loads(path.read_text()) == {"steps": 1} and [p.name for p in tmp_path.iterdir()] == ["meta.json"]
+
+
+def test_resume_accepts_a_checkpoint_whose_observation_bounds_differ(tmp_path, tiny_run):
+    """An env whose observation bounds changed (not its shapes) still resumes its checkpoints."""
+    import gymnasium as gym
+    from uact_gym.agents.sb3 import recorded_spaces, rewrite_recorded_spaces
+
+    out = tmp_path / "run"
+    shutil.copytree(tiny_run[0], out)
+    newest = out / "checkpoints" / "model_2048_steps.zip"
+    observation_space, action_space = recorded_spaces(newest)
+    rewrite_recorded_spaces(newest, gym.spaces.Box(-7.0, 7.0, observation_space.shape, np.float32), action_space)
+    meta = trainer.train(trainer.parse_args(TINY + ["--out", str(out), "--timesteps", "4096", "--eval-freq", "1024",
+                                                    "--resume"]))
+    assert meta["resumed_from"] == 2048

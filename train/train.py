@@ -122,6 +122,10 @@ class ShipError(RuntimeError):
     """``--ship`` refused (the message says why and what to pass instead)."""
 
 
+class CheckpointMismatch(ValueError):
+    """A checkpoint whose spaces' shapes are not the env's: it belongs to another run."""
+
+
 def checkpoints(folder: Path) -> list[tuple[Path, int]]:
     """The model checkpoints in ``folder`` as (path, steps), newest first."""
     found = [(p, int(m.group(1))) for p in folder.glob("model_*_steps.zip") if (m := re.fullmatch(r"model_(\d+)_steps\.zip", p.name))]
@@ -133,12 +137,24 @@ def latest_checkpoint(folder: Path) -> tuple[Path, int] | None:
     return found[0] if found else None
 
 
-def load_newest_intact(Algo: type, folder: Path, off_policy: bool, **load_kwargs) -> tuple[Any, int] | None:
+def load_newest_intact(Algo: type, folder: Path, off_policy: bool, env: Any, **load_kwargs) -> tuple[Any, int] | None:
     """The newest checkpoint in ``folder`` that loads (with its replay buffer, for an
-    off-policy algorithm), as (model, steps); warns about each one it has to skip."""
+    off-policy algorithm) for ``env``, as (model, steps); warns about each one it has to
+    skip. Observation bounds may differ from the env's (they are taken from the env), shapes
+    may not (:class:`CheckpointMismatch`: the checkpoint belongs to another run)."""
+    from uact_gym.agents.sb3 import recorded_spaces
+
     for path, steps in checkpoints(folder):
         try:
-            model = Algo.load(path, device="cpu", **load_kwargs)
+            observation_space, action_space = recorded_spaces(path)
+            if (observation_space.shape, action_space.shape) != (env.observation_space.shape, env.action_space.shape):
+                raise CheckpointMismatch(
+                    f"checkpoint {path} has observations {observation_space.shape} and actions {action_space.shape}, "
+                    f"the env {env.observation_space.shape} and {env.action_space.shape}: it belongs to another run")
+            model = Algo.load(path, env=env, device="cpu", custom_objects={"observation_space": env.observation_space},
+                              **load_kwargs)
+        except CheckpointMismatch:
+            raise
         except Exception as error:  # noqa: BLE001 - a truncated zip fails in many ways
             warnings.warn(f"checkpoint {path} does not load ({type(error).__name__}: {error}); trying the previous one",
                           stacklevel=2)
@@ -261,7 +277,7 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
         algo_kwargs["action_noise"] = noise_cls(mean=np.zeros(n_act), sigma=noise_std * np.ones(n_act))
 
     resumed_from = None
-    loaded = load_newest_intact(Algo, out / "checkpoints", off_policy, env=env, tensorboard_log=str(out / "tb")) \
+    loaded = load_newest_intact(Algo, out / "checkpoints", off_policy, env, tensorboard_log=str(out / "tb")) \
         if args.resume else None
     if args.resume and loaded is None:
         warnings.warn(f"--resume: no checkpoint in {out / 'checkpoints'} loads; training from scratch", stacklevel=2)
@@ -413,6 +429,6 @@ def parse_args(argv=None) -> argparse.Namespace:
 if __name__ == "__main__":
     try:
         result = train(parse_args())
-    except (ShipError, FileExistsError) as error:
+    except (ShipError, FileExistsError, CheckpointMismatch) as error:
         sys.exit(f"train.py: {error}")
     print(json.dumps({k: result[k] for k in ("env_id", "algo", "timesteps", "wall_clock_s", "score")}))
