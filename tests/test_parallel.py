@@ -197,3 +197,22 @@ def test_ctrl_c_stops_the_local_workers():
     while any(_alive(pid) for pid in workers) and time.time() < deadline:
         time.sleep(0.2)
     assert not [pid for pid in workers if _alive(pid)], "worker processes outlived Ctrl-C"
+
+
+def test_perturbations_as_data_match_the_serial_evaluation():
+    from uact_gym.evaluation.sweep import parse_sweep
+    from uact_gym.wrappers import ActionNoise
+
+    env_id, kwargs, seeds = "UAct/HeavyTop-v0", {"episode_time": 0.5}, [0, 1]
+    mass = parse_sweep("param:M=1.2")
+    reference = (evaluate(env_id, "analytic", 2, 0, kwargs, wrapper=lambda env: ActionNoise(env, std=0.05))
+                 + evaluate(env_id, "analytic", 2, 0, kwargs, reset_options={"params": {"M": 1.2}}))
+    units = (plan_episode_units(env_id, "analytic", seeds, episodes_per_unit=1, env_kwargs=kwargs,
+                                wrapper={"uact_gym.wrappers.ActionNoise": {"std": 0.05}})
+             + plan_episode_units(env_id, "analytic", seeds, episodes_per_unit=1, env_kwargs=kwargs, sweep=(mass, 1.2)))
+    report = run_units(units, run_episode_unit, workers=2, progress=False)
+    assert report.ok, report.failures
+    _assert_same(reference, episodes_of(report))
+    nominal = evaluate(env_id, "analytic", 2, 0, kwargs)
+    assert not np.array_equal(nominal[0].actions, reference[0].actions)  # the perturbations act
+    assert not np.array_equal(nominal[0].states, reference[2].states)

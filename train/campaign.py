@@ -272,7 +272,7 @@ def print_summary(name: str, rows: list[dict]) -> None:
 
     table = Table(title=f"campaign {name}: {len(rows)} runs")
     for column in ("env", "algo", "seed/trial", "status", "steps", "wall s", "mean return", "success"):
-        table.add_column(column, justify="left" if column in ("env", "algo", "status") else "right")
+        table.add_column(column, justify="left" if column in ("env", "algo", "status") else "right", overflow="fold")
     for row in rows:
         who = f"trial {row['trial']}" if row.get("trial") is not None else str(row["seed"])
         number = lambda v, fmt: "–" if v is None else format(v, fmt)  # noqa: E731
