@@ -164,3 +164,22 @@ def test_copy_leaves_the_renderer_behind(env_id):
     np.testing.assert_array_equal(twin.render(), frame)
     env.close()
     twin.close()
+
+
+@pytest.mark.parametrize("env_id", ["UAct/Unicycle-v0", "UAct/HeavyTop-v0"])
+def test_copy_of_a_perturbed_stack_continues_bit_identically(env_id):
+    """The project's wrappers keep their state in plain attributes (delay queue, noise and
+    push generators, drawn params), so a copy of the whole stack continues too."""
+    from uact_gym.wrappers import ActionDelay, ActionNoise, RandomizeParams, RandomPushes
+
+    env = gym.make(env_id)
+    name = next(f for f in env.unwrapped.params_cls.field_names() if isinstance(getattr(env.unwrapped.params, f), float))
+    env = RandomPushes(ActionNoise(ActionDelay(RandomizeParams(env, {name: (0.95, 1.05)}), 3), 0.01), 0.05, rate=10.0)
+    env.reset(seed=8)
+    rng = np.random.default_rng(8)
+    actions = [0.2 * rng.uniform(env.action_space.low, env.action_space.high) for _ in range(60)]
+    run(env, actions[:25])
+    twins = [copy.deepcopy(env), pickle.loads(pickle.dumps(env))]
+    expected = run(env, actions[25:])
+    for twin in twins:
+        assert run(twin, actions[25:]) == expected
