@@ -400,19 +400,18 @@ def git_commit(path: Path | None = None) -> tuple[str | None, bool | None]:
 
 
 def describe_policy(name: str, label: str, env: gym.Env, algo: str | None = None) -> dict[str, Any]:
-    """What a policy argument resolved to: label, argument, kind, SB3 algorithm, file."""
+    """What a policy argument resolved to: label, argument, kind, SB3 algorithm, file
+    (read from the zip, without loading the model)."""
     if name == "analytic":
         return {"label": label, "name": name, "kind": "analytic", "algo": None, "path": None,
                 "controller": getattr(env.unwrapped, "reference_controller", None)}
-    policy = load_policy(name, env, algo=algo)
-    model = getattr(policy, "model", policy)
-    path = Path(name)
-    if not path.is_file():
-        from uact_gym.evaluation import policies
+    from uact_gym.agents import ALGORITHMS, algo_from_zip
+    from uact_gym.evaluation.policies import shipped_agent_path
 
-        path = policies.shipped_agent_path(env.spec.id, name)
-    return {"label": label, "name": name, "kind": "sb3", "algo": type(model).__name__,
-            "path": str(path.resolve()) if path.is_file() else None}
+    shorthand = {a.lower(): a for a in ALGORITHMS}.get(name.lower())
+    path = shipped_agent_path(env.spec.id, name) if shorthand else Path(name)
+    return {"label": label, "name": name, "kind": "sb3", "algo": shorthand or algo or algo_from_zip(path),
+            "path": str(path.resolve())}
 
 
 def run_record(config: RunConfig) -> dict[str, Any]:
