@@ -53,14 +53,23 @@ def _check_using_an_environment(ns: dict, printed: str, folder: Path) -> None:
 
 
 def _check_stock_sb3_training(ns: dict, printed: str, folder: Path) -> None:
-    """"the agent acts in [-1, 1] and the env keeps its physical units inside; SB3's
-    initial actions are under 1 % of the bare env's bound; uact-eval runs the zip"."""
+    """"the agent acts in [-1, 1] and the env keeps its physical units inside; check_env no
+    longer recommends a normalized action space; SB3's initial actions are under 1 % of the
+    bare env's bound; uact-eval runs the zip"."""
     from stable_baselines3 import PPO
 
     env = ns["env"]
     np.testing.assert_array_equal(ns["model"].action_space.low, [-1.0])
     np.testing.assert_array_equal(ns["model"].action_space.high, [1.0])
     assert env.unwrapped.action_space.high[0] == 150.0
+    import warnings
+
+    from stable_baselines3.common.env_checker import check_env
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env)
+    assert not [w for w in caught if "normalized Box action space" in str(w.message)]
     assert (folder / "ppo_unicycle.zip").is_file()
     bare = gym.make("UAct/Unicycle-v0")
     fresh = PPO("MlpPolicy", bare, seed=0)
