@@ -177,6 +177,9 @@ class TwoKPiEnv(MujocoSimEnv):
     log_scale_metrics = ("hold_tilt",)
     #: the body ``apply_impulse`` (and the push wrappers) act on
     push_body = "pendulum"
+    #: the tabulated reference is a cache, rebuilt on first use: a copy leaves it behind (it
+    #: costs 10x more to copy than to rebuild)
+    _transient_attributes = MujocoSimEnv._transient_attributes + ("_centre_table",)
 
     _ARM_JOINTS = ("yaw", "shoulder", "elbow")
     _CARDAN_JOINTS = ("cardan_alpha", "cardan_beta")
