@@ -27,8 +27,11 @@ need (a direction, a distance) is decorated with :func:`per_state` and computed 
 
 Conventions (see docs/design.md): physical parameters are constructor kwargs and may be
 replaced for one episode with ``reset(options={"params": {...}})``; actions are clipped to
-their bounds, while NaN/inf or a wrong shape raise ``ValueError``; a diverging simulation
-terminates with ``info["failure"]`` and never hands out a non-finite observation; episodes
+their bounds, while NaN/inf, a shape other than ``(n,)`` or a non-real dtype raise
+``ValueError``; a diverging simulation (or a float32-overflowing observation) terminates
+with ``info["failure"]`` and never hands out a non-finite observation or reward; ``info``
+has the same keys at reset and every step (``failure`` added on a failing step); a reset
+that raises changes nothing; ``copy.deepcopy`` and pickle continue the episode; episodes
 are truncated after ``episode_time`` seconds of simulated time (``max_episode_steps`` steps;
 ``gymnasium.make``'s ``max_episode_steps`` replaces it, see :mod:`uact_gym.envs.limits`).
 Every constructor kwarg and physical parameter is checked for type and range
