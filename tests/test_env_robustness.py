@@ -259,3 +259,18 @@ def test_huge_finite_actions_are_clipped_not_refused(env_id):
     n = env_a.action_space.shape[0]
     np.testing.assert_array_equal(env_a.step(np.full(n, 1e308))[0], env_b.step(env_b.action_space.high)[0])
 
+
+
+# ------------------------------------------------------------------ set_state: the same checks
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_set_state_refuses_malformed_states_and_changes_nothing(env_id):
+    """A short state was taken (HeavyTop), a long one too (CartPendulumSync,
+    DoublePendulum), complex and text ones everywhere, some half-written."""
+    env, actions = started(env_id, steps=5)
+    reference = copy.deepcopy(env)
+    n = len(env.state_names)
+    for bad in (np.zeros(n - 1), np.zeros(n + 1), np.zeros((1, n)), np.zeros(n, dtype=complex), ["1"] * n,
+                np.zeros(n, dtype=bool), "abc", None):
+        with pytest.raises(ValueError, match=rf"state must be {n} real numbers"):
+            env.set_state(bad)
+    assert outputs(env, actions) == outputs(reference, actions)

@@ -110,6 +110,14 @@ class UActEnv(gym.Env, EzPickle):
         unknown keyword arguments there, naming every accepted one; add the training note
         to the class docstring."""
         super().__init_subclass__(**kwargs)
+        set_state = cls.__dict__.get("set_state")
+        if set_state is not None:  # every system's set_state gets its state checked first
+
+            @functools.wraps(set_state)
+            def checked_set_state(self, state) -> None:
+                set_state(self, self._checked_state(state))
+
+            cls.set_state = checked_set_state
         if cls.__doc__ and "## Version History" in cls.__doc__ and "## Training with" not in cls.__doc__:
             cls.__doc__ = cls.__doc__.replace("    ## Version History", TRAINING_NOTE.lstrip("\n") + "\n    ## Version History")
         init = cls.__dict__.get("__init__")
@@ -272,15 +280,22 @@ class UActEnv(gym.Env, EzPickle):
         params = self.episode_params(overrides or {})
         state = options.get("state")
         if state is not None:
-            n = len(self.state_names)
-            try:
-                array = np.asarray(state)
-            except (TypeError, ValueError):
-                array = np.asarray(None)
-            if array.shape != (n,) or array.dtype.kind not in "fiu" or not np.isfinite(array).all():
-                raise ValueError(f"reset option 'state' must be {n} finite real numbers ordered {self.state_names}, got {state!r}")
-            state = array.astype(np.float64)
+            state = self._checked_state(state, "reset option 'state'", finite=True)
         return options, params, state
+
+    def _checked_state(self, state: Any, what: str = "state", finite: bool = False) -> np.ndarray:
+        """``state`` as a new float64 array, or ``ValueError``: exactly ``len(state_names)``
+        real numbers (float or int dtype), finite where asked (``set_state`` itself takes
+        NaN, to test divergence handling)."""
+        n = len(self.state_names)
+        try:
+            array = np.asarray(state)
+        except (TypeError, ValueError):
+            array = np.asarray(None)
+        if array.shape != (n,) or array.dtype.kind not in "fiu" or (finite and not np.isfinite(array).all()):
+            raise ValueError(f"{what} must be {n}{' finite' if finite else ''} real numbers ordered {self.state_names}, "
+                             f"got {state!r}")
+        return array.astype(np.float64)
 
     def _start_episode(self, seed: int | None, options: dict[str, Any], params: ModelParams,
                        state: np.ndarray | None) -> tuple[np.ndarray, dict[str, Any]]:
