@@ -183,3 +183,18 @@ def test_copy_of_a_perturbed_stack_continues_bit_identically(env_id):
     expected = run(env, actions[25:])
     for twin in twins:
         assert run(twin, actions[25:]) == expected
+
+
+def test_a_pickle_of_an_earlier_version_still_loads_as_a_fresh_env():
+    """Earlier versions pickled an env as its constructor call (EzPickle's state)."""
+    from gymnasium.utils import EzPickle
+
+    env = gym.make("UAct/Unicycle-v0", M=90.0).unwrapped
+    old_state = EzPickle.__getstate__(env)
+    twin = type(env).__new__(type(env))
+    twin.__setstate__(old_state)
+    assert twin.nominal_params.M == 90.0 and twin.space is None
+    zeros = [np.zeros(1)] * 5
+    env.reset(seed=1)
+    twin.reset(seed=1)
+    assert run(twin, zeros) == run(env, zeros)

@@ -420,6 +420,9 @@ class UActEnv(gym.Env, EzPickle):
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
+        if set(state) == {"_ezpickle_args", "_ezpickle_kwargs"}:  # pickled by an earlier version: a fresh env
+            EzPickle.__setstate__(self, state)
+            return
         self.__dict__.update(state)
         for name in self._transient_attributes:
             self.__dict__[name] = None
