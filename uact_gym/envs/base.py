@@ -255,7 +255,7 @@ class UActEnv(gym.Env, EzPickle):
         whose observation is not finite) leaves the env as it was: params, simulator, time,
         episode and random generator; ``step`` continues the old episode."""
         options, params, state = self._checked_reset_options(options)
-        backup = self._backup()
+        backup = self._backup(in_place=self._sim_built() and params == self.params)
         try:
             obs, info = self._start_episode(seed, options, params, state)
         except BaseException:
@@ -428,11 +428,12 @@ class UActEnv(gym.Env, EzPickle):
             self.__dict__[name] = None
         self._restore_sim_copy()
 
-    def _backup(self) -> tuple[dict[str, Any], Any, Any]:
+    def _backup(self, in_place: bool) -> tuple[dict[str, Any], Any, Any]:
         """What :meth:`_restore` needs to undo a failed reset (attributes are replaced, not
         changed in place, by a reset, except the random generator and the engine's data)."""
         rng = self.__dict__.get("_np_random")
-        return self.__dict__.copy(), None if rng is None else rng.bit_generator.state, self._backup_sim()
+        sim = self._backup_sim() if in_place else None  # a rebuilt scene leaves the old one as it was
+        return self.__dict__.copy(), None if rng is None else rng.bit_generator.state, sim
 
     def _restore(self, backup: tuple[dict[str, Any], Any, Any]) -> None:
         saved, rng_state, sim = backup
