@@ -23,7 +23,7 @@ def run(env, actions):
     for action in actions:
         obs, reward, terminated, truncated, info = env.step(action)
         out.append((obs.tobytes(), np.float64(reward).tobytes(), terminated, truncated, info["state"].tobytes(),
-                    sorted(info)))
+                    sorted(info), info["reward_terms"], info["metrics"], info["is_success"], info.get("failure")))
     return out
 
 
