@@ -206,3 +206,11 @@ def test_residual_control_checks_the_residual():
 def test_bad_wrapper_arguments_are_a_clear_value_error(make):
     with pytest.raises(ValueError):
         make()
+
+
+def test_action_delay_works_before_the_first_reset_and_keeps_long_delays_cheap():
+    env = ActionDelay(EchoEnv(), steps=2)
+    assert [env.step(np.full(2, k, np.float32))[0][0] for k in (1, 2, 3)] == [0, 0, 1]
+    long = ActionDelay(EchoEnv(), steps=10**12)  # zeros are counted, not stored
+    long.reset(seed=0)
+    assert long.step(np.ones(2))[0][0] == 0
