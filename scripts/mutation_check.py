@@ -9,7 +9,7 @@ should see it run there (``PYTHONPATH`` points at the copy, so its ``uact_gym`` 
 imported, not the editable install), and the mutation is reported *killed* (the tests
 fail) or *survived* (they pass). The copy is restored after each mutation.
 
-    .venv/bin/python scripts/mutation_check.py                 # all (≈ 10 min on 2 cores)
+    .venv/bin/python scripts/mutation_check.py                 # all (3–10 min on 2 cores, by load)
     .venv/bin/python scripts/mutation_check.py --list          # the catalogue
     .venv/bin/python scripts/mutation_check.py --only sweep-case-folded-name --only g-9.8-double-pendulum
     .venv/bin/python scripts/mutation_check.py --check         # only check that every snippet is found
