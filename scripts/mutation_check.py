@@ -353,7 +353,7 @@ def snippet_problems(root: Path, mutations) -> list[str]:
 
 
 def run_tests(copy: Path, selection, timeout: float) -> tuple[str, float, str]:
-    """('pass' | 'fail' | 'timeout' | 'error', seconds, last lines of output)."""
+    """('pass' | 'fail' | 'broken' | 'timeout' | 'error', seconds, last lines of output)."""
     tests, k = selection
     command = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *tests]
     if k:
@@ -367,7 +367,7 @@ def run_tests(copy: Path, selection, timeout: float) -> tuple[str, float, str]:
     tail = "\n".join((result.stdout + result.stderr).strip().splitlines()[-3:])
     # pytest: 0 all passed, 1 some failed, 2 interrupted (e.g. an import error the mutation
     # caused: the tests did not pass), 5 nothing collected (a stale selection)
-    status = {0: "pass", 1: "fail", 2: "fail"}.get(result.returncode, "error")
+    status = {0: "pass", 1: "fail", 2: "broken"}.get(result.returncode, "error")
     return status, seconds, tail
 
 
@@ -389,6 +389,7 @@ def parse_args(argv=None):
                         help="run only this mutation (repeatable; comma-separated names too)")
     parser.add_argument("--timeout", type=float, default=600.0, help="seconds per test run (default 600)")
     parser.add_argument("--no-baseline", action="store_true", help="skip running the selections unmutated first")
+    parser.add_argument("--verbose", action="store_true", help="print the end of each test run's output")
     return parser.parse_args(argv)
 
 
@@ -440,11 +441,12 @@ def main(argv=None) -> int:
                 status, seconds, tail = run_tests(copy, mut.selection, args.timeout)
             finally:
                 (copy / mut.path).write_text(original_text)
-            verdict = {"fail": "killed", "timeout": "killed", "pass": "SURVIVED", "error": "error"}[status]
+            verdict = {"fail": "killed", "broken": "killed", "timeout": "killed", "pass": "SURVIVED",
+                       "error": "error"}[status]
             results.append((mut, verdict, seconds))
-            note = " (timeout)" if status == "timeout" else ""
-            print(f"{verdict:9s} {seconds:6.1f} s  {mut.name}: {mut.description}{note}", flush=True)
-            if verdict == "error":
+            note = {"timeout": " (timeout)", "broken": " (the tests could not run: import or collection error)"}
+            print(f"{verdict:9s} {seconds:6.1f} s  {mut.name}: {mut.description}{note.get(status, '')}", flush=True)
+            if verdict == "error" or args.verbose:
                 print("    " + tail.replace("\n", "\n    "), flush=True)
     finally:
         shutil.rmtree(copy, ignore_errors=True)
