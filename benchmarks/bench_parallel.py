@@ -12,7 +12,9 @@ Reported per backend: its start-up cost, measured cold as the time to the first 
 an empty unit (a fresh loky pool; ``ray.init`` included for Ray), and per env the
 wall-clock of the evaluation on the then warm backend (each worker still builds its env
 and controller), its episodes/s and its speed-up over 1 worker. Speed is reported, never asserted: the machine is shared, only ratios
-within one run mean something, and the load average is printed beside them.
+within one run mean something, and the load average is printed beside them; ``--repeat``
+measures each backend several times in alternating order and keeps its fastest, which
+filters out other processes' bursts on a shared machine.
 """
 
 from __future__ import annotations
@@ -67,13 +69,26 @@ def measure(name: str, backend: str, workers: int, episodes: int) -> dict:
             ray.shutdown()
 
 
+def _fastest(runs: list[dict]) -> dict:
+    """The smallest start-up and, per env, the fastest evaluation over repeated runs."""
+    best = dict(runs[0], startup_s=min(r["startup_s"] for r in runs), repeats=len(runs))
+    best["envs"] = {env_id: min((r["envs"][env_id] for r in runs), key=lambda e: e["seconds"]) for env_id in ENVS}
+    return best
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--episodes", type=int, default=100)
+    parser.add_argument("--repeat", type=int, default=1,
+                        help="measure every backend this often, in alternating order, and keep each one's fastest")
     parser.add_argument("--json", default=None)
     args = parser.parse_args(argv)
     load_before = os.getloadavg()
-    results = [measure(name, backend, workers, args.episodes) for name, backend, workers in BACKENDS]
+    runs: dict[str, list[dict]] = {name: [] for name, _, _ in BACKENDS}
+    for repeat in range(args.repeat):
+        for name, backend, workers in BACKENDS if repeat % 2 == 0 else BACKENDS[::-1]:
+            runs[name].append(measure(name, backend, workers, args.episodes))
+    results = [_fastest(runs[name]) for name, _, _ in BACKENDS]
     load_after = os.getloadavg()
     for env_id in ENVS:
         reference = results[0]["envs"][env_id]["returns"]
@@ -84,7 +99,7 @@ def main(argv=None) -> int:
     from rich.table import Table
 
     serial = {env_id: results[0]["envs"][env_id]["seconds"] for env_id in ENVS}
-    table = Table(title=f"{args.episodes} episodes per env, reference controller; load average "
+    table = Table(title=f"{args.episodes} episodes per env, reference controller, best of {args.repeat}; load average "
                         f"{load_before[0]:.2f} before, {load_after[0]:.2f} after; {os.cpu_count()} cores")
     for column in ["backend", "start-up s"] + [f"{e.split('/')[1]} s (eps/s, ×)" for e in ENVS]:
         table.add_column(column, justify="right")
