@@ -47,13 +47,17 @@ def model_path(env_id: str, algo: str, zoo: str | Path | None = None) -> Path:
 
 
 def available(zoo: str | Path | None = None) -> dict[str, list[str]]:
-    """Shipped agents: env id -> sorted algorithm names (lower case)."""
+    """Shipped agents: env id -> sorted algorithm names (lower case), for the ids of the
+    system table (``uact_gym.systems``) that have a zip and its ``meta.json`` in ``zoo``."""
+    from uact_gym import systems
+
     found: dict[str, list[str]] = {}
-    for meta_path in sorted(Path(zoo or ZOO_DIR).glob("*/*_1/meta.json")):
-        meta = json.loads(meta_path.read_text())
-        if model_path(meta["env_id"], meta["algo"], zoo).is_file():
-            found.setdefault(meta["env_id"], []).append(meta["algo"].lower())
-    return {env_id: sorted(algos) for env_id, algos in sorted(found.items())}
+    for env_id in sorted(systems.ids()):
+        algos = [a.lower() for a in ALGORITHMS
+                 if model_path(env_id, a, zoo).is_file() and (agent_dir(env_id, a, zoo) / "meta.json").is_file()]
+        if algos:
+            found[env_id] = sorted(algos)
+    return found
 
 
 def find(env_id: str, algo: str = "ppo", zoo: str | Path | None = None) -> Path:

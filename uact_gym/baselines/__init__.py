@@ -14,56 +14,46 @@ perturbation wrappers of :mod:`uact_gym.wrappers` and through wrappers that chan
 space. Wrappers it cannot see through (another action or observation transform, a changed
 space) raise ``ValueError``: make the controller on the env inside them.
 
-Each env names its controller in its ``reference_controller`` class attribute; the
-factories below are imported lazily, so ``envs`` and ``baselines`` never import each other.
+The system table (:data:`uact_gym.systems.SYSTEMS`) names each env class's controller
+factory; factories are imported lazily, so ``envs`` and ``baselines`` never import each
+other. (An env's ``reference_controller`` attribute is only the controller's name, for
+records.)
 """
 
 from __future__ import annotations
 
-import importlib
 from typing import Any, Callable
 
 import gymnasium as gym
 from gymnasium.wrappers import ClipAction, FlattenObservation, RescaleAction
 from gymnasium.wrappers.utils import rescale_box
 
+from uact_gym import systems
 from uact_gym.baselines.base import ReferenceController
-
-#: controller name -> "module:factory"; a factory takes (env, params, **overrides)
-_FACTORIES: dict[str, str] = {
-    "unicycle_sliding_mode": "uact_gym.baselines.sliding_mode:make_unicycle_controller",
-    "heavy_top_controlled_lagrangian": "uact_gym.baselines.controlled_lagrangian:make_heavy_top_controller",
-    "diver_computed_torque": "uact_gym.baselines.computed_torque:make_diver_controller",
-    "double_pendulum_computed_torque": "uact_gym.baselines.computed_torque:make_double_pendulum_controller",
-    "two_k_pi_flatness_tracking": "uact_gym.baselines.flatness_tracking:make_two_k_pi_controller",
-    "cart_pendulum_sync_transverse": "uact_gym.baselines.orbital_stabilization:make_cart_pendulum_sync_controller",
-    "spherical_pendulum_transverse": "uact_gym.baselines.orbital_stabilization:make_spherical_pendulum_controller",
-}
 
 
 def available() -> list[str]:
-    """Names of the registered reference controllers."""
-    return sorted(_FACTORIES)
+    """Env ids of the system table that have a reference controller."""
+    return sorted(system.env_id for system in systems.SYSTEMS if system.controller)
 
 
 def make(env: Any, params: Any = None, **overrides: Any) -> ReferenceController:
     """The published controller for ``env`` (a Gymnasium env, wrapped or not).
 
     Args:
-        env: the environment; its ``unwrapped`` names its controller and carries its
-            ``params`` and task configuration.
+        env: the environment; the class of its ``unwrapped`` (or the nearest base class)
+            finds its controller in the system table; it carries its ``params`` and task
+            configuration.
         params: the controller's model ``Params``; default: the env's current params.
         **overrides: controller gains and options (see each controller's docstring).
     """
     base = getattr(env, "unwrapped", env)
     transforms = _action_transforms(env)
-    name = getattr(base, "reference_controller", None)
-    if name is None:
-        raise ValueError(f"{type(base).__name__} declares no reference controller")
-    if name not in _FACTORIES:
-        raise ValueError(f"no reference controller registered under {name!r}; available: {available()}")
-    module_name, factory_name = _FACTORIES[name].split(":")
-    factory = getattr(importlib.import_module(module_name), factory_name)
+    system = systems.for_env_class(type(base))
+    if system is None:
+        raise ValueError(f"{type(base).__name__} is no env of the system table (uact_gym.systems), so it has no "
+                         f"reference controller; the table's envs: {sorted(s.env for s in systems.SYSTEMS)}")
+    factory = system.controller_factory()
     controller = factory(base, base.params if params is None else params, **overrides)
     controller.action_transforms = transforms
     return controller

@@ -8,6 +8,7 @@ deterministic=True) -> (action, state)``: a reference controller from
 from __future__ import annotations
 
 import dataclasses
+import inspect
 import time as _time
 from typing import Any, Callable
 
@@ -31,6 +32,15 @@ class Episode:
         failure: ``info["failure"]`` if the episode terminated on a failure, else ``None``.
         seconds_per_action: mean wall-clock time of one ``predict`` call, s.
         frames: rendered RGB frames (only when rendering was requested).
+        env_kwargs: the kwargs the env was made with (as given to ``gymnasium.make``: task
+            settings, engine options, nominal physical parameters).
+        params: the episode's physical parameters, field -> value (``Params.as_dict()``
+            after any per-episode override, e.g. ``reset(options={"params": ...})``).
+
+    What produced the episode is ``env_id``, ``env_kwargs`` and ``params``: figures rebuild
+    their model from them (:meth:`model_params`, :meth:`setting`), never from defaults. A
+    later record of the task (and of the observation layout) joins them the same way:
+    :meth:`setting` is where a figure reads a task setting.
     """
 
     env_id: str
@@ -50,6 +60,8 @@ class Episode:
     terminated: bool
     seconds_per_action: float
     frames: list[np.ndarray] = dataclasses.field(default_factory=list)
+    env_kwargs: dict[str, Any] = dataclasses.field(default_factory=dict)
+    params: dict[str, Any] = dataclasses.field(default_factory=dict)
 
     @property
     def episode_return(self) -> float:
@@ -63,6 +75,28 @@ class Episode:
     def state(self, name: str) -> np.ndarray:
         """The ``(T+1,)`` series of one named state component."""
         return self.states[:, self.state_names.index(name)]
+
+    def model_params(self, params_cls: type) -> Any:
+        """The episode's physical parameters as a ``params_cls`` (a model's ``Params``).
+
+        ``ValueError`` if the episode records none (an episode built by hand without them):
+        a figure drawn with default parameters would silently misdraw another plant."""
+        if not self.params:
+            raise ValueError(f"the episode of {self.env_id} records no params: cannot rebuild its {params_cls.__name__}")
+        return params_cls().replace(**self.params)
+
+    def setting(self, name: str) -> Any:
+        """The task setting (constructor kwarg) ``name`` the episode ran with: its env
+        kwarg, else the default of the env class's constructor (found by ``env_id`` in the
+        system table); ``ValueError`` if the constructor has no such argument."""
+        if name in self.env_kwargs:
+            return self.env_kwargs[name]
+        from uact_gym import systems
+
+        parameter = inspect.signature(systems.get(self.env_id).env_class().__init__).parameters.get(name)
+        if parameter is None or parameter.default is inspect.Parameter.empty:
+            raise ValueError(f"{self.env_id} has no task setting {name!r} with a default")
+        return parameter.default
 
 
 def _series(records: list[dict[str, float]], length: int) -> dict[str, np.ndarray]:
@@ -89,6 +123,7 @@ def run_episode(
     if hasattr(policy, "reset"):
         policy.reset()
     base = env.unwrapped
+    params = base.params.as_dict() if hasattr(getattr(base, "params", None), "as_dict") else {}
     times, states, observations = [info["time"]], [info["state"]], [obs]
     metrics, actions, rewards, terms = [info.get("metrics", {})], [], [], []
     frames = [env.render()] if render else []
@@ -135,4 +170,14 @@ def run_episode(
         terminated=bool(terminated),
         seconds_per_action=predict_seconds / max(step, 1),
         frames=frames,
+        env_kwargs=_env_kwargs(base),
+        params=params,
     )
+
+
+def _env_kwargs(base: Any) -> dict[str, Any]:
+    """The kwargs ``base`` was made with: ``gymnasium.make``'s (its spec), else its
+    constructor's (recorded for pickling by ``UActEnv``)."""
+    if base.spec is not None:
+        return dict(base.spec.kwargs)
+    return dict(getattr(base, "_ezpickle_kwargs", {}))

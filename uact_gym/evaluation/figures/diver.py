@@ -1,5 +1,6 @@
-"""Figures of ``UAct/Diver-v0`` episodes: the joint angles against the profile, and a strip
-of body snapshots (the manoeuvre at a glance)."""
+"""Figures of ``UAct/Diver-v0`` episodes: the joint angles against the task's target, and a
+strip of body snapshots (the manoeuvre at a glance), drawn with the episode's own
+``Params`` and task settings."""
 
 from __future__ import annotations
 
@@ -9,13 +10,9 @@ matplotlib.use("Agg")  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from uact_gym.evaluation.figures import register  # noqa: E402
 from uact_gym.evaluation.rollout import Episode  # noqa: E402
 from uact_gym.models import diver as model  # noqa: E402
 
-ENV_ID = "UAct/Diver-v0"
-#: observation columns of the reference φ_d,1, φ_d,3 (see DiverEnv's Observation Space)
-_REFERENCE_COLUMNS = (7, 8)
 _JOINTS = (("phi1", "hip φ₁", "tab:blue"), ("phi3", "shoulder φ₃", "tab:green"))
 _LINK_COLOURS = ("#285aaa", "#c85028", "#3c9650")
 #: number of bodies in the snapshot strip
@@ -24,59 +21,70 @@ SNAPSHOTS = 9
 _ERROR_FLOOR = 1e-6
 
 
-def _params(episode: Episode) -> model.Params:
-    """The episode's physical parameters if it carries them, else the model defaults."""
-    params = getattr(episode, "params", None)
-    if isinstance(params, model.Params):
-        return params
-    if isinstance(params, dict):
-        return model.Params().replace(**{k: v for k, v in params.items() if k in model.Params.field_names()})
-    return model.Params()
+def profile(episode: Episode) -> np.ndarray:
+    """The shape profile φ_d(t) the episode's env set, ``(T+1, 2)`` rad (hip, shoulder),
+    from its ``t_f`` and ``profile_amplitude``."""
+    t_f = float(episode.setting("t_f"))
+    amplitude = np.asarray(episode.setting("profile_amplitude"), dtype=np.float64)
+    return np.array([model.sine_squared_profile(t, t_f, amplitude)[0] for t in episode.times])
 
 
-@register(ENV_ID, "joint_angles")
 def joint_angles(episode: Episode) -> plt.Figure:
-    """φ₁, φ₃ against the observed reference, the tracking error, and the body's rotation."""
+    """φ₁, φ₃ against the episode's target, the error from it, and the body's rotation.
+
+    Task ``"profile"``: the target is the shape profile φ_d(t). Task ``"entry"``: a straight
+    body (φ = 0) at the entry with θ(t_f) = ``entry_angle`` (the profile drawn as a hint)."""
     t = episode.times
-    reference = episode.observations[:, list(_REFERENCE_COLUMNS)]
+    entry = episode.setting("task") == "entry"
+    reference = profile(episode)
+    target = np.zeros_like(reference) if entry else reference
     fig, (ax_phi, ax_err, ax_rot) = plt.subplots(3, 1, figsize=(8, 7.5), sharex=True,
                                                  gridspec_kw={"height_ratios": [2, 1, 1]})
+    phi = np.column_stack([episode.state(name) for name, _, _ in _JOINTS])
     for column, (name, label, colour) in enumerate(_JOINTS):
-        phi = episode.state(name)
-        ax_phi.plot(t, phi, color=colour, lw=1.6, label=label)
-        ax_phi.plot(t, reference[:, column], color=colour, lw=1.0, ls="--", label=f"{label} reference")
-        ax_err.semilogy(t, np.maximum(np.abs(phi - reference[:, column]), _ERROR_FLOOR), color=colour, lw=1.2,
-                        label=label)
+        ax_phi.plot(t, phi[:, column], color=colour, lw=1.6, label=label)
+        ax_phi.plot(t, reference[:, column], color=colour, lw=1.0, ls=":" if entry else "--",
+                    label=f"{label} profile (hint)" if entry else f"{label} reference")
+        ax_err.semilogy(t, np.maximum(np.abs(phi[:, column] - target[:, column]), _ERROR_FLOOR), color=colour,
+                        lw=1.2, label=label)
     ax_phi.axhline(model.TOUCH_ANGLE, color="0.5", lw=0.8, ls=":")
-    ax_phi.text(t[0], model.TOUCH_ANGLE, " 2π/3 (feet touch hands)", va="bottom", fontsize=7, color="0.4")
+    ax_phi.text(t[0], model.TOUCH_ANGLE, " 2π/3 (feet touch hands for equal links)", va="bottom", fontsize=7,
+                color="0.4")
     ax_phi.set_ylabel("joint angle [rad]")
     ax_phi.legend(fontsize=7, loc="upper right", ncol=2)
-    ax_err.set_ylabel("|φ − φ_d| [rad]")
+    ax_err.set_ylabel("|φ| (straight at entry) [rad]" if entry else "|φ − φ_d| [rad]")
     theta = episode.state("theta")
     ax_rot.plot(t, (theta - theta[0]) / (2 * np.pi), color="k", lw=1.4)
     ax_rot.set_ylabel("rotation [rev]")
     ax_rot.set_xlabel("time since take-off [s]")
     final = theta[-1] - theta[0]
     ax_rot.text(t[-1], final / (2 * np.pi), f"{final:.3f} rad ", ha="right", va="bottom", fontsize=8)
+    peak = episode.peak_effort.max() if len(episode.actions) else 0.0
+    if entry:
+        entry_angle = float(episode.setting("entry_angle"))
+        ax_rot.axhline((entry_angle - theta[0]) / (2 * np.pi), color="tab:red", lw=0.9, ls="--",
+                       label=f"entry angle θ_entry = {entry_angle:.3f} rad")
+        ax_rot.legend(fontsize=7, loc="upper left")
+        summary = (f"θ(t_f) − θ_entry = {theta[-1] - entry_angle:+.3f} rad, "
+                   f"final max |φ| = {np.max(np.abs(phi[-1])):.2e} rad")
+    else:
+        summary = f"max |φ − φ_d| = {np.max(np.abs(phi - reference)):.2e} rad"
     for ax in (ax_phi, ax_err, ax_rot):
         ax.grid(alpha=0.3)
-    peak = episode.peak_effort.max() if len(episode.actions) else 0.0
-    fig.suptitle(f"{ENV_ID} — {episode.policy_name}, seed {episode.seed}: max |φ − φ_d| = "
-                 f"{np.max(np.abs(episode.states[:, 3:5] - reference)):.2e} rad, peak torque {peak:.0f} N·m",
-                 fontsize=9)
+    fig.suptitle(f"{episode.env_id} ({'entry' if entry else 'profile'} task) — {episode.policy_name}, seed "
+                 f"{episode.seed}: {summary}, peak torque {peak:.0f} N·m", fontsize=9)
     fig.tight_layout()
     return fig
 
 
-@register(ENV_ID, "snapshots")
 def snapshots(episode: Episode) -> plt.Figure:
     """The body at evenly spaced times, drawn about its centre of mass, left to right."""
-    p = _params(episode)
+    p = episode.model_params(model.Params)
     span = float(p.lengths.sum())
     indices = np.unique(np.linspace(0, len(episode.times) - 1, SNAPSHOTS).round().astype(int))
     fig, ax = plt.subplots(figsize=(1.3 * len(indices) + 0.6, 2.6))
     for slot, index in enumerate(indices):
-        q = episode.states[index, :5]
+        q = episode.states[index, :model.N_Q]
         shift = np.array([slot * 0.75 * span, 0.0]) - model.centre_of_mass(q, p)
         ends = model.joint_positions(q, p)
         chain = [ends["feet"], ends["hip"], ends["shoulder"], ends["hands"]]
@@ -90,10 +98,10 @@ def snapshots(episode: Episode) -> plt.Figure:
     ax.set_ylim(-0.7 * span, 0.6 * span)
     ax.set_axis_off()
     rotation = episode.state("theta")[-1] - episode.state("theta")[0]
-    ax.set_title(f"{ENV_ID} — {episode.policy_name}: legs (blue), trunk (red), arms (green); "
+    ax.set_title(f"{episode.env_id} — {episode.policy_name}: legs (blue), trunk (red), arms (green); "
                  f"total rotation {rotation:.2f} rad", fontsize=8)
     fig.tight_layout()
     return fig
 
 
-__all__ = ["joint_angles", "snapshots"]
+__all__ = ["joint_angles", "profile", "snapshots"]

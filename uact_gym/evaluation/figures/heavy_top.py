@@ -1,5 +1,6 @@
 """Figures of ``UAct/HeavyTop-v0`` episodes: the tilt on a log scale with Γ, Ω and the
-rotors against time, and the tilt of many episodes together."""
+rotors against time, and the tilt of many episodes together (the success threshold drawn
+is each episode's own ``success_tilt``)."""
 
 from __future__ import annotations
 
@@ -9,17 +10,13 @@ matplotlib.use("Agg")  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from uact_gym.evaluation.figures import register  # noqa: E402
 from uact_gym.evaluation.rollout import Episode  # noqa: E402
 from uact_gym.models import heavy_top as model  # noqa: E402
 
-ENV_ID = "UAct/HeavyTop-v0"
 #: observation columns (see HeavyTopEnv's Observation Space)
 _OMEGA, _GAMMA, _ROTOR_RATES = slice(0, 3), slice(3, 6), slice(6, 8)
 #: smallest tilt drawn on the log axis, rad
 _TILT_FLOOR = 1e-13
-#: the env's default success threshold, rad (drawn as a guide)
-_SUCCESS_TILT = 1e-2
 _COLOURS = ("tab:blue", "tab:orange", "tab:green")
 
 
@@ -29,7 +26,6 @@ def _tilt(episode: Episode) -> np.ndarray:
     return np.array([model.tilt_angle(g) for g in episode.observations[:, _GAMMA]])
 
 
-@register(ENV_ID, "tilt_and_gamma")
 def tilt_and_gamma(episode: Episode) -> plt.Figure:
     """Tilt (log), Γ components, Ω with the equilibrium spin Ω₃ᵉ, rotor rates and torques."""
     t = episode.times
@@ -38,7 +34,7 @@ def tilt_and_gamma(episode: Episode) -> plt.Figure:
         4, 1, figsize=(8, 9), sharex=True, gridspec_kw={"height_ratios": [1.4, 1, 1, 1]})
     tilt = _tilt(episode)
     ax_tilt.semilogy(t, np.maximum(tilt, _TILT_FLOOR), color="k", lw=1.5)
-    ax_tilt.axhline(_SUCCESS_TILT, color="0.5", lw=0.8, ls=":")
+    ax_tilt.axhline(float(episode.setting("success_tilt")), color="0.5", lw=0.8, ls=":")
     ax_tilt.set_ylabel("tilt [rad]")
     for k in range(3):
         ax_gamma.plot(t, obs[:, _GAMMA][:, k], color=_COLOURS[k], lw=1.3, label=f"Γ{k + 1}")
@@ -66,13 +62,12 @@ def tilt_and_gamma(episode: Episode) -> plt.Figure:
     peak = episode.peak_effort.max() if len(episode.actions) else 0.0
     rotor_peak = np.abs(obs[:, _ROTOR_RATES]).max()
     ending = f", {episode.failure}" if episode.failure else ""
-    fig.suptitle(f"{ENV_ID} — {episode.policy_name}, seed {episode.seed}\nfinal tilt {tilt[-1]:.1e} rad, "
+    fig.suptitle(f"{episode.env_id} — {episode.policy_name}, seed {episode.seed}\nfinal tilt {tilt[-1]:.1e} rad, "
                  f"peak |u| {peak:.2f} N·m, peak rotor rate {rotor_peak:.1f} rad/s{ending}", fontsize=9)
     fig.tight_layout()
     return fig
 
 
-@register(ENV_ID, "tilt_many", many=True)
 def tilt_many(episodes: list[Episode]) -> plt.Figure:
     """Tilt against time (log scale) of every episode, coloured by its initial spin."""
     fig, ax = plt.subplots(figsize=(8, 4.5))
@@ -82,13 +77,14 @@ def tilt_many(episodes: list[Episode]) -> plt.Figure:
     for episode, spin in zip(episodes, spins):
         ax.semilogy(episode.times, np.maximum(_tilt(episode), _TILT_FLOOR), color=cmap(spin / top), lw=1.0,
                     alpha=0.8, ls="--" if episode.failure else "-")
-    ax.axhline(_SUCCESS_TILT, color="0.5", lw=0.8, ls=":")
+    for success_tilt in sorted({float(e.setting("success_tilt")) for e in episodes}):
+        ax.axhline(success_tilt, color="0.5", lw=0.8, ls=":")
     ax.set_xlabel("time [s]")
     ax.set_ylabel("tilt [rad]")
     ax.grid(alpha=0.3)
     mappable = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(0.0, top))
     fig.colorbar(mappable, ax=ax, label="initial spin Ω₃ [rad/s]")
-    name = episodes[0].policy_name if episodes else ""
-    fig.suptitle(f"{ENV_ID} — {name}: {len(episodes)} episodes (dashed: failed)", fontsize=9)
+    env_id, name = (episodes[0].env_id, episodes[0].policy_name) if episodes else ("", "")
+    fig.suptitle(f"{env_id} — {name}: {len(episodes)} episodes (dashed: failed)", fontsize=9)
     fig.tight_layout()
     return fig

@@ -14,11 +14,8 @@ matplotlib.use("Agg")  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from uact_gym.evaluation.figures import register  # noqa: E402
 from uact_gym.evaluation.rollout import Episode  # noqa: E402
 
-CART_ENV_ID = "UAct/CartPendulumSync-v0"
-SPHERICAL_ENV_ID = "UAct/SphericalPendulum-v0"
 #: smallest value drawn on the log axes
 _LOG_FLOOR = 1e-9
 
@@ -42,13 +39,12 @@ def _log_panel(ax, episode: Episode, names: tuple[str, ...], labels: tuple[str, 
     ax.legend(fontsize=8, loc="upper right")
 
 
-def _title(episode: Episode, env_id: str, extra: str) -> str:
+def _title(episode: Episode, extra: str) -> str:
     peak = episode.peak_effort.max() if len(episode.actions) else 0.0
     ending = f", {episode.failure}" if episode.failure else ""
-    return f"{env_id} — {episode.policy_name}, seed {episode.seed}\n{extra}, peak |u| {peak:.2f} N{ending}"
+    return f"{episode.env_id} — {episode.policy_name}, seed {episode.seed}\n{extra}, peak |u| {peak:.2f} N{ending}"
 
 
-@register(CART_ENV_ID, "angles_and_orbit_distance")
 def cart_angles(episode: Episode) -> plt.Figure:
     """θ_i(t) of every pendulum (slide 29 of the paper) over the orbit distance and the
     synchronisation error max|θ_i − θ_j| on a log scale."""
@@ -67,12 +63,11 @@ def cart_angles(episode: Episode) -> plt.Figure:
     metrics = episode.metrics
     extra = (f"final orbit distance {metrics['orbit_distance'][-1]:.1e}, sync error {metrics['sync_error'][-1]:.1e} rad, "
              f"amplitude {metrics['amplitude'][-1]:.3f} rad") if "orbit_distance" in metrics else "no metrics"
-    fig.suptitle(_title(episode, CART_ENV_ID, extra), fontsize=9)
+    fig.suptitle(_title(episode, extra), fontsize=9)
     fig.tight_layout()
     return fig
 
 
-@register(SPHERICAL_ENV_ID, "angles_and_orbit_distance")
 def spherical_angles(episode: Episode) -> plt.Figure:
     """ε₁(t) (swing) and ε₂(t) (out of plane) over the orbit distance and |ε₂| on a log scale."""
     fig, (ax_angles, ax_log) = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True, gridspec_kw={"height_ratios": [1.3, 1]})
@@ -89,7 +84,7 @@ def spherical_angles(episode: Episode) -> plt.Figure:
     metrics = episode.metrics
     extra = (f"final orbit distance {metrics['orbit_distance'][-1]:.1e}, |ε₂| {metrics['out_of_plane'][-1]:.1e} rad, "
              f"amplitude {metrics['amplitude'][-1]:.3f} rad") if "orbit_distance" in metrics else "no metrics"
-    fig.suptitle(_title(episode, SPHERICAL_ENV_ID, extra), fontsize=9)
+    fig.suptitle(_title(episode, extra), fontsize=9)
     fig.tight_layout()
     return fig
 

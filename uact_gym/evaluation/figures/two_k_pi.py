@@ -3,8 +3,8 @@
 paper's reference (its figure 2). :func:`reference_paths` draws that figure from the
 reference alone (``python -m uact_gym.evaluation.figures.two_k_pi out.png``).
 
-Episodes do not carry their physical parameters: S and H are computed from the recorded
-joint angles and pendulum direction with the default ``Params`` (the arm's geometry, l_H).
+An episode's figures use its own ``Params`` (the arm's geometry, l_H, g) and task
+(``task``, ``hold_time``: the reference schedule), rebuilt from the episode's record.
 """
 
 from __future__ import annotations
@@ -17,15 +17,20 @@ matplotlib.use("Agg")  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from uact_gym.evaluation.figures import register  # noqa: E402
 from uact_gym.evaluation.rollout import Episode  # noqa: E402
 from uact_gym.models import two_k_pi as model  # noqa: E402
 
-ENV_ID = "UAct/2kPi-v0"
 #: observation columns (see TwoKPiEnv's Observation Space)
 _Q, _U = slice(0, 3), slice(6, 9)
 #: instants (fractions of T) at which figure 2 draws the pendulum
 _SNAPSHOTS = np.linspace(0.0, 1.0, 13)
+
+
+def _model(episode: Episode) -> tuple[model.Params, model.ReferenceSchedule]:
+    """The episode's ``Params`` and its task's reference schedule."""
+    params = episode.model_params(model.Params)
+    schedule = model.ReferenceSchedule.for_task(params, episode.setting("task"), float(episode.setting("hold_time")))
+    return params, schedule
 
 
 def _paths(episode: Episode, params: model.Params) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -71,32 +76,36 @@ def reference_paths(params: model.Params | None = None) -> plt.Figure:
     return fig
 
 
-@register(ENV_ID, "paths")
 def paths(episode: Episode) -> plt.Figure:
-    """Paths of H and S (x, z) of the episode over the reference of figure 2."""
-    params = model.Params()
+    """Paths of H and S (x, z) of the episode over its task's reference."""
+    params, schedule = _model(episode)
     fig, ax = plt.subplots(figsize=(6.5, 6))
-    _draw_reference(ax, params, with_pendulum=False)
+    reference = schedule.evaluate(np.linspace(0.0, episode.times[-1], 600))
+    ax.plot(reference.H[:, 0], reference.H[:, 2], color="tab:blue", lw=1.2, ls="--", label="H^r (reference)")
+    ax.plot(reference.S[:, 0], reference.S[:, 2], color="tab:red", lw=1.2, ls="--", label="S^r (reference)")
+    ax.plot(0.0, 0.0, "+", color="tab:green", ms=10, mew=2, label="O")
     S, H, tip = _paths(episode, params)
     ax.plot(H[:, 0], H[:, 2], color="tab:blue", lw=1.6, label="H")
     ax.plot(S[:, 0], S[:, 2], color="tab:red", lw=1.6, label="S")
-    T = model.SwingUpReference(params).T
-    for t in _SNAPSHOTS * T:
+    for t in _SNAPSHOTS * episode.times[-1]:
         i = int(np.argmin(np.abs(episode.times - t)))
         ax.plot([S[i, 0], tip[i, 0]], [S[i, 2], tip[i, 2]], color="0.5", lw=0.8)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("z [m]")
+    ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="lower left")
-    ax.set_title(f"{ENV_ID} — {episode.policy_name}, seed {episode.seed}: paths in the swing plane "
-                 f"(|y| ≤ {np.abs(H[:, 1]).max() * 100:.1f} cm)", fontsize=9)
+    ax.set_title(f"{episode.env_id} ({episode.setting('task')}) — {episode.policy_name}, seed {episode.seed}: "
+                 f"paths in the swing plane (|y| ≤ {np.abs(H[:, 1]).max() * 100:.1f} cm)", fontsize=9)
     fig.tight_layout()
     return fig
 
 
-@register(ENV_ID, "tilt_and_distance")
 def tilt_and_distance(episode: Episode) -> plt.Figure:
-    """Angle from upright (deg, log scale below), |S − O| and |H − H^r| (cm) against time."""
+    """Angle from upright (deg, log scale below), |S − O| and |H − H^r| (cm) against time,
+    with the starts of the task's reference segments (and the swing-up's free fall t_c)."""
     t = episode.times
-    params = model.Params()
-    ref = model.SwingUpReference(params)
+    params, schedule = _model(episode)
     if "tilt" in episode.metrics:
         tilt = episode.metrics["tilt"]
     else:
@@ -118,17 +127,22 @@ def tilt_and_distance(episode: Episode) -> plt.Figure:
     ax_pos.set_ylabel("distance [cm]")
     ax_pos.set_xlabel("time [s]")
     ax_pos.legend(fontsize=8)
+    marks = [(start, kind) for start, kind in schedule.segments if start > 0.0]
+    marks += [(start + schedule.swing.t_c, "t_c") for start, kind in schedule.segments if kind == "rise"]
     for ax in (ax_tilt, ax_log, ax_pos):
-        ax.axvline(ref.t_c, color="0.5", lw=0.8, ls=":")
-        ax.axvline(ref.T, color="0.5", lw=0.8, ls="--")
+        for start, kind in marks:
+            ax.axvline(start, color="0.5", lw=0.8, ls=":" if kind == "t_c" else "--")
         ax.grid(alpha=0.3)
-    ax_tilt.text(ref.t_c, 175, " t_c", fontsize=8, color="0.4", va="top")
-    ax_tilt.text(ref.T, 175, " T", fontsize=8, color="0.4", va="top")
-    after = t >= ref.T
-    peak = deg[after].max() if np.any(after) else float("nan")
+    for start, kind in marks:
+        ax_tilt.text(start, 175, f" {kind}", fontsize=8, color="0.4", va="top")
+    starts = np.array([start for start, _ in schedule.segments])
+    kinds = [kind for _, kind in schedule.segments]
+    upright = np.array([kinds[max(int(np.searchsorted(starts, ti, side="right")) - 1, 0)] == "up" for ti in t])
+    peak = deg[upright].max() if np.any(upright) else float("nan")
     ending = f", {episode.failure}" if episode.failure else ""
-    fig.suptitle(f"{ENV_ID} — {episode.policy_name}, seed {episode.seed}: peak angle after T {peak:.2f}°, "
-                 f"final |S − O| {100 * s_dist[-1]:.2f} cm{ending}", fontsize=9)
+    fig.suptitle(f"{episode.env_id} ({episode.setting('task')}) — {episode.policy_name}, seed {episode.seed}: "
+                 f"peak angle while held upright {peak:.2f}°, final |S − O| {100 * s_dist[-1]:.2f} cm{ending}",
+                 fontsize=9)
     fig.tight_layout()
     return fig
 
