@@ -70,30 +70,58 @@ def test_bias_matches_sympy_lagrangian_for_unequal_links(sympy_lagrangian):
         np.testing.assert_allclose(model.bias(q, qd, UNEQUAL), expected, atol=ROUNDOFF)
 
 
-def test_closed_form_dynamics_equals_the_reference_mass_matrix_and_bias():
-    """The controllers' fast path (``ClosedFormDynamics``) gives the M and h of
-    ``mass_matrix_and_bias`` at random states, for equal and unequal links (to round-off)."""
+def jacobian_sum_dynamics(q, qd, p):
+    """Test oracle: ``M = Σᵢ mᵢ JᵢᵀJᵢ + Iᵢ jᵢᵀjᵢ`` and ``h = Σᵢ mᵢ Jᵢᵀ (J̇ᵢq̇ + g ẑ)`` summed
+    numerically over the links, with ``Jᵢ`` and ``J̇ᵢq̇`` by central finite differences of
+    ``link_centres`` (independent of the closed form and of its algebra; the sympy
+    Lagrangian above is the other, exact oracle)."""
+    step = 1e-6
+    J = np.stack([(model.link_centres(q + step * e, p) - model.link_centres(q - step * e, p)) / (2 * step)
+                  for e in np.eye(5)], axis=-1)  # (3, 2, 5)
+    # J̇ᵢq̇ = d²rᵢ/ds² along the path q + s q̇
+    s = 1e-4
+    Jdot_qd = (model.link_centres(q + s * qd, p) - 2 * model.link_centres(q, p) + model.link_centres(q - s * qd, p)) / s**2
+    A = model.ANGLE_JACOBIAN
+    M = np.einsum("i,iak,ial->kl", p.masses, J, J) + A.T @ (p.inertias[:, None] * A)
+    h = np.einsum("i,iak,ia->k", p.masses, J, Jdot_qd + [0.0, p.g])
+    return M, h
+
+
+def momentum_sum(q, qd, p):
+    """Test oracle: ``H = Σᵢ mᵢ (rᵢ − r_c) × (ṙᵢ − ṙ_c) + Iᵢ θ̇ᵢ`` over the links."""
+    r = model.link_centres(q, p)
+    v, omega = model.link_velocities(q, qd, p)
+    d, dv = r - p.masses @ r / p.total_mass, v - p.masses @ v / p.total_mass
+    return float(np.sum(p.masses * (d[:, 0] * dv[:, 1] - d[:, 1] * dv[:, 0])) + p.inertias @ omega)
+
+
+def test_closed_form_dynamics_equals_the_jacobian_sums():
+    """``ClosedFormDynamics`` (the one implementation of M and h) gives the M and h of the
+    link sums at random states, for equal and unequal links (to finite-difference accuracy)."""
     for p in (model.Params(), UNEQUAL):
-        fast = model.ClosedFormDynamics(p)
+        closed = model.ClosedFormDynamics(p)
         for q, qd in random_states(20, seed=6):
-            M, h = model.mass_matrix_and_bias(q, qd, p)
-            M_fast, h_fast = fast.mass_matrix_and_bias(q, qd)
-            np.testing.assert_allclose(M_fast, M, rtol=0, atol=ROUNDOFF)
-            np.testing.assert_allclose(h_fast, h, rtol=0, atol=ROUNDOFF)
+            M, h = jacobian_sum_dynamics(q, qd, p)
+            M_closed, h_closed = closed.mass_matrix_and_bias(q, qd)
+            # finite differences: |ΔM| ~ 1e-8, |Δh| ~ 3e-5 on |h| ~ 10³; a wrong term is ≥ 1
+            np.testing.assert_allclose(M_closed, M, rtol=0, atol=1e-6)
+            np.testing.assert_allclose(h_closed, h, rtol=0, atol=1e-3)
+            assert np.array_equal(model.mass_matrix_and_bias(q, qd, p)[0], M_closed)
 
 
-def test_env_fast_paths_equal_the_reference_momentum_gap_and_body_torques():
-    """The env's per-step closed forms — angular momentum about the centre of mass
-    (``ClosedFormDynamics.angular_momentum``), the feet–hands gap and the body torques in
-    floats — agree with the reference functions at random states, equal and unequal links
-    (momentum to round-off: a different but exact formula; the others are the same
-    operations, so exactly)."""
+def test_closed_form_momentum_gap_and_body_torques_equal_their_definitions():
+    """The env's per-step closed forms — angular momentum about the centre of mass, the
+    feet–hands gap in floats and the body torques in floats — agree with their definitions
+    at random states, equal and unequal links (the link sum of momenta; |hands − feet| of
+    ``joint_positions``, the same operations, so exactly)."""
     rng = np.random.default_rng(7)
     for p in (model.Params(), UNEQUAL):
-        fast = model.ClosedFormDynamics(p)
+        closed = model.ClosedFormDynamics(p)
         for q, qd in random_states(20, seed=8):
-            assert fast.angular_momentum(q, qd) == pytest.approx(model.angular_momentum(q, qd, p), rel=0, abs=ROUNDOFF)
-            assert model.feet_hands_gap_fast(q.tolist(), tuple(p.lengths.tolist())) == model.feet_hands_gap(q, p)
+            assert closed.angular_momentum(q, qd) == pytest.approx(momentum_sum(q, qd, p), rel=0, abs=ROUNDOFF)
+            ends = model.joint_positions(q, p)
+            assert model.feet_hands_gap(q.tolist(), p) == np.linalg.norm(ends["hands"] - ends["feet"])
+            assert model.feet_hands_gap(q, p) == model.feet_hands_gap(q.tolist(), p)
         tau = rng.uniform(-300, 300, size=2)
         assert model.body_torque_values(*tau.tolist()) == tuple(model.body_torques(tau).tolist())
 

@@ -161,7 +161,7 @@ class DiverController(ComputedTorqueController):
             self._per_momentum, self._offset = unit - zero, -zero
 
         super().__init__(
-            dynamics=diver_model.ClosedFormDynamics(params).mass_matrix_and_bias,  # the einsum reference's fast twin
+            dynamics=diver_model.ClosedFormDynamics(params).mass_matrix_and_bias,  # the constants once per Params
             actuated=diver_model.ACTUATED, decode=self._decode, reference=self._reference, zeta=zeta, omega=omega,
             observation_dim=env.observation_space.shape[0],
             action_low=env.action_space.low, action_high=env.action_space.high,

@@ -165,17 +165,15 @@ def joint_positions(q: np.ndarray, p: Params) -> dict[str, np.ndarray]:
     }
 
 
-def feet_hands_gap(q: np.ndarray, p: Params) -> float:
-    """Distance between the free ends of links 1 and 3 (the feet and the hands), m."""
-    ends = joint_positions(q, p)
-    return float(np.linalg.norm(ends["hands"] - ends["feet"]))
+def feet_hands_gap(q, p: Params) -> float:
+    """Distance between the free ends of links 1 and 3 (the feet and the hands), m.
 
-
-def feet_hands_gap_fast(q, lengths: tuple[float, float, float]) -> float:
-    """:func:`feet_hands_gap` in plain floats (the env's per-step metric), the same operations
-    in the same order: ``q`` (5,) as a sequence of floats, ``lengths`` ``(L1, L2, L3)`` in m."""
+    ``|hands − feet|`` with ``hip, shoulder = r₂ ∓ L₂/2 e(θ)``, ``feet = hip − L₁ e(θ₁)`` and
+    ``hands = shoulder + L₃ e(θ₃)`` (:func:`joint_positions`), in plain floats: the env's
+    per-step metric. ``q`` (5,): an array or a sequence of floats.
+    """
     y2, z2, theta, phi1, phi3 = q
-    L1, L2, L3 = lengths
+    L1, L2, L3 = p.L1, p.L2, p.L3
     th1, th3 = theta - phi1, theta + phi3
     ey, ez = -math.sin(theta), math.cos(theta)
     half = L2 / 2.0
@@ -197,63 +195,29 @@ def centre_of_mass_velocity(q: np.ndarray, qd: np.ndarray, p: Params) -> np.ndar
     return p.masses @ v / p.total_mass
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """z-component of the planar cross product, along the last axis."""
-    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
-
-
 def angular_momentum(q: np.ndarray, qd: np.ndarray, p: Params) -> float:
     """Angular momentum about the system's centre of mass (counter-clockwise), kg·m²/s.
 
-    ``H = Σᵢ mᵢ (rᵢ − r_c) × (ṙᵢ − ṙ_c) + Iᵢ θ̇ᵢ``; conserved in free flight.
+    ``H = Σᵢ mᵢ (rᵢ − r_c) × (ṙᵢ − ṙ_c) + Iᵢ θ̇ᵢ``, conserved in free flight; evaluated in
+    closed form by :meth:`ClosedFormDynamics.angular_momentum`.
     """
-    r = link_centres(q, p)
-    v, omega = link_velocities(q, qd, p)
-    rc = p.masses @ r / p.total_mass
-    vc = p.masses @ v / p.total_mass
-    return float(np.sum(p.masses * _cross(r - rc, v - vc)) + p.inertias @ omega)
+    return ClosedFormDynamics(p).angular_momentum(q, qd)
 
 
 # ---------------------------------------------------------------------- dynamics
-def mass_matrix(q: np.ndarray, p: Params) -> np.ndarray:
-    """Full mass matrix ``M(q)`` (5, 5) for ``q = (y₂, z₂, θ, φ₁, φ₃)``.
-
-    ``M = Σᵢ mᵢ Jᵢᵀ Jᵢ + Iᵢ jᵢᵀ jᵢ`` with ``Jᵢ = ∂rᵢ/∂q`` and ``jᵢ = ∂θᵢ/∂q``.
-    """
-    return mass_matrix_and_bias(q, np.zeros(N_Q), p)[0]
-
-
-def bias(q: np.ndarray, qd: np.ndarray, p: Params) -> np.ndarray:
-    """``h(q, q̇)`` (5,): centripetal terms plus gravity, so that ``M q̈ + h = Q``.
-
-    Each centre's acceleration is ``Jᵢ q̈ + J̇ᵢ q̇`` with ``J̇ᵢ q̇ = −Σₖ cᵢₖ θ̇ₖ² e(θₖ)``
-    (planar rods: no gyroscopic term), so ``h = Σᵢ mᵢ Jᵢᵀ (J̇ᵢ q̇ + g ẑ)``.
-    """
-    return mass_matrix_and_bias(q, qd, p)[1]
-
-
-def mass_matrix_and_bias(q: np.ndarray, qd: np.ndarray, p: Params) -> tuple[np.ndarray, np.ndarray]:
-    """``(M(q), h(q, q̇))`` of :func:`mass_matrix` and :func:`bias` in one pass."""
-    q = np.asarray(q, dtype=np.float64)
-    qd = np.asarray(qd, dtype=np.float64)
-    e, de = _directions(link_angles(q))
-    c = _lever_arms(p)
-    J = _TRANSLATION + np.einsum("ik,ka,kl->ial", c, de, ANGLE_JACOBIAN)
-    mJ = p.masses[:, None, None] * J
-    M = np.einsum("iak,ial->kl", mJ, J) + ANGLE_JACOBIAN.T @ (p.inertias[:, None] * ANGLE_JACOBIAN)
-    rates = ANGLE_JACOBIAN @ qd
-    acceleration = -c @ (rates[:, None] ** 2 * e)  # J̇ᵢ q̇, (3, 2)
-    acceleration[:, 1] += p.g
-    return M, np.einsum("iak,ia->k", mJ, acceleration)
-
-
 class ClosedFormDynamics:
-    """:func:`mass_matrix_and_bias` for one ``Params``, written out in closed form with the
-    constants computed once: the fast path for controllers (``tests/test_diver_model.py``
-    checks that it agrees with the reference above to round-off).
+    """The equations of motion ``M(q) q̈ + h(q, q̇) = Q`` for one ``Params``, in closed form
+    with the constants computed once (the one implementation: the module functions
+    :func:`mass_matrix`, :func:`bias`, :func:`mass_matrix_and_bias` and
+    :func:`angular_momentum` build one per call; controllers and the env keep one).
 
-    With the lever arms ``c`` of :func:`_lever_arms`, ``wₖ = Σᵢ mᵢcᵢₖ`` and
-    ``Wₖₗ = Σᵢ mᵢcᵢₖcᵢₗ``, and since ``e′(θₖ)·e′(θₗ) = cos(θₖ − θₗ)``,
+    From the link-centre Jacobians ``Jᵢ = ∂rᵢ/∂q`` (:func:`link_jacobians`) and the angle
+    rows ``jᵢ = ∂θᵢ/∂q`` (:data:`ANGLE_JACOBIAN`):
+
+        M = Σᵢ mᵢ Jᵢᵀ Jᵢ + Iᵢ jᵢᵀ jᵢ,   h = Σᵢ mᵢ Jᵢᵀ (J̇ᵢ q̇ + g ẑ),   J̇ᵢ q̇ = −Σₖ cᵢₖ θ̇ₖ² e(θₖ)
+
+    (planar rods: no gyroscopic term). With the lever arms ``c`` of :func:`_lever_arms`,
+    ``wₖ = Σᵢ mᵢcᵢₖ`` and ``Wₖₗ = Σᵢ mᵢcᵢₖcᵢₗ``, and since ``e′(θₖ)·e′(θₗ) = cos(θₖ − θₗ)``,
     ``e′(θₖ)·e(θₗ) = sin(θₗ − θₖ)`` (e′ = de/dα), the sums over the links become
 
         M_tt = m I,   M_tr = Σₖ wₖ e′(θₖ) aₖ,   M_rr = Aᵀ R A,  Rₖₗ = Wₖₗ cos(θₖ − θₗ) + Iₖ δₖₗ,
@@ -273,7 +237,7 @@ class ClosedFormDynamics:
         self.total_mass, self.g = p.total_mass, float(p.g)
 
     def mass_matrix_and_bias(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``(M(q), h(q, q̇))``, (5, 5) and (5,), as :func:`mass_matrix_and_bias`."""
+        """``(M(q), h(q, q̇))``, (5, 5) and (5,), for ``q``, ``q̇`` (5,) in m, rad and m/s, rad/s."""
         _, _, theta, phi1, phi3 = np.asarray(q, dtype=np.float64).tolist()
         _, _, theta_dot, phi1_dot, phi3_dot = np.asarray(qd, dtype=np.float64).tolist()
         w1, w2, w3, W12, W23, g = self.w1, self.w2, self.w3, self.W12, self.W23, self.g
@@ -328,6 +292,22 @@ class ClosedFormDynamics:
         return p_theta - (y_t * P_y + z_t * P_z) / self.total_mass
 
 
+def mass_matrix(q: np.ndarray, p: Params) -> np.ndarray:
+    """Full mass matrix ``M(q)`` (5, 5) for ``q = (y₂, z₂, θ, φ₁, φ₃)`` (:class:`ClosedFormDynamics`)."""
+    return ClosedFormDynamics(p).mass_matrix_and_bias(q, np.zeros(N_Q))[0]
+
+
+def bias(q: np.ndarray, qd: np.ndarray, p: Params) -> np.ndarray:
+    """``h(q, q̇)`` (5,): centripetal terms plus gravity, so that ``M q̈ + h = Q``
+    (:class:`ClosedFormDynamics`)."""
+    return ClosedFormDynamics(p).mass_matrix_and_bias(q, qd)[1]
+
+
+def mass_matrix_and_bias(q: np.ndarray, qd: np.ndarray, p: Params) -> tuple[np.ndarray, np.ndarray]:
+    """``(M(q), h(q, q̇))``, (5, 5) and (5,) (:class:`ClosedFormDynamics`)."""
+    return ClosedFormDynamics(p).mass_matrix_and_bias(q, qd)
+
+
 def generalized_force(tau: np.ndarray) -> np.ndarray:
     """``Q = (0, 0, 0, τ₁, τ₃)`` (5,) from the joint torques ``(τ₁, τ₃)`` in N·m."""
     Q = np.zeros(N_Q)
@@ -365,13 +345,23 @@ def rhs(p: Params, tau: Callable[[float, np.ndarray], np.ndarray]) -> Callable[[
     return f
 
 
+def _jacobian_mass_matrix(q: np.ndarray, p: Params) -> np.ndarray:
+    """``M = Σᵢ mᵢ Jᵢᵀ Jᵢ + Iᵢ jᵢᵀ jᵢ`` (5, 5) summed over :func:`link_jacobians`, for
+    :func:`rotational_mass_matrix` only: the Diver entry planner's tables are computed from
+    these very bits, and :class:`ClosedFormDynamics` (the same matrix to round-off, ~1e-15
+    relative) would move the planned fold and so the controller's rollouts in the last bits."""
+    J = link_jacobians(q, p)
+    mJ = p.masses[:, None, None] * J
+    return np.einsum("iak,ial->kl", mJ, J) + ANGLE_JACOBIAN.T @ (p.inertias[:, None] * ANGLE_JACOBIAN)
+
+
 def rotational_mass_matrix(phi1: float, phi3: float, p: Params) -> np.ndarray:
     """Mass matrix (3, 3) of ``ν = (θ̇, φ̇₁, φ̇₃)`` in the centre-of-mass frame, kg·m².
 
     The Schur complement of the translation block of ``M``; ``H = (first row) · ν`` is the
     angular momentum about the centre of mass. Independent of θ.
     """
-    M = mass_matrix(np.array([0.0, 0.0, 0.0, phi1, phi3]), p)
+    M = _jacobian_mass_matrix(np.array([0.0, 0.0, 0.0, phi1, phi3]), p)
     t, r = slice(0, 2), slice(2, 5)
     return M[r, r] - M[r, t] @ np.linalg.solve(M[t, t], M[t, r])
 
@@ -425,7 +415,7 @@ def rotation_under_profile(
 
 __all__ = [
     "Params", "TOUCH_ANGLE", "UNACTUATED", "ACTUATED", "direction", "link_angles", "link_centres",
-    "link_jacobians", "link_velocities", "joint_positions", "feet_hands_gap", "feet_hands_gap_fast", "centre_of_mass",
+    "link_jacobians", "link_velocities", "joint_positions", "feet_hands_gap", "centre_of_mass",
     "centre_of_mass_velocity", "angular_momentum", "mass_matrix", "bias", "mass_matrix_and_bias", "ClosedFormDynamics",
     "generalized_force",
     "body_torques", "body_torque_values", "accelerations", "rhs", "rotational_mass_matrix", "sine_squared_profile",
