@@ -36,16 +36,19 @@ class EchoEnv(gym.Env):
 
 
 class PushableEchoEnv(EchoEnv):
-    """An env RandomPushes accepts: records every impulse applied to it."""
+    """An env RandomPushes accepts (it declares a body and spatial wrenches): records every
+    impulse applied to it."""
 
-    push_body = "body"
+    disturbance_bodies = ("body",)
+    wrench_shape = (3, 3)
     control_period = 0.01
 
     def __init__(self):
         self.impulses = []
 
-    def apply_impulse(self, linear, angular=0.0):
-        self.impulses.append(np.array(linear, dtype=np.float64))
+    def apply_wrench(self, force, torque=None, duration=None, body=None):
+        assert torque is None and duration is None and body is None  # an impulse on the default body
+        self.impulses.append(np.array(force, dtype=np.float64))
 
 
 def assert_gaussian(samples, mean, std):

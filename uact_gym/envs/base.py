@@ -20,6 +20,7 @@ specific to it:
 ``_observation_bounds(n)`` optional: finite observation bounds where physically bounded
 ``fixed_params()``         optional: Params fields that define a space (not per episode)
 ``_check_params(params)``  optional: the simulator's constraints beyond the model's
+``disturbance_bodies``     optional: the bodies :meth:`UActEnv.apply_wrench` may push
 =========================  ==============================================================
 
 The hooks of one step all receive the same state: a method deriving what several of them
@@ -35,7 +36,11 @@ that raises changes nothing; ``copy.deepcopy`` and pickle continue the episode; 
 are truncated after ``episode_time`` seconds of simulated time (``max_episode_steps`` steps;
 ``gymnasium.make``'s ``max_episode_steps`` replaces it, see :mod:`uact_gym.envs.limits`).
 Every constructor kwarg and physical parameter is checked for type and range
-(``ValueError`` naming it); an unknown name lists every accepted one.
+(``ValueError`` naming it); an unknown name lists every accepted one. External pushes
+go through one method, :meth:`UActEnv.apply_wrench` (a force and torque held for a
+duration, or an impulse), on a body the system declares in ``disturbance_bodies``, with
+the force/torque sizes the engine base declares in ``wrench_shape``; the engine base
+delivers the sum of the active ones on every physics step.
 """
 
 from __future__ import annotations
@@ -50,8 +55,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.utils import EzPickle
 
-from uact_gym.models._params import (ModelParams, check_value, check_int, POSITIVE, Bound, UnknownArgumentError,
-                                     unknown_names_message)
+from uact_gym.models._params import (ModelParams, check_value, check_int, check_vector, NONNEGATIVE, POSITIVE, Bound,
+                                     UnknownArgumentError, unknown_names_message)
 
 #: largest rendered frame side, pixels (the usual GL renderbuffer limit)
 MAX_RENDER_SIDE = 16384
@@ -96,13 +101,23 @@ class UActEnv(gym.Env, EzPickle):
     params_cls: ClassVar[type[ModelParams]]
     state_names: ClassVar[tuple[str, ...]]
     action_names: ClassVar[tuple[str, ...]]
-    #: name under which ``uact_gym.baselines`` registers this env's published controller
+    #: name of this env's published controller, for records (``uact_gym.systems`` finds its factory)
     reference_controller: ClassVar[str]
     #: how the evaluator summarises each metric over an episode: one of (or a tuple of)
     #: "final", "max", "min", "mean", "final_abs", "max_abs", "mean_abs"
     metric_reductions: ClassVar[Mapping[str, str | tuple[str, ...]]] = {}
     #: metrics the evaluator plots on a log scale
     log_scale_metrics: ClassVar[tuple[str, ...]] = ()
+    #: the bodies :meth:`apply_wrench` may push, by the engine's names (pymunk: the env
+    #: attribute holding the ``pymunk.Body``; MuJoCo: the body's name); the first is the
+    #: default. Empty: the env cannot be pushed.
+    disturbance_bodies: ClassVar[tuple[str, ...]] = ()
+    #: the default pushed body (``disturbance_bodies[0]``, ``None`` when there is none),
+    #: set from ``disturbance_bodies`` (a class naming only ``push_body`` gets it as its one body)
+    push_body: ClassVar[str | None] = None
+    #: ``(force components, torque components)`` of a wrench, world axes, declared by the
+    #: engine base: ``(2, 1)`` planar (x, y; counter-clockwise), ``(3, 3)`` spatial
+    wrench_shape: ClassVar[tuple[int, int]]
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         """Record the arguments of the outermost constructor call for pickling (EzPickle:
@@ -110,6 +125,11 @@ class UActEnv(gym.Env, EzPickle):
         unknown keyword arguments there, naming every accepted one; add the training note
         to the class docstring."""
         super().__init_subclass__(**kwargs)
+        if "disturbance_bodies" in cls.__dict__:
+            cls.disturbance_bodies = tuple(cls.disturbance_bodies)
+            cls.push_body = cls.disturbance_bodies[0] if cls.disturbance_bodies else None
+        elif "push_body" in cls.__dict__:
+            cls.disturbance_bodies = () if cls.push_body is None else (cls.push_body,)
         set_state = cls.__dict__.get("set_state")
         if set_state is not None:  # every system's set_state gets its state checked first
 
@@ -366,6 +386,104 @@ class UActEnv(gym.Env, EzPickle):
             self.render()
         return obs, float(reward), terminated, truncated, info
 
+    # ------------------------------------------------------------------ disturbances
+    #: the active wrenches, ``(body, force, torque, physics steps left, share of the last
+    #: step)`` each; replaced (never changed in place) and emptied when the scene is reset
+    _wrenches: tuple[tuple[str, np.ndarray, np.ndarray, int, float], ...] = ()
+
+    def apply_wrench(self, force, torque=None, duration: float | None = None, body: str | None = None) -> None:
+        """Push ``body`` (one of ``disturbance_bodies``; default the first) at its centre of
+        mass, in world axes; sizes as ``wrench_shape`` declares (planar: force ``(2,)``,
+        torque a number, counter-clockwise; spatial: ``(3,)`` and ``(3,)``).
+
+        ``duration > 0`` (s): a force (N) and torque (N·m, default 0) held from the next
+        physics step for ``duration`` seconds of simulated time, across steps and copies; it
+        covers the physics steps it spans, the last one by its share, so that exactly
+        force × duration is delivered (a duration within 1e-6, relative, of a whole number
+        of physics steps is that many). ``duration`` ``None`` or 0: an impulse, ``force`` in
+        N·s and ``torque`` in N·m·s, delivered as the engine base does (pymunk: now; MuJoCo:
+        as a constant wrench over the first physics step of the next ``step``).
+
+        Everything active on a body adds up on each physics step (the engine base writes
+        the sum; see :meth:`_wrench_step`); a reset ends every push. Raises ``ValueError``
+        (naming the problem: an env without disturbance bodies, an unknown body, a force or
+        torque that is not that many finite real numbers, a negative or non-finite
+        duration) before anything changes."""
+        body = self._checked_disturbance_body(body)
+        if duration is not None:
+            duration = check_value("duration", duration, NONNEGATIVE)
+        names = ("force", "torque") if duration else ("linear impulse", "angular impulse")
+        force, torque = self._checked_wrench(force, torque, *names)
+        if duration:
+            steps, share = wrench_steps(duration, self._physics_dt())
+            self._wrenches = self._wrenches + ((body, force, torque, steps, share),)
+        else:
+            self._apply_impulse(body, force, torque)
+        self._record_disturbance(force, torque, duration, body)
+
+    def apply_impulse(self, linear, angular=None) -> None:
+        """Push ``push_body`` now: a linear impulse (N·s, world ``(2,)`` planar or ``(3,)``)
+        at its centre of mass and an angular impulse (N·m·s: planar a number,
+        counter-clockwise; spatial ``(3,)``; default 0). The same as
+        ``apply_wrench(linear, angular)`` (an impulse, delivered as the engine base does)."""
+        self.apply_wrench(linear, angular)
+
+    def _checked_disturbance_body(self, body: str | None) -> str:
+        bodies = self.disturbance_bodies
+        if not bodies:
+            raise ValueError(f"{type(self).__name__} cannot be pushed: it declares no disturbance_bodies")
+        if body is None:
+            return bodies[0]
+        if not isinstance(body, str) or body not in bodies:
+            raise ValueError(f"unknown disturbance body {body!r}: {type(self).__name__} can push {list(bodies)}")
+        return body
+
+    def _checked_wrench(self, force, torque, force_name: str, torque_name: str) -> tuple[np.ndarray, np.ndarray]:
+        """``(force, torque)`` as new float64 arrays of ``wrench_shape``'s sizes (torque
+        ``None``: zeros; planar torque: a number or one-element sequence), or ``ValueError``."""
+        n_force, n_torque = self.wrench_shape
+        force = np.array(check_vector(force_name, force, n_force))
+        if torque is None:
+            torque = np.zeros(n_torque)
+        elif n_torque == 1 and np.ndim(torque) == 0:
+            torque = np.array([check_value(torque_name, torque)])
+        else:
+            torque = np.array(check_vector(torque_name, torque, n_torque))
+        return force, torque
+
+    def _wrench_step(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """The one place that sums the pushes: ``body -> (force N, torque N·m)`` of the
+        active wrenches for the coming physics step; each then has one step less (the
+        finished ones are dropped). The engine base calls it on every physics step while
+        ``_wrenches`` is not empty and applies the result."""
+        sums: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        remaining = []
+        for wrench in self._wrenches:
+            body, force, torque, steps, share = wrench
+            if steps > 1:
+                remaining.append((body, force, torque, steps - 1, share))
+            elif share != 1.0:
+                force, torque = force * share, torque * share
+            if body in sums:
+                total = sums[body]
+                sums[body] = (total[0] + force, total[1] + torque)
+            else:
+                sums[body] = (force, torque)
+        self._wrenches = tuple(remaining)
+        return sums
+
+    def _physics_dt(self) -> float:
+        """The engine's physics step, s (a push's duration is counted in them)."""
+        raise NotImplementedError
+
+    def _apply_impulse(self, body: str, linear: np.ndarray, angular: np.ndarray) -> None:
+        """Deliver a checked impulse (N·s, N·m·s, ``wrench_shape``'s sizes) to ``body``."""
+        raise NotImplementedError
+
+    def _record_disturbance(self, force: np.ndarray, torque: np.ndarray, duration: float | None, body: str) -> None:
+        """Called after every accepted :meth:`apply_wrench` with its checked arguments (a
+        copy that replays the episode records them)."""
+
     # ------------------------------------------------------------------ helpers
     def _check_action(self, action) -> np.ndarray:
         """``action`` as a new float64 array clipped to the bounds. Accepted: exactly the
@@ -524,6 +642,18 @@ def all_finite(array: np.ndarray) -> bool:
     if array.dtype.itemsize <= 4:
         return math.isfinite(sum(array.tolist()))
     return bool(np.isfinite(array).all())
+
+
+def wrench_steps(duration: float, dt: float) -> tuple[int, float]:
+    """``(steps, share)``: the physics steps of ``dt`` s that a push of ``duration`` s
+    (> 0) spans, and the share of the last one in (0, 1] (force × duration is delivered
+    exactly); a duration within 1e-6 (relative) of a whole number of steps is that many."""
+    ratio = duration / dt
+    whole = round(ratio)
+    if whole >= 1 and abs(ratio - whole) <= 1e-6 * whole:
+        return whole, 1.0
+    steps = max(1, math.ceil(ratio))
+    return steps, ratio - (steps - 1)
 
 
 def per_state(method: Callable[[Any, np.ndarray], Any]) -> Callable[[Any, np.ndarray], Any]:

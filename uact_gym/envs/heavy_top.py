@@ -122,8 +122,8 @@ class HeavyTopEnv(MujocoSimEnv):
     metric_reductions = {"tilt": "final", "rotor_speed": "max", "transverse_rate": "final",
                          "vertical_momentum": "final", "energy": "final"}
     log_scale_metrics = ("tilt", "transverse_rate")
-    #: the body that pushes (``apply_impulse``) act on
-    push_body = "top"
+    #: the body that pushes (``apply_wrench``, ``apply_impulse``) act on
+    disturbance_bodies = ("top",)
 
     def __init__(
         self,

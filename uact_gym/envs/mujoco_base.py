@@ -22,7 +22,7 @@ import mujoco
 import numpy as np
 
 from uact_gym.envs.base import UActEnv, check_choice
-from uact_gym.models._params import check_value, check_vector, POSITIVE
+from uact_gym.models._params import check_value, POSITIVE
 
 
 #: smallest offscreen buffer compiled into every model (pixels), so default renders fit
@@ -63,8 +63,9 @@ class MujocoSimEnv(UActEnv):
 
     default_camera_config: ClassVar[dict[str, Any]] = {"distance": 2.0, "elevation": -20.0, "azimuth": 90.0}
 
-    #: name of the MuJoCo body that ``apply_impulse`` pushes (set by each system)
-    push_body: str | None = None
+    #: spatial wrenches: force and torque, world ``(3,)`` each (see ``UActEnv.apply_wrench``);
+    #: ``disturbance_bodies`` name MuJoCo bodies
+    wrench_shape = (3, 3)
 
     _transient_attributes = ("_renderer", "_reset_backup")
 
@@ -76,7 +77,10 @@ class MujocoSimEnv(UActEnv):
         self.model: mujoco.MjModel | None = None
         self.data: mujoco.MjData | None = None
         self._renderer = None
-        self._pending_push: np.ndarray | None = None
+        #: impulses for the next step, ``(body, (6,) N·s and N·m·s)``, summed per body
+        self._pending_push: dict[str, np.ndarray] | None = None
+        #: ``xfrc_applied`` rows written by the last physics step (zeroed before the next)
+        self._forced_rows: list[int] = []
         self._diverged = False
         control_period = check_value("control_period", kwargs["control_period"], POSITIVE)
         ratio = control_period / self.timestep
@@ -99,7 +103,7 @@ class MujocoSimEnv(UActEnv):
         self.data = mujoco.MjData(model)
         #: live view of MuJoCo's warning counters (``data.warning[i].number``), read every step
         self._warning_counts = self.data.warning.number
-        self._pending_push = None
+        self._clear_disturbances()
         self._diverged = False
         if self._renderer is not None:
             self._renderer.close()
@@ -108,8 +112,13 @@ class MujocoSimEnv(UActEnv):
 
     def _reset_sim(self) -> None:
         mujoco.mj_resetData(self.model, self.data)
-        self._pending_push = None
+        self._clear_disturbances()
         self._diverged = False
+
+    def _clear_disturbances(self) -> None:
+        self._pending_push = None
+        self._wrenches = ()
+        self._forced_rows = []
 
     def _sim_diverged(self) -> bool:
         return self._diverged
@@ -156,26 +165,47 @@ class MujocoSimEnv(UActEnv):
 
     def _step_physics(self, action: np.ndarray) -> None:
         self._set_control(action)
-        steps = self.frame_skip
-        if self._pending_push is not None:
-            body = self.model.body(self.push_body).id
-            self.data.xfrc_applied[body] = self._pending_push / self.timestep
-            mujoco.mj_step(self.model, self.data)
-            self.data.xfrc_applied[body] = 0.0
-            self._pending_push = None
-            steps -= 1
-        if steps:
-            mujoco.mj_step(self.model, self.data, nstep=steps)
+        if self._pending_push is None and not self._wrenches and not self._forced_rows:
+            mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
+        else:
+            self._step_disturbed()
 
-    def apply_impulse(self, linear: np.ndarray, angular: np.ndarray | None = None) -> None:
-        """Push the system: a linear impulse (N·s, world ``(3,)``) at the centre of mass of
-        ``push_body`` and an angular impulse (N·m·s, world ``(3,)``), delivered as a
-        constant force/torque over the first physics step of the next ``step``."""
-        if self.push_body is None:
-            raise NotImplementedError(f"{type(self).__name__} names no push_body")
-        wrench = np.array(check_vector("linear impulse", linear, 3)
-                          + ((0.0,) * 3 if angular is None else check_vector("angular impulse", angular, 3)))
-        self._pending_push = wrench if self._pending_push is None else self._pending_push + wrench
+    def _step_disturbed(self) -> None:
+        """The physics steps of one control period with pushes: before each, the rows of
+        ``xfrc_applied`` that the last one wrote are zeroed and every pushed body's row is
+        written with the sum of what acts on it (the active wrenches; the pending impulses
+        as impulse / timestep on the first step); once nothing is active the rest run at once."""
+        m, d = self.model, self.data
+        xfrc = d.xfrc_applied
+        impulses, self._pending_push = self._pending_push, None
+        left = self.frame_skip
+        while left:
+            for row in self._forced_rows:
+                xfrc[row] = 0.0
+            self._forced_rows = []
+            if impulses is None and not self._wrenches:
+                mujoco.mj_step(m, d, nstep=left)
+                return
+            rows = {body: np.concatenate(wrench) for body, wrench in self._wrench_step().items()} if self._wrenches else {}
+            for body, impulse in (impulses or {}).items():
+                rows[body] = impulse / self.timestep if body not in rows else rows[body] + impulse / self.timestep
+            impulses = None
+            for body, wrench in rows.items():
+                row = m.body(body).id
+                xfrc[row] = wrench
+                self._forced_rows.append(row)
+            mujoco.mj_step(m, d)
+            left -= 1
+
+    def _physics_dt(self) -> float:
+        return self.timestep
+
+    def _apply_impulse(self, body: str, linear: np.ndarray, angular: np.ndarray) -> None:
+        # delivered as a constant wrench over the first physics step of the next step
+        impulse = np.concatenate((linear, angular))
+        pending = dict(self._pending_push or {})
+        pending[body] = impulse if body not in pending else pending[body] + impulse
+        self._pending_push = pending
 
     # ------------------------------------------------------------------ system hooks
     def _model_xml(self) -> str:

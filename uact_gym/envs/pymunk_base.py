@@ -17,7 +17,7 @@ import numpy as np
 import pymunk
 
 from uact_gym.envs.base import UActEnv
-from uact_gym.models._params import check_int, check_value, check_vector, Bound
+from uact_gym.models._params import check_int, Bound
 
 #: ``set_torque(body, t)`` is ``body.torque = t`` without the type-checking ``__setattr__``
 #: pymunk's bodies route every attribute through (it costs more than the call itself, and
@@ -45,8 +45,9 @@ class PymunkEnv(UActEnv):
     #: centred on :meth:`_view_centre`
     view_extent: tuple[float, float, float, float] = (-2.0, 2.0, -1.5, 1.5)
 
-    #: attribute name of the pymunk.Body that ``apply_impulse`` pushes (set by each system)
-    push_body: str | None = None
+    #: planar wrenches: force (x, y), torque counter-clockwise (see ``UActEnv.apply_wrench``);
+    #: ``disturbance_bodies`` name env attributes holding a ``pymunk.Body``
+    wrench_shape = (2, 1)
 
     _transient_attributes = ("_figure", "_image_artist")
 
@@ -90,9 +91,10 @@ class PymunkEnv(UActEnv):
         self._build_space(space)
         #: attributes the scene made (bodies, joints, ...): a copy rebuilds them
         self._sim_attributes = tuple(k for k, v in self.__dict__.items() if k not in before or before[k] is not v)
-        # what was done to the scene since it was built: set_state and apply_impulse calls
+        # what was done to the scene since it was built: set_state and apply_wrench calls
         # as (actions so far, kind, argument), and every action (rows of a growing buffer)
         self._sim_events: list[tuple[int, str, Any]] = []
+        self._wrenches = ()
         self._sim_actions = np.empty((64, len(self.action_names)))
         self._sim_count = 0
 
@@ -108,39 +110,55 @@ class PymunkEnv(UActEnv):
         self._sim_count = k + 1
         apply_forces, step, dt = self._apply_forces, self.space.step, self.physics_dt
         held = self._hold(action)
+        if self._wrenches:
+            for _ in range(self.substeps):
+                apply_forces(held)
+                if self._wrenches:
+                    self._apply_wrenches()
+                step(dt)
+            return
         for _ in range(self.substeps):
             apply_forces(held)
             step(dt)
+
+    def _apply_wrenches(self) -> None:
+        """Add this substep's sum of the active wrenches to their bodies (at the centre of
+        mass; pymunk clears forces and torques after every step). After the system's
+        actuator forces, which may set a body's torque outright."""
+        for name, (force, torque) in self._wrench_step().items():
+            body = getattr(self, name)
+            body.apply_force_at_world_point(tuple(force.tolist()), body.local_to_world(body.center_of_gravity))
+            set_torque(body, body.torque + float(torque[0]))
 
     def _hold(self, action: np.ndarray):
         """What ``_apply_forces`` receives on every substep of one control period: by default
         the action itself; a system may convert it once here (e.g. to body torques)."""
         return action
 
-    def apply_impulse(self, linear: np.ndarray, angular: float = 0.0) -> None:
-        """Push the system: a linear impulse (N·s, world ``(2,)``) at the centre of mass of
-        ``push_body`` and an angular impulse (N·m·s, counter-clockwise) on it, applied now."""
-        if self.push_body is None:
-            raise NotImplementedError(f"{type(self).__name__} names no push_body")
-        linear = np.array(check_vector("linear impulse", linear, 2))  # real, finite: else ValueError
-        angular = check_value("angular impulse", angular)
-        body = getattr(self, self.push_body)
-        body.apply_impulse_at_world_point(tuple(linear), body.local_to_world(body.center_of_gravity))
-        body.angular_velocity += float(angular) / body.moment
-        self._sim_events.append((self._sim_count, "impulse", (linear.copy(), float(angular))))
+    def _physics_dt(self) -> float:
+        return self.physics_dt
+
+    def _apply_impulse(self, body: str, linear: np.ndarray, angular: np.ndarray) -> None:
+        # applied now: the velocities change at once
+        pushed = getattr(self, body)
+        pushed.apply_impulse_at_world_point(tuple(linear), pushed.local_to_world(pushed.center_of_gravity))
+        pushed.angular_velocity += float(angular[0]) / pushed.moment
+
+    def _record_disturbance(self, force, torque, duration, body) -> None:
+        self._sim_events.append((self._sim_count, "wrench", (force, torque, duration, body)))
 
     # ------------------------------------------------------------------ copies
     def _capture_sim(self, state: dict[str, Any]) -> None:
         """Chipmunk keeps constraint impulses between steps (warm starts) that pymunk can
         neither read nor set, and its own ``Space`` copy drops them; so a copy rebuilds the
         scene and replays what was done to it since it was built (the start state, every
-        action, every push: tens of µs per step of the episode so far), which reproduces
+        action, every ``apply_wrench``: tens of µs per step of the episode so far), which reproduces
         every bit of it. Changes made to the bodies by other means are not replayed (the
         copy then warns and sets the generalized state). ``_hold``, ``_apply_forces`` and
         ``set_state`` must depend on their arguments and ``params`` only."""
         if self.space is None:
             return
-        for name in ("space", *self._sim_attributes, "_sim_events", "_sim_actions", "_sim_count"):
+        for name in ("space", *self._sim_attributes, "_sim_events", "_sim_actions", "_sim_count", "_wrenches"):
             state.pop(name, None)
         state["_sim_replay"] = (self._sim_actions[: self._sim_count].copy(), list(self._sim_events), self.get_state())
 
@@ -156,14 +174,16 @@ class PymunkEnv(UActEnv):
             while index == k and kind != "end":
                 if kind == "state":
                     self.set_state(argument)
-                else:
+                elif kind == "wrench":
+                    self.apply_wrench(*argument)
+                else:  # "impulse": (linear, angular), as an earlier version recorded it
                     self.apply_impulse(*argument)
                 index, kind, argument = next(pending)
             if k < len(actions):
                 self._advance(actions[k])
         if self.get_state().tobytes() != expected.tobytes():
             warnings.warn(f"{type(self).__name__}: the replayed copy differs from the original (its bodies were "
-                          "changed other than by set_state, step or apply_impulse); its state is set, its solver "
+                          "changed other than by set_state, step or apply_wrench); its state is set, its solver "
                           "warm start is lost", RuntimeWarning, stacklevel=3)
             self.set_state(expected)
 

@@ -133,9 +133,9 @@ class TwoKPiEnv(MujocoSimEnv):
     paper's reference, m), ``joint_speed`` (max |θ̇ᵢ|, rad/s).
 
     Reset options beyond ``params``/``state``: ``push = {"time": s, "force": (Fx, Fy, Fz) N,
-    "duration": s}`` applies that force at the pendulum's centre of mass (MuJoCo
-    ``xfrc_applied``) during [time, time + duration) of the episode; ``apply_impulse`` (the
-    MuJoCo base's) pushes the pendulum at any step.
+    "duration": s}`` applies that force at the pendulum's centre of mass during the control
+    periods that start in [time, time + duration) of the episode (through ``apply_wrench``);
+    ``apply_wrench`` and ``apply_impulse`` push the pendulum at any step, adding to it.
 
     ## Arguments
 
@@ -175,8 +175,8 @@ class TwoKPiEnv(MujocoSimEnv):
     metric_reductions = {"tilt": "final", "s_distance": "final", "hold_tilt": "max", "hold_s_distance": "max",
                          "centre_error": "max", "joint_speed": "max"}
     log_scale_metrics = ("hold_tilt",)
-    #: the body ``apply_impulse`` (and the push wrappers) act on
-    push_body = "pendulum"
+    #: the body ``apply_wrench`` (and the push wrappers) act on
+    disturbance_bodies = ("pendulum",)
     #: the tabulated reference is a cache, rebuilt on first use: a copy leaves it behind (it
     #: costs 10x more to copy than to rebuild)
     _transient_attributes = MujocoSimEnv._transient_attributes + ("_centre_table",)
@@ -474,7 +474,6 @@ class TwoKPiEnv(MujocoSimEnv):
         self._qpos = np.array([m.jnt_qposadr[m.joint(n).id] for n in self._ARM_JOINTS + self._CARDAN_JOINTS])
         self._qvel = np.array([m.jnt_dofadr[m.joint(n).id] for n in self._ARM_JOINTS + self._CARDAN_JOINTS])
         self._qpos_read, self._qvel_read = _as_slice(self._qpos), _as_slice(self._qvel)
-        self._pendulum_body = m.body("pendulum").id
         self._schedule_for(self.params)
         self._l_H = self.params.l_H
         self._joint_ranges = [tuple(limits) for limits in self.params.joint_ranges.tolist()]
@@ -506,12 +505,26 @@ class TwoKPiEnv(MujocoSimEnv):
             mujoco.mj_forward(m, d)
 
     def _advance(self, action: np.ndarray) -> None:
-        d = self.data
         push = self._push
-        d.xfrc_applied[self._pendulum_body] = 0.0
-        if push is not None and push["time"] - 1e-9 <= self.time < push["time"] + push["duration"] - 1e-9:
-            d.xfrc_applied[self._pendulum_body, :3] = push["force"]
+        if push is not None:
+            periods = self._push_periods(push)
+            if periods:
+                self.apply_wrench(push["force"], duration=periods * self.control_period)
         super()._advance(action)
+
+    def _push_periods(self, push: Mapping[str, Any]) -> int:
+        """The reset option's push, in whole control periods: on the first step that starts
+        in [time, time + duration), the number of steps that do (0 on every other step)."""
+        start, end = push["time"] - 1e-9, push["time"] + push["duration"] - 1e-9
+        k, dt = self._steps, self.control_period
+        if not start <= k * dt < end or (k > 0 and start <= (k - 1) * dt):
+            return 0
+        last = max(k, math.ceil(end / dt) - 1)  # the last step that starts before the end
+        while (last + 1) * dt < end:
+            last += 1
+        while last * dt >= end:
+            last -= 1
+        return last - k + 1
 
 
 __all__ = ["TwoKPiEnv", "TASKS", "ACTUATIONS"]

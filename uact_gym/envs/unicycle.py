@@ -108,7 +108,8 @@ class UnicycleEnv(PymunkEnv):
     state_names = ("theta", "phi", "theta_dot", "phi_dot")
     action_names = ("torque",)
     reference_controller = "unicycle_sliding_mode"
-    push_body = "body"
+    #: the body that pushes (``apply_wrench``, ``apply_impulse``) act on
+    disturbance_bodies = ("body",)
     metric_reductions = {"lean": ("final_abs", "max_abs"), "speed_error": ("final_abs", "mean_abs")}
     view_extent = (-1.6, 1.6, -0.4, 2.0)
 

@@ -226,10 +226,12 @@ class ActionDelay(gym.Wrapper):
 
 
 class RandomPushes(_SeededWrapper):
-    """Random external impulses on the env's ``push_body``: at each step with probability
-    ``rate * control_period`` (a Poisson process of ``rate`` pushes per second), a linear
-    impulse of magnitude ``magnitude`` (N·s) in a random horizontal direction, through the
-    engine base's ``apply_impulse``. ``info["push"]`` holds the impulse of that step."""
+    """Random external impulses on the env's default disturbance body: at each step with
+    probability ``rate * control_period`` (a Poisson process of ``rate`` pushes per second),
+    a linear impulse of magnitude ``magnitude`` (N·s) in a random horizontal direction,
+    through the env's ``apply_wrench``. Horizontal is ±x for a planar env (force size 2 in
+    its ``wrench_shape``: the sign of the direction drawn on the circle) and the x-y plane
+    for a spatial one. ``info["push"]`` holds the impulse of that step."""
 
     _kind = "push"
 
@@ -237,10 +239,14 @@ class RandomPushes(_SeededWrapper):
         super().__init__(env)
         if not (magnitude >= 0 and np.isfinite(magnitude)) or not (rate >= 0 and np.isfinite(rate)):
             raise ValueError(f"push magnitude and rate must be finite and >= 0, got {magnitude!r}, {rate!r}")
-        if getattr(env.unwrapped, "push_body", None) is None:
-            raise ValueError(f"{type(env.unwrapped).__name__} cannot be pushed (no push_body)")
+        base = env.unwrapped
+        if not getattr(base, "disturbance_bodies", ()) or not hasattr(base, "apply_wrench"):
+            raise ValueError(f"{type(base).__name__} cannot be pushed (no disturbance_bodies and apply_wrench)")
+        if base.wrench_shape[0] not in (2, 3):
+            raise ValueError(f"RandomPushes pushes planar or spatial bodies (force size 2 or 3), got wrench_shape "
+                             f"{base.wrench_shape}")
         self.magnitude, self.rate = float(magnitude), float(rate)
-        self._planar = hasattr(env.unwrapped, "space")
+        self._planar = base.wrench_shape[0] == 2
 
     def reset(self, *, seed=None, options=None):
         self._reseed(seed)
@@ -256,7 +262,7 @@ class RandomPushes(_SeededWrapper):
                 impulse = self.magnitude * np.array([np.sign(np.cos(angle)) or 1.0, 0.0])
             else:
                 impulse = self.magnitude * np.array([np.cos(angle), np.sin(angle), 0.0])
-            base.apply_impulse(impulse)
+            base.apply_wrench(impulse)
         obs, reward, terminated, truncated, info = self.env.step(action)
         info["push"] = impulse
         return obs, reward, terminated, truncated, info
