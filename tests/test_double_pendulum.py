@@ -1,5 +1,5 @@
 """UAct/DoublePendulum-v0: the model against sympy, pymunk against the model, and the
-lecture's computed torque (vertical stabilisation, out-of-phase sinusoid tracking)."""
+lecture's computed torque (vertical stabilization, out-of-phase sinusoid tracking)."""
 
 import gymnasium as gym
 import numpy as np
@@ -112,7 +112,7 @@ def test_pymunk_conserves_energy_when_passive():
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_reference_stabilises_the_upright(seed):
+def test_reference_stabilizes_the_upright(seed):
     env = gym.make("UAct/DoublePendulum-v0", episode_time=1.0)
     episode = run_episode(env, baselines.make(env), seed=seed)
     errors = episode.metrics["tracking_error"]

@@ -33,7 +33,7 @@ def unicycle(env, state, t):
 
 
 def double_pendulum(env, state, t):
-    if env.task == "stabilise":
+    if env.task == "stabilize":
         ref, ref_dot = [0.0, 0.0], [0.0, 0.0]
     else:  # θ_d = A sin(Ω t + ψ)
         A, w, psi = np.array(env.amplitude), env.frequency, np.array(env.phase)
@@ -108,7 +108,7 @@ CASES = [
 def test_every_env_and_task_is_covered():
     assert {case[0] for case in CASES} == set(uact_gym.ENV_IDS)
     tasks = {(env_id, kwargs.get("task")) for env_id, kwargs, _ in CASES}
-    for env_id, module_tasks in [("UAct/DoublePendulum-v0", ("stabilise", "track")), ("UAct/Diver-v0", ("profile", "entry")),
+    for env_id, module_tasks in [("UAct/DoublePendulum-v0", ("stabilize", "track")), ("UAct/Diver-v0", ("profile", "entry")),
                                  ("UAct/2kPi-v0", ("swingup", "stabilize", "cycle"))]:
         default = gym.make(env_id).unwrapped.task
         assert {t or default for e, t in tasks if e == env_id} == set(module_tasks)

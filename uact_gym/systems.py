@@ -118,7 +118,7 @@ SYSTEMS: tuple[System, ...] = (
     System(
         "UAct/CartPendulumSync-v0", "uact_gym.envs.cart_pendulum_sync:CartPendulumSyncEnv",
         "uact_gym.baselines.orbital_stabilization:make_cart_pendulum_sync_controller", 2000,
-        "N cart-pendulums oscillating in synchrony (Shiriaev et al. 2009), transverse linearisation, pymunk",
+        "N cart-pendulums oscillating in synchrony (Shiriaev et al. 2009), transverse linearization, pymunk",
         figures=(Figure("angles_and_orbit_distance", f"{_FIGURES}.orbital:cart_angles"),),
     ),
     System(

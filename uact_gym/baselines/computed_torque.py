@@ -212,11 +212,11 @@ def make_double_pendulum_controller(env: Any, params: pendulum_model.Params, zet
                                     omega: float = DEFAULT_OMEGA) -> ComputedTorqueController:
     """The lecture's computed torque for ``UAct/DoublePendulum-v0``: both angles actuated,
     so ``τ = M v + h``; the reference is the env's (upright, or its out-of-phase sinusoids)."""
-    stabilise = env.task == "stabilise"
+    stabilize = env.task == "stabilize"
     amplitude, frequency, phase = np.asarray(env.amplitude), float(env.frequency), np.asarray(env.phase)
 
     def reference(t: float):
-        if stabilise:
+        if stabilize:
             return np.zeros(2), np.zeros(2), np.zeros(2)
         return pendulum_model.sinusoid_reference(t, amplitude, frequency, phase)
 

@@ -1,4 +1,4 @@
-"""Controlled Lagrangian + energy-Casimir stabilisation of the slow upright heavy top
+"""Controlled Lagrangian + energy-Casimir stabilization of the slow upright heavy top
 (D. E. Chang, J. E. Marsden, CDC 2000; ``docs/systems/heavy_top.md``).
 
 Matching with σ = diag(J₁σ₁, J₂σ₂), ρ = diag(J₁ρ₁, J₂ρ₂), 1/σᵢ + 1/ρᵢ = 1 turns the

@@ -1,4 +1,4 @@
-"""Orbital stabilisation by transverse linearization and periodic LQR.
+"""Orbital stabilization by transverse linearization and periodic LQR.
 
 Reference: A. Shiriaev, L. Freidovich, S. Gusev, "Transverse linearization for controlled
 mechanical systems with several passive degrees of freedom (application to orbital
@@ -166,7 +166,7 @@ def _periodic_spline(times: np.ndarray, period: float, values: np.ndarray) -> Cu
 
 def periodic_riccati(times: np.ndarray, period: float, A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray,
                      *, tol: float = RICCATI_TOL, max_periods: int = RICCATI_MAX_PERIODS) -> tuple[np.ndarray, int]:
-    """T-periodic stabilising solution of ``Ṗ + AᵀP + PA + Q − P B R⁻¹ Bᵀ P = 0`` at ``times``
+    """T-periodic stabilizing solution of ``Ṗ + AᵀP + PA + Q − P B R⁻¹ Bᵀ P = 0`` at ``times``
     (shape ``(len(times), d, d)``) and the number of backward periods it took.
 
     Integrates backwards from ``P(T) = Q``, period after period, until ``P(0)`` is a fixed

@@ -65,9 +65,9 @@ MAX_RENDER_SIDE = 16384
 TRAINING_NOTE = """
     ## Training with stock Stable-Baselines3 / rl-zoo3
 
-    Actions are in physical units (the bounds above), observations unnormalised. A stock
+    Actions are in physical units (the bounds above), observations unnormalized. A stock
     script should rescale the actions (SB3 and Gymnasium's checker expect a symmetric,
-    normalised action space):
+    normalized action space):
     ``env = gymnasium.wrappers.RescaleAction(gymnasium.make(env_id), -1.0, 1.0)``
     (rl-zoo3: ``env_wrapper: [{gymnasium.wrappers.RescaleAction: {min_action: -1.0,
     max_action: 1.0}}]``); ``VecNormalize`` helps with the observation scales.

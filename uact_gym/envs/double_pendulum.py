@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from typing import Any, Sequence
 
 import numpy as np
@@ -13,7 +14,9 @@ from uact_gym.envs.pymunk_base import PymunkEnv, set_torque
 from uact_gym.models import double_pendulum as model
 from uact_gym.models._params import Bound, NONNEGATIVE, POSITIVE, check_value, check_vector
 
-TASKS = ("stabilise", "track")
+TASKS = ("stabilize", "track")
+#: former task names still accepted, with a DeprecationWarning naming the current one
+DEPRECATED_TASKS = {"stabilise": "stabilize"}
 #: angle error (rad) at which the tracking reward falls to e⁻¹
 TRACKING_SCALE = 0.1
 #: share of the per-step reward given for low effort
@@ -27,6 +30,14 @@ _PENDULUM_GROUP = 1
 _LINK_COLOURS = ((40, 90, 170), (200, 80, 40))
 
 
+def _current_task_name(task: Any) -> Any:
+    """``task``, or the current name of a deprecated one (with a ``DeprecationWarning``)."""
+    if isinstance(task, str) and task in DEPRECATED_TASKS:
+        warnings.warn(f"task={task!r} is deprecated; use task={DEPRECATED_TASKS[task]!r}", DeprecationWarning, stacklevel=3)
+        return DEPRECATED_TASKS[task]
+    return task
+
+
 class DoublePendulumEnv(PymunkEnv):
     """
     ## Description
@@ -34,7 +45,7 @@ class DoublePendulumEnv(PymunkEnv):
     The planar inverted double pendulum of J. Gans' *Advanced dynamics* lecture 26: two
     uniform slender rods, link 1 pinned to a fixed base, link 2 pinned to its top, with a
     torque at each joint. The lecture's example of feedback linearization (computed torque):
-    stabilise the upright (``task="stabilise"``), or make the two links follow sinusoids out
+    stabilize the upright (``task="stabilize"``), or make the two links follow sinusoids out
     of phase (``task="track"``: θ_d = A sin(Ω t + ψ), ψ = (0, π) by default).
 
     pymunk simulates the two bodies (mass mᵢ, moment mᵢlᵢ²/12) joined to the ground and to
@@ -58,7 +69,7 @@ class DoublePendulumEnv(PymunkEnv):
     | 2   | θ₂, link 2 relative to link 1 (CCW)                | rad   |
     | 3   | θ̇₁                                                 | rad/s |
     | 4   | θ̇₂                                                 | rad/s |
-    | 5–6 | reference θ_d,1, θ_d,2 (zero for ``"stabilise"``)  | rad   |
+    | 5–6 | reference θ_d,1, θ_d,2 (zero for ``"stabilize"``)  | rad   |
     | 7–8 | reference θ̇_d,1, θ̇_d,2                             | rad/s |
 
     ``info["state"]`` is ``[θ₁, θ₂, θ̇₁, θ̇₂]`` (rad, rad/s).
@@ -71,7 +82,7 @@ class DoublePendulumEnv(PymunkEnv):
 
     ## Starting State
 
-    ``"stabilise"``: θ₁, θ₂ ~ U(±``initial_angle``), at rest. ``"track"``: on the reference
+    ``"stabilize"``: θ₁, θ₂ ~ U(±``initial_angle``), at rest. ``"track"``: on the reference
     at t = 0, perturbed by U(±``initial_angle``) in both angles.
 
     ## Episode End
@@ -85,7 +96,7 @@ class DoublePendulumEnv(PymunkEnv):
 
     | Argument | Default | Meaning |
     |---|---|---|
-    | ``task`` | ``"stabilise"`` | ``"stabilise"`` or ``"track"`` |
+    | ``task`` | ``"stabilize"`` | ``"stabilize"`` or ``"track"`` (``"stabilise"``: deprecated alias of ``"stabilize"``) |
     | ``amplitude`` | (0.5, 0.5) | A of the tracked sinusoids, rad |
     | ``frequency`` | π | Ω, rad/s (period 2 s) |
     | ``phase`` | (0, π) | ψ, rad (out of phase) |
@@ -109,6 +120,8 @@ class DoublePendulumEnv(PymunkEnv):
     state_names = ("theta1", "theta2", "theta1_dot", "theta2_dot")
     action_names = ("base_torque", "elbow_torque")
     reference_controller = "double_pendulum_computed_torque"
+    #: the links ``apply_wrench`` (and the push wrappers) may push; the first is the default
+    disturbance_bodies = ("upper", "lower")
     metric_reductions = {"tracking_error": "max", "tip_height": "min", "energy": "final",
                          "joint_separation": "max"}
     log_scale_metrics = ("tracking_error", "joint_separation")
@@ -117,7 +130,7 @@ class DoublePendulumEnv(PymunkEnv):
     def __init__(
         self,
         *,
-        task: str = "stabilise",
+        task: str = "stabilize",
         amplitude: Sequence[float] = (0.5, 0.5),
         frequency: float = float(np.pi),
         phase: Sequence[float] = (0.0, float(np.pi)),
@@ -132,7 +145,7 @@ class DoublePendulumEnv(PymunkEnv):
         render_size: tuple[int, int] = (480, 360),
         **params: Any,
     ):
-        self.task = check_choice("task", task, TASKS)
+        self.task = check_choice("task", _current_task_name(task), TASKS)
         self.fall_angle = check_value("fall_angle", fall_angle, Bound(0.0, np.pi, high_open=False))
         self.amplitude = check_vector("amplitude", amplitude, 2, Bound(-self.fall_angle, self.fall_angle))
         self.frequency = check_value("frequency", frequency, NONNEGATIVE)
@@ -150,7 +163,7 @@ class DoublePendulumEnv(PymunkEnv):
     # ------------------------------------------------------------------ task
     def reference(self, time: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(θ_d, θ̇_d, θ̈_d)`` (rad, rad/s, rad/s²; each (2,)) at ``time`` (default: now)."""
-        if self.task == "stabilise":
+        if self.task == "stabilize":
             return np.zeros(2), np.zeros(2), np.zeros(2)
         return model.sinusoid_reference(self.time if time is None else time, self.amplitude, self.frequency, self.phase)
 
@@ -160,7 +173,7 @@ class DoublePendulumEnv(PymunkEnv):
     def _observation_bounds(self, obs_dim: int) -> tuple[np.ndarray, np.ndarray]:
         low, high = super()._observation_bounds(obs_dim)
         low[0] = 0.0  # time
-        if self.task == "stabilise":
+        if self.task == "stabilize":
             low[5:9] = high[5:9] = 0.0  # no reference
         else:
             amplitude = np.abs(np.array(self.amplitude))
@@ -209,6 +222,9 @@ class DoublePendulumEnv(PymunkEnv):
         return bool(np.all(np.abs(self._errors(state)) < SUCCESS_ERROR))
 
     # ------------------------------------------------------------------ pymunk scene
+    def _disturbance_target(self, name: str) -> pymunk.Body:
+        return self._bodies[("lower", "upper").index(name)]
+
     def _build_space(self, space: pymunk.Space) -> None:
         p = self.params
         space.gravity = (0.0, -p.g)
@@ -263,4 +279,4 @@ class DoublePendulumEnv(PymunkEnv):
         return (0.0, 0.0)
 
 
-__all__ = ["DoublePendulumEnv", "TASKS"]
+__all__ = ["DoublePendulumEnv", "TASKS", "DEPRECATED_TASKS"]

@@ -1,4 +1,4 @@
-"""The task shared by the orbital-stabilisation envs (CartPendulumSync, SphericalPendulum):
+"""The task shared by the orbital-stabilization envs (CartPendulumSync, SphericalPendulum):
 reach and stay on a periodic target orbit ``self.orbit`` (a ``models.orbits.VHCOrbit``).
 
 A mixin for an engine base: the env sets ``orbit``, ``distance_scale`` (orbit distance

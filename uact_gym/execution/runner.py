@@ -24,7 +24,7 @@ Backends:
   (``ray_init`` passes more ``ray.init`` arguments, e.g. ``num_cpus=2``); ``"auto"``
   requires a running cluster; ``"ray://HOST:PORT"`` connects through Ray Client;
   ``"HOST:PORT"`` to a cluster's GCS from one of its nodes. A Ray this call started is
-  shut down when it returns; one that was already initialised is left running.
+  shut down when it returns; one that was already initialized is left running.
   ``workers`` caps the tasks in flight (default: no cap, Ray schedules by free CPUs).
 
 Results come back in plan order whatever order the units finish in; a unit's result
@@ -312,7 +312,7 @@ def _run_ray(units, worker, workers, address, progress, label, ray_init) -> RunR
             raise AddressError(f"could not connect to Ray at {where}: {str(error).splitlines()[0]}") from None
         started = True
     elif address is not None:
-        raise ValueError(f"Ray is already initialised in this process; cannot connect to {address!r} as well")
+        raise ValueError(f"Ray is already initialized in this process; cannot connect to {address!r} as well")
 
     collector = _Collector(units, progress, label)
     task = ray.remote(num_cpus=1)(_guarded)

@@ -16,7 +16,7 @@ ground on link 1) acts on θ₁ and τ₂ (elbow, link 1 on link 2) on θ₂: ``
     h₁ = −a sin θ₂ (2θ̇₁θ̇₂ + θ̇₂²) − g[(m₁/2 + m₂) l₁ sin θ₁ + m₂ l₂/2 sin(θ₁+θ₂)],
     h₂ = a sin θ₂ θ̇₁² − g m₂ l₂/2 sin(θ₁+θ₂).
 
-The upright q = 0 is the unstable equilibrium the lecture stabilises.
+The upright q = 0 is the unstable equilibrium the lecture stabilizes.
 """
 
 from __future__ import annotations

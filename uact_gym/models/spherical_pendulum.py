@@ -16,7 +16,7 @@ Coordinates ``q = [x₁, x₂, ε₁, ε₂]`` (m, m, rad, rad), state ``s = [q,
 Target orbit (spec): VHC ``x₁ = c ε₁``, ``x₂ = 0``, ``ε₂ = 0`` with generator ``θ = ε₁``, a
 swing in the x₁–z plane; the ε₁ equation reduces to the cart-pendulum's
 ``α = m l (l + c cos θ)``, ``β = 0``, ``γ = −m g l sin θ``, the ε₂ equation is trivial
-(ε₂ is the second passive degree of freedom, stabilised through the transverse dynamics).
+(ε₂ is the second passive degree of freedom, stabilized through the transverse dynamics).
 """
 
 from __future__ import annotations
