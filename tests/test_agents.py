@@ -1,4 +1,4 @@
-"""Shipped agents outside this project's scripts: any SB3/sb3-contrib zip is recognised,
+"""Shipped agents outside this project's scripts: any SB3/sb3-contrib zip is recognized,
 the public loader acts in physical units, the model card's plain-SB3 lines and rl-zoo3's
 ``enjoy`` run them with the right wrapper, and the files ship inside the wheel."""
 

@@ -1,5 +1,5 @@
 """The reference controller of ``UAct/CartPendulumSync-v0`` reproduces the paper's result
-(``docs/systems/cart_pendulum_sync.md``): from spread starts the angles synchronise in about one period,
+(``docs/systems/cart_pendulum_sync.md``): from spread starts the angles synchronize in about one period,
 reach the target amplitude, and the orbit distance decays exponentially — for N = 3, 1, 5
 carts and for another amplitude. Each configuration's episodes run once per module.
 
@@ -70,7 +70,7 @@ def test_three_carts_orbit_distance_decays_exponentially(three_carts):
 
 
 def test_single_cart_pendulum_reaches_the_orbit():
-    """N = 1 (plain orbital stabilisation of one cart-pendulum): orbit distance < 2·10⁻²
+    """N = 1 (plain orbital stabilization of one cart-pendulum): orbit distance < 2·10⁻²
     and amplitude within 3·10⁻³ after three periods."""
     for ep in episodes(n_carts=1, seeds=(0, 1)):
         assert ep.metrics["orbit_distance"][-1] < 2e-2

@@ -68,7 +68,7 @@ def test_mujoco_accelerations_match_the_euler_poincare_equations(env):
         omega_dot, rotor_acc = model.accelerations(env.params, *_split(state), u)
         expected = np.concatenate([omega_dot, rotor_acc])
         # both are exact in double precision (measured ≈ 1e-15 relative): 1e-11 leaves room
-        # for the 5×5 factorisation, while any physics difference would be O(1)
+        # for the 5×5 factorization, while any physics difference would be O(1)
         np.testing.assert_allclose(env.data.qacc, expected, rtol=0, atol=1e-11 * np.abs(expected).max())
 
 

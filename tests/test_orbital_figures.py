@@ -1,4 +1,4 @@
-"""The evaluator's figures of the two orbital-stabilisation envs draw what they claim:
+"""The evaluator's figures of the two orbital-stabilization envs draw what they claim:
 one angle curve per pendulum over a log panel of the orbit distance."""
 
 import gymnasium as gym

@@ -52,7 +52,7 @@ def curved_orbit():
 
 def test_period_search_reproduces_spec_slope_and_small_amplitude_limit(orbit3):
     """c for (0.2 rad, 5 s) is the spec's −7.290409 (to its 7 digits), the orbit's period is
-    5 s and its turning points ±0.2; the linearised period 2π√(−(l + c)/g) is the spec's 5.03 s."""
+    5 s and its turning points ±0.2; the linearized period 2π√(−(l + c)/g) is the spec's 5.03 s."""
     c = orbit3.constraint.slope[0]
     assert abs(c - SPEC_SLOPE) < 1e-6
     assert abs(orbit3.period - 5.0) < 1e-9
@@ -162,7 +162,7 @@ def _amplitude_as_computed_before(orbit, theta, theta_dot):
 
 
 def test_amplitudes_of_pendulums_equal_the_reference_computation_to_round_off(orbit3, curved_orbit):
-    """The vectorised amplitude (the cart env's metric) equals the computation it replaced at
+    """The vectorized amplitude (the cart env's metric) equals the computation it replaced at
     random states (from near the centre to beyond the table) for β = 0 and β ≠ 0, to
     1e-15 rad: the same arithmetic, so any larger gap is a changed formula."""
     rng = np.random.default_rng(11)

@@ -14,7 +14,7 @@ Writes to ``--out`` (default ``runs/train/<env>/<algo>_seed<seed>``): TensorBoar
 checkpoints (``checkpoints/``, with the replay buffer for off-policy algorithms, so
 ``--resume`` continues where it stopped), periodic evaluations on a separate env
 (``eval/``, best model), the final ``model.zip`` and ``meta.json`` (command, seed, steps,
-wall-clock, evaluation score). Actions are normalised to [-1, 1] for the agent by
+wall-clock, evaluation score). Actions are normalized to [-1, 1] for the agent by
 Gymnasium's ``RescaleAction`` wrapper (the env keeps its physical units).
 
 Every file is written atomically (temporary file, then rename), so an interrupted run

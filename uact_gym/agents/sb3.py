@@ -55,7 +55,7 @@ def algorithm_class(name: str) -> type:
 
 
 def read_data(path: str | Path) -> dict[str, Any]:
-    """The raw JSON of an SB3 zip's ``data`` member (nothing deserialised)."""
+    """The raw JSON of an SB3 zip's ``data`` member (nothing deserialized)."""
     try:
         with zipfile.ZipFile(path) as archive:
             return json.loads(archive.read("data"))

@@ -161,7 +161,7 @@ class FlatnessTrackingController(ReferenceController):
         o = np.asarray(observation, dtype=np.float64).tolist()
         q, qd = o[0:3], o[3:6]
         ux, uy, uz = o[6:9]
-        n = 1.0 / math.sqrt(ux * ux + uy * uy + uz * uz)       # float32 observations: renormalise
+        n = 1.0 / math.sqrt(ux * ux + uy * uy + uz * uz)       # float32 observations: renormalize
         ux, uy, uz = ux * n, uy * n, uz * n
         dx, dy, dz = o[9:12]
         along = dx * ux + dy * uy + dz * uz

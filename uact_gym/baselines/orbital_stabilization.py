@@ -60,7 +60,7 @@ def _weights(Q: Sequence[float] | None, R: Sequence[float] | None, default: tupl
 @functools.lru_cache(maxsize=32)
 def _pair_linearization(params: cart_pendulum.Params, amplitude: float, period: float,
                         n_samples: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(times, A, B)`` of two synchronised cart-pendulums (numerical, d = 7, m = 2)."""
+    """``(times, A, B)`` of two synchronized cart-pendulums (numerical, d = 7, m = 2)."""
     orbit = cart_pendulum.sync_orbit(params, 2, amplitude, period)
     return transverse_linearization(orbit, FeedbackTransform(orbit), n_samples)
 
@@ -77,7 +77,7 @@ def _cart_pendulum_blocks(n_carts: int) -> tuple[np.ndarray, list[np.ndarray]]:
 
 def cart_pendulum_linearization(params: cart_pendulum.Params, n_carts: int, amplitude: float, period: float,
                                 n_samples: int = N_SAMPLES) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(times, A, B)`` of N synchronised cart-pendulums, assembled from the pair N = 2.
+    """``(times, A, B)`` of N synchronized cart-pendulums, assembled from the pair N = 2.
 
     The systems are mechanically independent and identical, and the constraint couples each
     follower i ≥ 2 only to the leader (``x_i = c θ₁``, ``θ_i = θ₁``), so under ``ÿ_a = v``
@@ -111,7 +111,7 @@ def cart_pendulum_linearization(params: cart_pendulum.Params, n_carts: int, ampl
 @functools.lru_cache(maxsize=32)
 def cart_pendulum_design(params: cart_pendulum.Params, n_carts: int, amplitude: float, period: float,
                          Q: tuple, R: tuple, n_samples: int = N_SAMPLES) -> TransverseDesign:
-    """Cached transverse design of the synchronised cart-pendulums (``Q``, ``R`` diagonals);
+    """Cached transverse design of the synchronized cart-pendulums (``Q``, ``R`` diagonals);
     for N ≥ 2 the linearization is assembled from the pair's (:func:`cart_pendulum_linearization`)."""
     orbit = cart_pendulum.sync_orbit(params, n_carts, amplitude, period)
     linearization = None if n_carts < 2 else cart_pendulum_linearization(params, n_carts, amplitude, period, n_samples)

@@ -103,7 +103,7 @@ class UActEnv(gym.Env, EzPickle):
     action_names: ClassVar[tuple[str, ...]]
     #: name of this env's published controller, for records (``uact_gym.systems`` finds its factory)
     reference_controller: ClassVar[str]
-    #: how the evaluator summarises each metric over an episode: one of (or a tuple of)
+    #: how the evaluator summarizes each metric over an episode: one of (or a tuple of)
     #: "final", "max", "min", "mean", "final_abs", "max_abs", "mean_abs"
     metric_reductions: ClassVar[Mapping[str, str | tuple[str, ...]]] = {}
     #: metrics the evaluator plots on a log scale

@@ -76,7 +76,7 @@ def comparison(episodes: Sequence[Episode], max_states: int = 6) -> plt.Figure:
 
 
 def sweep(label: str, values: Sequence[float], results: dict[str, dict[str, Sequence[float]]]) -> plt.Figure:
-    """Success rate and each summarised metric against the perturbation size, per policy.
+    """Success rate and each summarized metric against the perturbation size, per policy.
 
     ``results[policy][quantity]`` is one value per entry of ``values``."""
     quantities = list(next(iter(results.values())))

@@ -202,7 +202,7 @@ def body_inertias(p: Params) -> dict[str, BodyInertia]:
 
 # ---------------------------------------------------------------------------- kinematics
 def quaternion_to_matrix(q: np.ndarray) -> np.ndarray:
-    """Rotation matrix (body → world), (3, 3), of a quaternion [w, x, y, z] (normalised here)."""
+    """Rotation matrix (body → world), (3, 3), of a quaternion [w, x, y, z] (normalized here)."""
     w, x, y, z = np.asarray(q, dtype=np.float64) / np.linalg.norm(q)
     return np.array([
         [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
@@ -215,7 +215,7 @@ def gamma_from_quaternion(q: np.ndarray) -> np.ndarray:
     """Γ = Rᵀ e_z: the upward unit vertical in the body frame, (3,) — the third row of
     ``quaternion_to_matrix(q)``, computed alone (it runs several times per env step)."""
     w, x, y, z = (float(c) for c in q)
-    scale = 2.0 / (w * w + x * x + y * y + z * z)  # normalises q on the way
+    scale = 2.0 / (w * w + x * x + y * y + z * z)  # normalizes q on the way
     return np.array([scale * (x * z - w * y), scale * (y * z + w * x), 1.0 - scale * (x * x + y * y)])
 
 

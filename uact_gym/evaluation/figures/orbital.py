@@ -1,7 +1,7 @@
 """Figures of ``UAct/CartPendulumSync-v0`` and ``UAct/SphericalPendulum-v0`` episodes.
 
 * cart-pendulums: the angles θ_i against time with the target amplitude (the paper's
-  slide-29 figure), and the orbit distance and synchronisation error on a log scale;
+  slide-29 figure), and the orbit distance and synchronization error on a log scale;
 * spherical pendulum: ε₁ and ε₂ against time with the target amplitude, and the orbit
   distance and out-of-plane angle on a log scale.
 """
@@ -47,7 +47,7 @@ def _title(episode: Episode, extra: str) -> str:
 
 def cart_angles(episode: Episode) -> plt.Figure:
     """θ_i(t) of every pendulum (slide 29 of the paper) over the orbit distance and the
-    synchronisation error max|θ_i − θ_j| on a log scale."""
+    synchronization error max|θ_i − θ_j| on a log scale."""
     names = [n for n in episode.state_names if n.startswith("theta_") and not n.startswith("theta_dot")]
     fig, (ax_angles, ax_log) = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True, gridspec_kw={"height_ratios": [1.3, 1]})
     for name in names:
