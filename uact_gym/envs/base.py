@@ -125,11 +125,10 @@ class UActEnv(gym.Env, EzPickle):
         unknown keyword arguments there, naming every accepted one; add the training note
         to the class docstring."""
         super().__init_subclass__(**kwargs)
-        if "disturbance_bodies" in cls.__dict__:
-            cls.disturbance_bodies = tuple(cls.disturbance_bodies)
-            cls.push_body = cls.disturbance_bodies[0] if cls.disturbance_bodies else None
-        elif "push_body" in cls.__dict__:
+        if "push_body" in cls.__dict__ and "disturbance_bodies" not in cls.__dict__:
             cls.disturbance_bodies = () if cls.push_body is None else (cls.push_body,)
+        cls.disturbance_bodies = tuple(cls.disturbance_bodies)
+        cls.push_body = cls.disturbance_bodies[0] if cls.disturbance_bodies else None
         set_state = cls.__dict__.get("set_state")
         if set_state is not None:  # every system's set_state gets its state checked first
 

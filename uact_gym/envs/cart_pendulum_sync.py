@@ -118,6 +118,8 @@ class CartPendulumSyncEnv(OrbitTask, PymunkEnv):
 
     params_cls = model.Params
     reference_controller = "cart_pendulum_sync_transverse"
+    #: what ``apply_wrench`` (and the push wrappers) may push: the first cart's bob or cart
+    disturbance_bodies = ("bob", "cart")
     metric_reductions = {"orbit_distance": "final", "sync_error": "final", "amplitude": "final", "phase": "final"}
     log_scale_metrics = ("orbit_distance", "sync_error")
 
@@ -242,6 +244,9 @@ class CartPendulumSyncEnv(OrbitTask, PymunkEnv):
             space.add(track, cart, box, bob, disc, rail, rod)
             self.carts.append(cart)
             self.bobs.append(bob)
+
+    def _disturbance_target(self, name: str) -> pymunk.Body:
+        return (self.bobs if name == "bob" else self.carts)[0]
 
     def _apply_forces(self, action: np.ndarray) -> None:
         for cart, force in zip(self.carts, action):

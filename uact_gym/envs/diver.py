@@ -163,6 +163,8 @@ class DiverEnv(PymunkEnv):
     state_names = ("y2", "z2", "theta", "phi1", "phi3", "y2_dot", "z2_dot", "theta_dot", "phi1_dot", "phi3_dot")
     action_names = ("hip_torque", "shoulder_torque")
     reference_controller = "diver_computed_torque"
+    #: the links ``apply_wrench`` (and the push wrappers) may push; the first is the default
+    disturbance_bodies = ("trunk", "legs", "arms")
     metric_reductions = {
         "tracking_error": "max",
         "total_rotation": "final",
@@ -354,6 +356,9 @@ class DiverEnv(PymunkEnv):
                 and abs(phi1) < SUCCESS_ENTRY_ERROR and abs(phi3) < SUCCESS_ENTRY_ERROR)
 
     # ------------------------------------------------------------------ pymunk scene
+    def _disturbance_target(self, name: str) -> pymunk.Body:
+        return self._bodies[("legs", "trunk", "arms").index(name)]
+
     def _build_space(self, space: pymunk.Space) -> None:
         p = self.params
         space.gravity = (0.0, -p.g)

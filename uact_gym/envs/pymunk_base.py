@@ -121,12 +121,17 @@ class PymunkEnv(UActEnv):
             apply_forces(held)
             step(dt)
 
+    def _disturbance_target(self, name: str) -> pymunk.Body:
+        """The ``pymunk.Body`` a name of ``disturbance_bodies`` stands for: by default the
+        env attribute of that name (a system keeping its bodies in a list overrides this)."""
+        return getattr(self, name)
+
     def _apply_wrenches(self) -> None:
         """Add this substep's sum of the active wrenches to their bodies (at the centre of
         mass; pymunk clears forces and torques after every step). After the system's
         actuator forces, which may set a body's torque outright."""
         for name, (force, torque) in self._wrench_step().items():
-            body = getattr(self, name)
+            body = self._disturbance_target(name)
             body.apply_force_at_world_point(tuple(force.tolist()), body.local_to_world(body.center_of_gravity))
             set_torque(body, body.torque + float(torque[0]))
 
@@ -140,7 +145,7 @@ class PymunkEnv(UActEnv):
 
     def _apply_impulse(self, body: str, linear: np.ndarray, angular: np.ndarray) -> None:
         # applied now: the velocities change at once
-        pushed = getattr(self, body)
+        pushed = self._disturbance_target(body)
         pushed.apply_impulse_at_world_point(tuple(linear), pushed.local_to_world(pushed.center_of_gravity))
         pushed.angular_velocity += float(angular[0]) / pushed.moment
 

@@ -112,6 +112,8 @@ class SphericalPendulumEnv(OrbitTask, MujocoSimEnv):
     state_names = ("x1", "x2", "eps1", "eps2", "x1_dot", "x2_dot", "eps1_dot", "eps2_dot")
     action_names = ("force_x1", "force_x2")
     reference_controller = "spherical_pendulum_transverse"
+    #: the bodies ``apply_wrench`` (and the push wrappers) may push; the first is the default
+    disturbance_bodies = ("pendulum", "puck")
     metric_reductions = {"orbit_distance": "final", "amplitude": "final", "out_of_plane": "final", "phase": "final"}
     log_scale_metrics = ("orbit_distance", "out_of_plane")
     default_camera_config = {"distance": 5.0, "elevation": -15.0, "azimuth": 90.0, "lookat": np.array([0.0, 0.0, 0.5])}
