@@ -196,6 +196,7 @@ def test_summary_records_what_was_run(tmp_path):
     import subprocess as sp
 
     import uact_gym
+    from uact_gym.execution import default_workers
 
     out = tmp_path / "run"
     assert main(QUICK + ["--out", str(out), "--seed", "4", "--env-kwarg", "scenario=2", "--policy", "analytic",
@@ -207,6 +208,8 @@ def test_summary_records_what_was_run(tmp_path):
     assert summary["policies"] == [{"label": "analytic", "name": "analytic", "kind": "analytic", "algo": None,
                                     "path": None, "controller": "unicycle_sliding_mode"}]
     assert summary["sweeps"] == ["delay=0,1"]
+    assert (summary["backend"], summary["workers"], summary["address"]) == ("loky", default_workers(), None)
+    assert summary["failures"] == []
     assert summary["uact_gym_version"] == uact_gym.__version__
     head = sp.run(["git", "-C", str(Path(uact_gym.__file__).parent), "rev-parse", "HEAD"], capture_output=True, text=True)
     assert summary["git_commit"] == (head.stdout.strip() if head.returncode == 0 else None)
@@ -231,14 +234,15 @@ def test_summary_names_an_sb3_policys_algorithm_and_file(tmp_path):
 
 
 # ------------------------------------------------ progress, sweep table, help (issue 9, item 22)
-def test_sweep_reports_progress_per_episode_and_prints_its_table(tmp_path, capsys):
+def test_sweep_reports_progress_per_unit_and_prints_its_table(tmp_path, capsys):
     from uact_gym.evaluation.cli import run_sweep
     from uact_gym.evaluation.sweep import parse_sweep
 
     ticks = []
     rows = run_sweep("UAct/Unicycle-v0", parse_sweep("delay=0,1,2"), ["analytic", "analytic"], 2, 0,
-                     {"episode_time": 0.2}, progress=lambda: ticks.append(1))
-    assert len(ticks) == 3 * 2 * 2 and len(rows) == 3 * 2
+                     {"episode_time": 0.2}, progress=lambda done, total: ticks.append((done, total)))
+    # in this process, 2 episodes per unit: one unit per (value, policy)
+    assert ticks == [(k, 3 * 2) for k in range(1, 3 * 2 + 1)] and len(rows) == 3 * 2
     assert [r["policy"] for r in rows[:2]] == ["analytic", "analytic#2"]
     assert main(QUICK + ["--out", str(tmp_path / "run"), "--sweep", "delay=0,3"]) == 0
     printed = " ".join(capsys.readouterr().out.split())  # rich wraps to the terminal's width

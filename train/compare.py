@@ -9,11 +9,23 @@ two robustness conditions apart (every physical parameter ×U(0.9, 1.1) per epis
 unknown to the policy; Gaussian action noise of 5 % of the bound), µs per action and the
 agent's training cost. Writes ``docs/comparison.md`` and ``docs/comparison.png``; with
 ``--readme`` also replaces the table between the comparison markers in ``README.md``.
+
+Every (env, policy, condition) is planned as episode units and run in one go through
+``uact_gym.execution`` (``--workers``, default all cores; ``--backend ray`` and
+``--address`` for Ray), so the rows are bit-identical for every backend and worker count
+(except the wall-clock µs per action). The conditions are data (rl-zoo3 ``env_wrapper``
+specs), so a unit runs on any worker. When a unit fails, each failure is one line on
+stderr, the other rows are printed but no file is written (a partial table never
+replaces the full one), and the exit status is 1.
+
+    python train/compare.py --episodes 10 --workers 2
+    python train/compare.py --episodes 10 --backend ray --address auto
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 import gymnasium as gym
@@ -22,10 +34,8 @@ import numpy as np
 import uact_gym
 from uact_gym import agents
 from uact_gym.agents import files
-from uact_gym.evaluation.policies import load_policy
-from uact_gym.evaluation.rollout import run_episode
 from uact_gym.evaluation.summary import episode_row
-from uact_gym.wrappers import ActionNoise, RandomizeParams
+from uact_gym.execution import BACKENDS, plan_episode_units, run_episode_unit, run_units
 
 ROOT = Path(__file__).resolve().parents[1]
 PARAM_SPREAD = (0.9, 1.1)
@@ -33,23 +43,24 @@ ACTION_NOISE = 0.05
 MARKERS = ("<!-- comparison:start -->", "<!-- comparison:end -->")
 
 
-def randomized_params(env: gym.Env) -> gym.Env:
+def randomized_params(env: gym.Env) -> dict:
     """Model mismatch: every positive physical parameter that admits ±10 % on its own (not,
     e.g., a ratio already at its bound, nor one that defines the spaces) ×U(0.9, 1.1) per
-    episode, unknown to the policy."""
+    episode, unknown to the policy. Returns the wrapper spec for ``env``."""
     nominal = env.unwrapped.nominal_params
     fixed = set(getattr(env.unwrapped, "fixed_params", tuple)())  # they define the spaces: not per episode
     names = [n for n in nominal.field_names() if isinstance(getattr(nominal, n), float) and getattr(nominal, n) > 0
              and n not in fixed and _admits(nominal, n)]
-    return RandomizeParams(env, {n: PARAM_SPREAD for n in names})
+    return {"uact_gym.wrappers.RandomizeParams": {"multipliers": {n: PARAM_SPREAD for n in names}}}
 
 
-def noisy_actions(env: gym.Env) -> gym.Env:
-    """Actuator noise: Gaussian, 5 % of the bound, on every action."""
-    return ActionNoise(env, std=ACTION_NOISE)
+def noisy_actions(env: gym.Env) -> dict:
+    """Actuator noise: Gaussian, 5 % of the bound, on every action. Returns the wrapper spec."""
+    return {"uact_gym.wrappers.ActionNoise": {"std": ACTION_NOISE}}
 
 
-#: the robustness conditions of the table: column title -> env wrapper
+#: the robustness conditions of the table: column title -> (env -> wrapper spec, data that
+#: ``uact_gym.execution.build_wrapper`` turns into the wrapper in the worker)
 CONDITIONS = {"success, params ±10 %": randomized_params, "success, action noise 5 %": noisy_actions}
 
 
@@ -62,28 +73,58 @@ def _admits(nominal, name: str) -> bool:
     return True
 
 
-def measure(env_id: str, policy_name: str, seeds: list[int]) -> dict[str, float]:
-    env = gym.make(env_id)
-    policy = load_policy(policy_name, env)
-    base = env.unwrapped
+def plan(env_policies: dict[str, list[str]], seeds: list[int], workers: int | None) -> list:
+    """The episode units of every (env, policy): nominal (``tag`` ``(env, policy, None)``),
+    then each condition (``tag`` ``(env, policy, title)``), on the same seeds."""
+    units = []
+    for env_id, names in env_policies.items():
+        probe = gym.make(env_id)
+        specs = {None: None, **{title: condition(probe) for title, condition in CONDITIONS.items()}}
+        probe.close()
+        for name in names:
+            for title, spec in specs.items():
+                units += plan_episode_units(env_id, [name], seeds, workers=workers, wrapper=spec,
+                                            tag=(env_id, name, title))
+    return units
+
+
+def summarize(env_id: str, nominal: list, robust: dict[str, list]) -> dict[str, float]:
+    """One table row from the nominal episodes and each condition's (same seeds)."""
+    base = gym.make(env_id).unwrapped
     metric, how = next(iter(base.metric_reductions.items()))
     how = how if isinstance(how, str) else how[0]
-    nominal = [run_episode(env, policy, seed=s, env_id=env_id) for s in seeds]
     rows = [episode_row(e, base.metric_reductions) for e in nominal]
-    robust = {}
-    for title, wrap in CONDITIONS.items():
-        shaken = wrap(gym.make(env_id))
-        robust[title] = float(np.mean([run_episode(shaken, policy, seed=s, env_id=env_id).success for s in seeds]))
     bound = base.action_space.high.astype(np.float64)
     return {
         "success": float(np.mean([e.success for e in nominal])),
         "metric_name": f"{metric} ({how})",
         "metric": float(np.nanmean([r[f"{metric} ({how})"] for r in rows])),
         "effort": float(np.mean([np.max(e.peak_effort / bound) for e in nominal])),
-        "robust": robust,
+        "robust": {title: float(np.mean([e.success for e in eps])) for title, eps in robust.items()},
         "return": float(np.mean([e.episode_return for e in nominal])),
         "us_per_action": float(1e6 * np.mean([e.seconds_per_action for e in nominal])),
     }
+
+
+def measure_all(env_policies: dict[str, list[str]], seeds: list[int], workers: int | None = None,
+                backend: str = "loky", address: str | None = None, progress: bool = True):
+    """``({(env, policy): row}, failures)``: every row whose units all ran, and the
+    ``UnitFailure`` s; one ``run_units`` call for the whole table."""
+    units = plan(env_policies, seeds, workers)
+    report = run_units(units, run_episode_unit, backend=backend, workers=workers, address=address,
+                       progress=progress, label="comparison: units")
+    cells: dict[tuple, list] = {}
+    for unit, result in zip(units, report.results):
+        cells.setdefault(unit.tag, []).append(result)
+    failed = {unit.tag[:2] for unit, result in zip(units, report.results) if result is None}
+    results = {}
+    for env_id, names in env_policies.items():
+        for name in names:
+            if (env_id, name) in failed:
+                continue
+            eps = {title: [e for batch in cells[(env_id, name, title)] for e in batch] for title in [None, *CONDITIONS]}
+            results[(env_id, name)] = summarize(env_id, eps.pop(None), eps)
+    return results, report.failures
 
 
 def training_cost(env_id: str, algo: str) -> str:
@@ -98,32 +139,47 @@ def main(argv=None) -> str:
     parser.add_argument("--readme", action="store_true", help="rewrite the table in README.md")
     parser.add_argument("--env", action="append", default=None, help="only these env ids (repeatable)")
     parser.add_argument("--out", default=str(ROOT / "docs"), help="folder for comparison.md and comparison.png")
+    parser.add_argument("--workers", type=int, default=None,
+                        help="local processes (default: the cores; 1: this process), or Ray's cap on tasks in flight")
+    parser.add_argument("--backend", choices=BACKENDS, default=None,
+                        help="loky (default), serial or ray (the default when --address is given)")
+    parser.add_argument("--address", default=None,
+                        help="Ray address: auto, ray://HOST:PORT or HOST:PORT (default: RAY_ADDRESS, else a local Ray)")
     args = parser.parse_args(argv)
+    if args.workers is not None and args.workers < 1:
+        parser.error(f"--workers must be at least 1, got {args.workers}")
+    backend = args.backend or ("ray" if args.address is not None else "loky")
+    if args.address is not None and backend != "ray":
+        parser.error(f"--address {args.address} is a Ray address; it needs --backend ray")
     seeds = list(range(args.seed, args.seed + args.episodes))
     lines = [
         "| env | policy | success | task metric | peak effort / bound | " + " | ".join(CONDITIONS) + " | µs / action | training |",
         "|---|---|---|---|---|" + "---|" * len(CONDITIONS) + "---|---|",
     ]
-    results = {}
     shipped = agents.available()
-    for env_id in sorted(args.env or uact_gym.ENV_IDS):
-        algos = shipped.get(env_id, [])
-        if not algos:
-            continue
-        for name in ["analytic"] + algos:
-            r = measure(env_id, name, seeds)
-            results[(env_id, name)] = r
-            cost = "—" if name == "analytic" else training_cost(env_id, name)
-            lines.append(
-                f"| `{env_id}` | {name} | {100 * r['success']:.0f} % | {r['metric_name']} = {r['metric']:.3g} | "
-                f"{r['effort']:.2f} | " + " | ".join(f"{100 * r['robust'][c]:.0f} %" for c in CONDITIONS)
-                + f" | {r['us_per_action']:.0f} | {cost} |"
-            )
+    env_policies = {env_id: ["analytic"] + shipped[env_id] for env_id in sorted(args.env or uact_gym.ENV_IDS)
+                    if shipped.get(env_id)}
+    try:
+        results, failures = measure_all(env_policies, seeds, args.workers, backend, args.address)
+    except ValueError as error:  # AddressError, no Ray: nothing ran
+        parser.exit(2, f"{parser.prog}: {' '.join(str(error).split())}\n")
+    for failure in failures:
+        print(f"{parser.prog}: {failure.unit.describe()}: {' '.join(failure.error.split())}", file=sys.stderr)
+    for (env_id, name), r in results.items():
+        cost = "—" if name == "analytic" else training_cost(env_id, name)
+        lines.append(
+            f"| `{env_id}` | {name} | {100 * r['success']:.0f} % | {r['metric_name']} = {r['metric']:.3g} | "
+            f"{r['effort']:.2f} | " + " | ".join(f"{100 * r['robust'][c]:.0f} %" for c in CONDITIONS)
+            + f" | {r['us_per_action']:.0f} | {cost} |"
+        )
     table = "\n".join(lines)
     note = (f"\n\n{args.episodes} episodes per row on seeds {seeds[0]}–{seeds[-1]} (unseen in training). Success is "
             "each env's own criterion at the episode's last step (see its docstring). Robustness: every "
             f"physical parameter ×U{PARAM_SPREAD} per episode, unknown to the policy; or Gaussian action noise of "
             f"{ACTION_NOISE:.0%} of the bound. Produced by `python train/compare.py --readme`.\n")
+    if failures:
+        print(table + note)
+        parser.exit(1, f"{parser.prog}: {len(failures)} units failed (above); wrote nothing\n")
     docs = Path(args.out)
     docs.mkdir(parents=True, exist_ok=True)
     files.write_text(docs / "comparison.md", table + note)
@@ -169,4 +225,8 @@ def plot(results: dict, path: Path) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    try:
+        main()
+    except KeyboardInterrupt:  # the execution layer has stopped the workers by now
+        print("compare.py: interrupted", file=sys.stderr)
+        sys.exit(130)

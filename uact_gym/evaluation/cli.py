@@ -3,6 +3,7 @@
     uact-eval UAct/Unicycle-v0 --episodes 20 --seed 0
     uact-eval UAct/Unicycle-v0 --env-kwarg scenario=3 --env-kwarg episode_time=30 --video
     uact-eval UAct/Unicycle-v0 --policy analytic --policy ppo --sweep param:M=0.8,1,1.2
+    uact-eval UAct/Unicycle-v0 --episodes 100 --workers 2 --backend ray --address auto
 
 A policy is ``analytic`` (the env's published controller), the algorithm of an agent
 shipped for the env (``ppo``, ``sac``, ...: see ``uact_gym.agents``) or a path to an SB3
@@ -19,7 +20,19 @@ policies, seeds, sweeps, package version, git commit — and the results),
 ``sweep_<axis>.csv`` and ``.png`` per sweep, and with ``--video`` an MP4 (GIF without
 ffmpeg) of that episode.
 
-A bad argument ends the command with one line on stderr and exit status 2.
+Every episode of every policy and sweep value is planned as units of work (batches of
+consecutive seeds) and run in one go through ``uact_gym.execution``: on ``--workers``
+local processes (default: all cores; ``--workers 1`` runs them in this process), or as
+Ray tasks (``--backend ray``, optionally ``--address auto|ray://HOST:PORT|HOST:PORT``, else
+``RAY_ADDRESS``, else a local Ray), with a progress bar over units on stderr. The seeds
+are part of the plan, so the results are bit-identical on every backend and worker count
+(only the measured µs per action differs).
+
+Exit status: 0; 2 for a bad argument (one line on stderr, nothing written), an
+unreachable Ray address included; 1 when some units failed: each failure is one line on
+stderr (env, policy, seeds, sweep value, error), the other units' results are printed and
+written, and ``summary.json`` lists the failures (a sweep cell with a failed unit gets no
+row); 130 on Ctrl-C (workers stopped, nothing written).
 """
 
 from __future__ import annotations
@@ -46,6 +59,8 @@ from uact_gym.evaluation.policies import PolicyLoadError, load_policy
 from uact_gym.evaluation.rollout import Episode, run_episode
 from uact_gym.evaluation.summary import aggregate, episode_row, representative
 from uact_gym.evaluation.sweep import Sweep, parse_sweep
+from uact_gym.execution import (BACKENDS, AddressError, EpisodeUnit, RunReport, default_workers, plan_episode_units,
+                                resolve_address, run_episode_unit, run_units)
 
 #: default output root; a run writes to ``DEFAULT_ROOT/<env>/<UTC date_time>/``
 DEFAULT_ROOT = Path("runs") / "eval"
@@ -77,6 +92,9 @@ class RunConfig:
     video: bool
     plots: bool
     argv: list[str]
+    backend: str = "loky"
+    workers: int | None = 1  # processes (loky) or tasks in flight (Ray; None: no cap)
+    address: str | None = None  # Ray only, as given (None: RAY_ADDRESS or a local Ray)
 
     @property
     def seeds(self) -> list[int]:
@@ -132,6 +150,15 @@ def build_parser() -> argparse.ArgumentParser:
                         help="robustness sweep, e.g. param:M=0.8,1,1.2 | obs_noise=0,0.01 | act_noise=0,0.05 | "
                              "delay=0,1,2 | push=0,10,20 (repeatable; see uact_gym.evaluation.sweep)")
     parser.add_argument("--no-plots", action="store_true", help="write no figures")
+    parser.add_argument("--workers", type=_count(1), default=None, metavar="N",
+                        help=f"local processes (default: the usable cores, {default_workers()} here; 1: in this "
+                             "process); with --backend ray, the most Ray tasks in flight (default: no cap)")
+    parser.add_argument("--backend", choices=BACKENDS, default=None,
+                        help="loky: local processes (the default); serial: this process; ray: Ray tasks "
+                             "(the default when --address is given)")
+    parser.add_argument("--address", default=None, metavar="ADDR",
+                        help="Ray cluster: auto (a running one), ray://HOST:PORT (Ray Client) or HOST:PORT "
+                             "(default: RAY_ADDRESS, else a Ray on this machine, else a new local one)")
     return parser
 
 
@@ -197,9 +224,31 @@ def parse_args(argv: Sequence[str] | None = None) -> RunConfig:
         except (PolicyLoadError, ValueError, TypeError) as error:
             raise UsageError(f"--policy {name}: {error}") from None
     probe.close()
+    backend, workers = _check_backend(args.backend, args.workers, args.address)
     return RunConfig(env_id=args.env_id, env_kwargs=env_kwargs, policies=policies, labels=unique_labels(policies),
                      algo=args.algo, episodes=args.episodes, seed=args.seed, sweeps=sweeps, out=args.out,
-                     overwrite=args.overwrite, video=args.video, plots=not args.no_plots, argv=argv)
+                     overwrite=args.overwrite, video=args.video, plots=not args.no_plots, argv=argv,
+                     backend=backend, workers=workers, address=args.address)
+
+
+def _check_backend(backend: str | None, workers: int | None, address: str | None) -> tuple[str, int | None]:
+    """``(backend, workers)`` as run: ``--address`` implies Ray; local backends default to
+    all cores, Ray to no cap. A Ray that is missing, or an address that is malformed or
+    where nothing listens, is a ``UsageError``."""
+    backend = backend or ("ray" if address is not None else "loky")
+    if address is not None and backend != "ray":
+        raise UsageError(f"--address {address} is a Ray address; it needs --backend ray")
+    if backend != "ray":
+        return backend, workers or default_workers()
+    try:
+        import ray  # noqa: F401
+    except ImportError:
+        raise UsageError("--backend ray needs Ray: pip install 'uact_gym[ray]'") from None
+    try:
+        resolve_address(address)
+    except AddressError as error:
+        raise UsageError(_one_line(error)) from None
+    return backend, workers
 
 
 def _make_env(env_id: str, env_kwargs: dict[str, Any]) -> gym.Env:
@@ -240,6 +289,9 @@ def evaluate(env_id: str, policy_name: str, episodes: int, seed: int, env_kwargs
     reference controller keeps its nominal model under a parameter change. ``progress`` is
     called after each episode; ``label`` names the policy in the episodes (default
     :func:`policy_label`).
+
+    The in-process reference of the command: its units (``run_episode_unit``) give the
+    same episodes on every backend, bit for bit, except the wall-clock ``seconds_per_action``.
     """
     env = gym.make(env_id, **env_kwargs)
     try:
@@ -258,36 +310,71 @@ def evaluate(env_id: str, policy_name: str, episodes: int, seed: int, env_kwargs
     return recorded
 
 
-def evaluate_policies(config: RunConfig, progress: Callable[[str, int], Callable[[], None]] | None = None
-                      ) -> dict[str, list[Episode]]:
-    """Every policy of ``config`` on its seeds: label -> episodes. ``progress(title, total)``
-    returns the per-episode callback of a progress display (optional)."""
-    results = {}
-    for name, label in zip(config.policies, config.labels):
-        tick = progress(f"{label} on {config.env_id}", config.episodes) if progress else None
-        results[label] = evaluate(config.env_id, name, config.episodes, config.seed, config.env_kwargs, config.algo,
-                                  progress=tick, label=label)
-    return results
+def plan_units(config: RunConfig) -> list[EpisodeUnit]:
+    """Every unit of the run: the policies on their seeds (``tag`` ``None``), then each
+    sweep value's (``tag`` ``(spec, value)``), all with the same seeds."""
+    common = dict(workers=config.workers, env_kwargs=config.env_kwargs, algo=config.algo, labels=config.labels)
+    units = plan_episode_units(config.env_id, config.policies, config.seeds, **common)
+    for spec, axis in config.sweeps:
+        for value in axis.values:
+            units += plan_episode_units(config.env_id, config.policies, config.seeds, sweep=(axis, value),
+                                        tag=(spec, value), **common)
+    return units
+
+
+def run_plan(config: RunConfig, units: Sequence[EpisodeUnit], progress: bool | Callable[[int, int], None] = True
+             ) -> RunReport:
+    """``units`` on the configured backend, in one pool (or one Ray session)."""
+    where = "this process" if config.workers == 1 and config.backend != "ray" else (
+        f"{config.backend}, " + (f"{config.workers} workers" if config.workers else "all CPUs"))
+    return run_units(units, run_episode_unit, backend=config.backend, workers=config.workers, address=config.address,
+                     progress=progress, label=f"{config.env_id}: units ({where})")
+
+
+def _sweep_row(axis: Sweep, value: float, label: str, episodes: list[Episode], reductions) -> dict[str, Any]:
+    summary = aggregate([episode_row(e, reductions) for e in episodes])
+    return {"sweep": axis.key, "value": value, "policy": label, **{k: m for k, (m, _) in summary.items()}}
+
+
+def collect(config: RunConfig, units: Sequence[EpisodeUnit], report: RunReport
+            ) -> tuple[dict[str, list[Episode]], dict[str, list[dict[str, Any]]]]:
+    """``(label -> episodes, sweep spec -> rows)`` from a run of :func:`plan_units`.
+
+    A failed unit's episodes are missing from its policy's list, and a sweep cell (value,
+    policy) with a failed unit gets no row rather than a mean over fewer seeds."""
+    reductions = gym.make(config.env_id, **config.env_kwargs).unwrapped.metric_reductions
+    cells: dict[tuple[Any, str], list[Episode]] = {}
+    broken: set[tuple[Any, str]] = set()
+    for unit, result in zip(units, report.results):
+        cell = (unit.tag, unit.label)
+        cells.setdefault(cell, [])
+        if result is None:
+            broken.add(cell)
+        else:
+            cells[cell] += result
+    results = {label: cells.get((None, label), []) for label in config.labels}
+    sweep_rows = {spec: [_sweep_row(axis, value, label, cells[(spec, value), label], reductions)
+                         for value in axis.values for label in config.labels if ((spec, value), label) not in broken]
+                  for spec, axis in config.sweeps}
+    return results, sweep_rows
 
 
 def run_sweep(env_id: str, axis: Sweep, policies: Sequence[str], episodes: int, seed: int, env_kwargs: dict,
               algo: str | None = None, labels: Sequence[str] | None = None,
-              progress: Callable[[], None] | None = None) -> list[dict[str, Any]]:
+              progress: bool | Callable[[int, int], None] = False, workers: int | None = 1,
+              backend: str = "loky", address: str | None = None) -> list[dict[str, Any]]:
     """One row per (value, policy): the mean of every summary column over the episodes,
     with the same seeds at every value; the perturbation is applied exactly as written
-    (``param:NAME``: that field times the value, through ``reset`` options)."""
-    base = gym.make(env_id, **env_kwargs).unwrapped
-    nominal, reductions = base.nominal_params, base.metric_reductions
-    base.close()
-    labels = list(labels) if labels is not None else unique_labels(policies)
-    rows = []
-    for value in axis.values:
-        for name, label in zip(policies, labels):
-            eps = evaluate(env_id, name, episodes, seed, env_kwargs, algo, progress=progress, label=label,
-                           wrapper=axis.wrapper(value), reset_options=axis.reset_options(value, nominal))
-            summary = aggregate([episode_row(e, reductions) for e in eps])
-            rows.append({"sweep": axis.key, "value": value, "policy": label, **{k: m for k, (m, _) in summary.items()}})
-    return rows
+    (``param:NAME``: that field times the value, through ``reset`` options).
+
+    Runs through :func:`run_units` (``workers``, ``backend``, ``address``; ``progress``
+    as there: ``progress(done, total)`` over units); a failed unit raises ``UnitsFailed``."""
+    config = RunConfig(env_id, dict(env_kwargs), list(policies),
+                       list(labels) if labels is not None else unique_labels(policies), algo, episodes, seed,
+                       [(axis.key, axis)], None, False, False, False, [], backend, workers, address)
+    units = [unit for unit in plan_units(config) if unit.tag is not None]
+    report = run_plan(config, units, progress).raise_for_failures()
+    return collect(config, units, report)[1][axis.key]
 
 
 def sweep_curves(rows: list[dict[str, Any]]) -> dict[str, dict[str, list[float]]]:
@@ -415,7 +502,8 @@ def describe_policy(name: str, label: str, env: gym.Env, algo: str | None = None
 
 
 def run_record(config: RunConfig) -> dict[str, Any]:
-    """The configuration part of ``summary.json``."""
+    """The configuration part of ``summary.json`` (``workers``: processes, or Ray's cap on
+    tasks in flight, ``None`` for none; ``address``: the Ray address as given)."""
     env = gym.make(config.env_id, **config.env_kwargs)
     try:
         described = [describe_policy(n, l, env, config.algo) for n, l in zip(config.policies, config.labels)]
@@ -430,6 +518,9 @@ def run_record(config: RunConfig) -> dict[str, Any]:
         "seed": config.seed,
         "seeds": config.seeds,
         "sweeps": [spec for spec, _ in config.sweeps],
+        "backend": config.backend,
+        "workers": config.workers,
+        "address": config.address if config.backend == "ray" else None,
         "uact_gym_version": uact_gym.__version__,
         "git_commit": commit,
         "git_dirty": dirty,
@@ -439,25 +530,29 @@ def run_record(config: RunConfig) -> dict[str, Any]:
 
 
 def _write_csv(path: Path, rows: list[dict[str, Any]]) -> Path:
+    """``rows`` with a header line; an empty file when there are none (every unit failed)."""
     with open(path, "w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]) if rows else [])
         writer.writeheader()
         writer.writerows(rows)
     return path
 
 
 def write_results(config: RunConfig, out: Path, results: dict[str, list[Episode]],
-                  sweep_rows: dict[str, list[dict[str, Any]]]) -> list[Path]:
-    """Every file of the run (see the module docstring); returns their paths."""
+                  sweep_rows: dict[str, list[dict[str, Any]]], failures: Sequence[Any] = ()) -> list[Path]:
+    """Every file of the run (see the module docstring); returns their paths.
+
+    ``failures``: the run's ``UnitFailure`` s, listed in ``summary.json``; a policy with no
+    episodes left has no summary, a sweep with a missing cell no plot."""
     reductions = gym.make(config.env_id, **config.env_kwargs).unwrapped.metric_reductions
     rows = [episode_row(e, reductions) for eps in results.values() for e in eps]
-    summaries = {label: aggregate([episode_row(e, reductions) for e in eps]) for label, eps in results.items()}
+    summaries = {label: aggregate([episode_row(e, reductions) for e in eps]) for label, eps in results.items() if eps}
     written = [_write_csv(out / "episodes.csv", rows)]
     (out / "episodes.json").write_text(json.dumps(rows, indent=1))
     written.append(out / "episodes.json")
     for spec, axis in config.sweeps:
         written.append(_write_csv(out / f"{axis.stem}.csv", sweep_rows[spec]))
-        if config.plots:
+        if config.plots and len(sweep_rows[spec]) == len(axis.values) * len(config.labels):
             plots.save(plots.sweep(axis.label, axis.values, sweep_curves(sweep_rows[spec])), out / f"{axis.stem}.png")
             written.append(out / f"{axis.stem}.png")
     written += write_figures(config, out, results)
@@ -465,6 +560,9 @@ def write_results(config: RunConfig, out: Path, results: dict[str, list[Episode]
     summary = {**run_record(config),
                "results": {label: {k: {"mean": m, "std": s} for k, (m, s) in summ.items()}
                            for label, summ in summaries.items()},
+               "failures": [{"env_id": f.unit.env_id, "policy": f.unit.label, "seeds": list(f.unit.seeds),
+                             "sweep": f.unit.tag[0] if f.unit.tag else None,
+                             "value": f.unit.tag[1] if f.unit.tag else None, "error": f.error} for f in failures],
                "files": [p.name for p in written]}
     (out / "summary.json").write_text(json.dumps(summary, indent=1, default=str))
     return written
@@ -474,12 +572,15 @@ def write_figures(config: RunConfig, out: Path, results: dict[str, list[Episode]
     """Comparison, time-series and the env's own figures (unless ``--no-plots``), videos."""
     written: list[Path] = []
     base = gym.make(config.env_id, **config.env_kwargs).unwrapped
+    names = dict(zip(config.labels, config.policies))
+    results = {label: eps for label, eps in results.items() if eps}  # a policy whose units all failed: none
     if config.plots and len(results) > 1:
         plots.save(plots.comparison([eps[0] for eps in results.values()]), out / "comparison.png")
         written.append(out / "comparison.png")
-    for (label, eps), name in zip(results.items(), config.policies):
+    for label, eps in results.items():
+        name = names[label]
         chosen = representative(eps)
-        suffix = "" if len(results) == 1 else f"_{label}"
+        suffix = "" if len(config.labels) == 1 else f"_{label}"
         if config.plots:
             path = out / f"timeseries{suffix}.png"
             plots.save(plots.time_series(chosen, base.log_scale_metrics), path)
@@ -558,43 +659,62 @@ def _one_line(error: BaseException) -> str:
     return " ".join(str(error).split()) or type(error).__name__
 
 
+def _remove_if_empty(folder: Path | None) -> None:
+    if folder is not None and folder.is_dir() and not any(folder.iterdir()):
+        folder.rmdir()
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    """The command; returns the exit status (see the module docstring)."""
+    created: list[Path] = []
+    try:
+        return _main(argv, created.append)
+    except KeyboardInterrupt:  # the execution layer has stopped the workers by now
+        print("uact-eval: interrupted", file=sys.stderr)
+        return 130
+    finally:
+        for folder in created:  # a run that wrote nothing leaves no folder behind
+            _remove_if_empty(folder)
+
+
+def _main(argv: Sequence[str] | None, created: Callable[[Path], None]) -> int:
     try:
         config = parse_args(argv)
         out = prepare_output(config.out, config.env_id, config.overwrite)
     except UsageError as error:
         print(f"uact-eval: {_one_line(error)}", file=sys.stderr)
         return 2
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
-
-    sweep_rows: dict[str, list[dict[str, Any]]] = {}
+    created(out)
+    units = plan_units(config)
     try:
-        with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
-                      transient=True) as progress:
-            def tracker(title: str, total: int) -> Callable[[], None]:
-                task = progress.add_task(title, total=total)
-                return lambda: progress.advance(task)
-
-            results = evaluate_policies(config, progress=tracker)
-            for spec, axis in config.sweeps:
-                tick = tracker(f"sweep {axis.key}", len(axis.values) * len(config.policies) * config.episodes)
-                sweep_rows[spec] = run_sweep(config.env_id, axis, config.policies, config.episodes, config.seed,
-                                             config.env_kwargs, config.algo, labels=config.labels, progress=tick)
-    except (PolicyLoadError, ValueError, TypeError) as error:
+        report = run_plan(config, units)
+    except ValueError as error:  # AddressError (Ray could not be reached) included: nothing ran
         print(f"uact-eval: {_one_line(error)}", file=sys.stderr)
-        if out.is_dir() and not any(out.iterdir()):
-            out.rmdir()
         return 2
+    for failure in report.failures:
+        print(f"uact-eval: {_failure_line(failure)}", file=sys.stderr)
+    results, sweep_rows = collect(config, units, report)
     reductions = gym.make(config.env_id, **config.env_kwargs).unwrapped.metric_reductions
-    print_table(config.env_id, {label: aggregate([episode_row(e, reductions) for e in eps])
-                                for label, eps in results.items()}, config.episodes)
+    summaries = {label: aggregate([episode_row(e, reductions) for e in eps]) for label, eps in results.items() if eps}
+    if summaries:
+        print_table(config.env_id, summaries, config.episodes)
     for spec, axis in config.sweeps:
-        print_sweep_table(axis, sweep_rows[spec], config.episodes)
-    written = write_results(config, out, results, sweep_rows)
+        if sweep_rows[spec]:
+            print_sweep_table(axis, sweep_rows[spec], config.episodes)
+    written = write_results(config, out, results, sweep_rows, report.failures)
     if config.out is None:
         _point_latest(out)
     print(f"wrote {len(written)} files to {out}: " + ", ".join(p.name for p in written))
+    if report.failures:
+        print(f"uact-eval: {len(report.failures)} of {len(units)} units failed (above); the other results are "
+              f"in {out}", file=sys.stderr)
+        return 1
     return 0
+
+
+def _failure_line(failure: Any) -> str:
+    """``env ..., policy ..., seeds ..., sweep ...: Error: message`` on one line."""
+    return f"{failure.unit.describe()}: {' '.join(failure.error.split())}"
 
 
 if __name__ == "__main__":  # pragma: no cover
