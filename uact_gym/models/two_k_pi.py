@@ -217,8 +217,18 @@ def arm_forward(q: np.ndarray, params: Params) -> np.ndarray:
 
 
 def arm_jacobian(q: np.ndarray, params: Params) -> np.ndarray:
-    """J = ∂S/∂q, (3, 3) in m/rad (the ``J`` of :func:`arm_kinematics`)."""
-    return np.array(arm_kinematics(q, (0.0, 0.0, 0.0), params)[2])
+    """J = ∂S/∂q, (3, 3) in m/rad."""
+    t1, t2, t3 = q
+    L2, L3 = params.upper_arm_length, params.forearm_length
+    c1, s1 = math.cos(t1), math.sin(t1)
+    s23, c23 = math.sin(t2 + t3), math.cos(t2 + t3)
+    rho = L2 * math.cos(t2) + L3 * c23
+    z = L2 * math.sin(t2) + L3 * s23
+    return np.array([
+        [-rho * s1, -z * c1, -L3 * s23 * c1],
+        [rho * c1, -z * s1, -L3 * s23 * s1],
+        [0.0, rho, L3 * c23],
+    ])
 
 
 def arm_jacobian_dot_qdot(q: np.ndarray, q_dot: np.ndarray, params: Params) -> np.ndarray:
@@ -294,10 +304,13 @@ def cardan_direction(q: np.ndarray, alpha: float, beta: float, params: Params) -
     """Pendulum direction u (3,) for arm angles ``q`` and Cardan angles ``alpha`` (first
     hinge, about the forearm's lateral axis) and ``beta`` (second hinge), rad:
 
-    u = R_z(θ₁) R_y(α + Δ) R_x(β) (−k), Δ the forearm's pitch from nominal (the ``u`` of
-    :func:`cardan_kinematics`).
+    u = R_z(θ₁) R_y(α + Δ) R_x(β) (−k), Δ the forearm's pitch from nominal.
     """
-    return np.array(cardan_kinematics(q, (0.0, 0.0, 0.0), alpha, beta, 0.0, 0.0, params)[0])
+    gamma = alpha + _forearm_pitch_offset(q, params)
+    cb = math.cos(beta)
+    v = np.array([-cb * math.sin(gamma), math.sin(beta), -cb * math.cos(gamma)])
+    c1, s1 = math.cos(q[0]), math.sin(q[0])
+    return np.array([c1 * v[0] - s1 * v[1], s1 * v[0] + c1 * v[1], v[2]])
 
 
 def cardan_direction_rate(q: np.ndarray, q_dot: np.ndarray, alpha: float, beta: float,
@@ -310,9 +323,8 @@ def cardan_direction_rate(q: np.ndarray, q_dot: np.ndarray, alpha: float, beta: 
 
 def cardan_kinematics(q, q_dot, alpha: float, beta: float, alpha_dot: float, beta_dot: float,
                       params: Params) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
-    """(u, u̇) of :func:`cardan_direction_rate` as plain tuples of floats (no numpy: for the
-    env, called at every step): with γ = α + Δ and v = R_y(γ) R_x(β) (−k) =
-    (−cos β sin γ, sin β, −cos β cos γ), u = R_z(θ₁) v and u̇ = R_z(θ₁) v̇ + θ̇₁ k × u."""
+    """:func:`cardan_direction_rate` as plain tuples of floats (no numpy: for the env, called
+    at every step)."""
     gamma = alpha + _forearm_pitch_offset(q, params)
     gamma_dot = alpha_dot - q_dot[1] - q_dot[2]
     cg, sg, cb, sb = math.cos(gamma), math.sin(gamma), math.cos(beta), math.sin(beta)
