@@ -120,8 +120,8 @@ def test_closed_form_momentum_gap_and_body_torques_equal_their_definitions():
         for q, qd in random_states(20, seed=8):
             assert closed.angular_momentum(q, qd) == pytest.approx(momentum_sum(q, qd, p), rel=0, abs=ROUNDOFF)
             ends = model.joint_positions(q, p)
-            assert model.feet_hands_gap(q.tolist(), p) == np.linalg.norm(ends["hands"] - ends["feet"])
-            assert model.feet_hands_gap(q, p) == model.feet_hands_gap(q.tolist(), p)
+            assert model.feet_hands_gap(q.tolist(), p.lengths.tolist()) == np.linalg.norm(ends["hands"] - ends["feet"])
+            assert model.feet_hands_gap(q, p.lengths) == model.feet_hands_gap(q.tolist(), p.lengths.tolist())
         tau = rng.uniform(-300, 300, size=2)
         assert model.body_torque_values(*tau.tolist()) == tuple(model.body_torques(tau).tolist())
 
@@ -148,7 +148,7 @@ def test_fold_at_touch_angle_quarters_inertia_and_closes_the_triangle():
     assert folded == pytest.approx(mL2 / 2, rel=1e-12)  # equilateral triangle of side L
     assert straight / folded == pytest.approx(4.5, rel=1e-12)  # the spin-rate gain of the fold
     q = np.array([0.3, -0.2, 1.1, model.TOUCH_ANGLE, model.TOUCH_ANGLE])
-    assert model.feet_hands_gap(q, p) < ROUNDOFF
+    assert model.feet_hands_gap(q, p.lengths) < ROUNDOFF
 
 
 def test_gravity_enters_as_a_uniform_fall_of_every_link():

@@ -282,7 +282,7 @@ class DiverEnv(PymunkEnv):
     def _derived(self, state: np.ndarray) -> _Derived:
         # the metrics and the failure test both need these at every step (the separation is
         # the bodies', read with the state: per_state keeps it for this state array only)
-        return _Derived(model.feet_hands_gap(state[:5].tolist(), self.params),
+        return _Derived(model.feet_hands_gap(state[:5].tolist(), self._lengths),
                         self._dynamics.angular_momentum(state[:5], state[5:]),
                         links.anchor_separation(self._anchors))
 

@@ -165,15 +165,16 @@ def joint_positions(q: np.ndarray, p: Params) -> dict[str, np.ndarray]:
     }
 
 
-def feet_hands_gap(q, p: Params) -> float:
+def feet_hands_gap(q, lengths) -> float:
     """Distance between the free ends of links 1 and 3 (the feet and the hands), m.
 
     ``|hands − feet|`` with ``hip, shoulder = r₂ ∓ L₂/2 e(θ)``, ``feet = hip − L₁ e(θ₁)`` and
     ``hands = shoulder + L₃ e(θ₃)`` (:func:`joint_positions`), in plain floats: the env's
-    per-step metric. ``q`` (5,): an array or a sequence of floats.
+    per-step metric. ``q`` (5,) and ``lengths`` ``(L1, L2, L3)`` in m (``Params.lengths``):
+    arrays or sequences of floats.
     """
     y2, z2, theta, phi1, phi3 = q
-    L1, L2, L3 = p.L1, p.L2, p.L3
+    L1, L2, L3 = lengths
     th1, th3 = theta - phi1, theta + phi3
     ey, ez = -math.sin(theta), math.cos(theta)
     half = L2 / 2.0
