@@ -146,3 +146,17 @@ def test_diver_snapshots_draw_the_episodes_body(task):
         com = (m1 * mids[0] + m2 * mids[1] + m3 * mids[2]) / (m1 + m2 + m3)
         np.testing.assert_allclose(com, [centre.get_xdata()[0], centre.get_ydata()[0]], atol=1e-9)
     plt.close(fig)
+
+
+def test_uact_eval_writes_what_produced_each_episode_into_episodes_json(tmp_path, capsys):
+    import json
+
+    from uact_gym.evaluation.cli import main
+
+    assert main(["UAct/Diver-v0", "--episodes", "2", "--no-plots", "--out", str(tmp_path),
+                 "--env-kwarg", "m1=20.0", "--env-kwarg", "t_f=0.2"]) == 0
+    rows = json.loads((tmp_path / "episodes.json").read_text())
+    assert [row["seed"] for row in rows] == [0, 1]
+    for row in rows:
+        assert row["env_id"] == "UAct/Diver-v0" and row["env_kwargs"] == {"m1": 20.0, "t_f": 0.2}
+        assert row["params"]["m1"] == 20.0 and row["params"]["L1"] == 0.6

@@ -14,7 +14,8 @@ and one per sweep. Each run writes to a folder of its own: by default
 ``runs/eval/<env>/<UTC date_time>/``, with ``runs/eval/<env>/latest`` pointing to the
 newest; or ``--out DIR``, which must be new or empty (``--overwrite`` replaces an earlier
 uact-eval run there, and only its files). It holds ``episodes.csv`` and
-``episodes.json`` (one row per episode), ``summary.json`` (what was run — env kwargs,
+``episodes.json`` (one row per episode; the JSON rows also say what produced the episode:
+``env_id``, ``env_kwargs``, ``params``), ``summary.json`` (what was run — env kwargs,
 policies, seeds, sweeps, package version, git commit — and the results),
 ``timeseries.png`` of a representative episode (median return), the env's own figures,
 ``sweep_<axis>.csv`` and ``.png`` per sweep, and with ``--video`` an MP4 (GIF without
@@ -57,7 +58,7 @@ import uact_gym
 from uact_gym.evaluation import figures, plots
 from uact_gym.evaluation.policies import PolicyLoadError, load_policy
 from uact_gym.evaluation.rollout import Episode, run_episode
-from uact_gym.evaluation.summary import aggregate, episode_row, representative
+from uact_gym.evaluation.summary import aggregate, episode_record, episode_row, representative
 from uact_gym.evaluation.sweep import Sweep, parse_sweep
 from uact_gym.execution import (BACKENDS, AddressError, EpisodeUnit, RunReport, default_workers, plan_episode_units,
                                 resolve_address, run_episode_unit, run_units)
@@ -548,7 +549,8 @@ def write_results(config: RunConfig, out: Path, results: dict[str, list[Episode]
     rows = [episode_row(e, reductions) for eps in results.values() for e in eps]
     summaries = {label: aggregate([episode_row(e, reductions) for e in eps]) for label, eps in results.items() if eps}
     written = [_write_csv(out / "episodes.csv", rows)]
-    (out / "episodes.json").write_text(json.dumps(rows, indent=1))
+    records = [episode_record(e) for eps in results.values() for e in eps]  # what produced each episode
+    (out / "episodes.json").write_text(json.dumps([{**row, **record} for row, record in zip(rows, records)], indent=1))
     written.append(out / "episodes.json")
     for spec, axis in config.sweeps:
         written.append(_write_csv(out / f"{axis.stem}.csv", sweep_rows[spec]))
