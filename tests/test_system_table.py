@@ -2,6 +2,7 @@
 former registry derives from it, and no other module keeps its own list of env ids."""
 
 import ast
+import importlib
 import json
 import re
 import subprocess
@@ -28,6 +29,7 @@ ID_PATTERN = re.compile(r"UAct/[A-Za-z0-9_]+-v\d+")
 def test_the_table_has_one_row_per_id_and_env_class():
     assert len(ROWS) == len(systems.SYSTEMS) == len({row.env for row in systems.SYSTEMS}) >= 7
     assert systems.ids() == [row.env_id for row in systems.SYSTEMS]
+    assert set(uact_gym.ENV_IDS) == set(uact_gym.MAX_EPISODE_STEPS) == set(baselines.available()) == set(ROWS)
 
 
 @pytest.mark.parametrize("env_id", sorted(ROWS))
@@ -46,18 +48,25 @@ def test_every_row_resolves(env_id):
 
 
 @pytest.mark.parametrize("env_id", sorted(ROWS))
-def test_former_registries_are_views_of_the_table(env_id):
+def test_former_registries_are_views_of_the_table(env_id, monkeypatch):
     row = ROWS[env_id]
     assert uact_gym.ENV_IDS[env_id] == row.env and uact_gym.MAX_EPISODE_STEPS[env_id] == row.max_episode_steps
     assert [(name, fn.__name__, many) for name, fn, many in figures_for(env_id)] == [
         (f.name, f.function.split(":")[1], f.many) for f in row.figures]
+    module, name = row.controller.split(":")
+    factory, calls = row.controller_factory(), []
+
+    def recording_factory(env, params, **overrides):
+        calls.append(type(env))
+        return factory(env, params, **overrides)
+
+    monkeypatch.setattr(importlib.import_module(module), name, recording_factory)
     env = gym.make(env_id)
     try:
-        controller = baselines.make(env)
-        factory_module = row.controller.split(":")[0]
-        assert type(controller).__module__.split(".")[:2] == factory_module.split(".")[:2]
+        baselines.make(env)
     finally:
         env.close()
+    assert calls == [row.env_class()]  # make called the row's factory, once, with the bare env
     assert set(uact_gym.ENV_IDS) == set(ROWS) and set(baselines.available()) == set(ROWS)
 
 
