@@ -113,7 +113,8 @@ class DoublePendulumEnv(PymunkEnv):
 
     ## Version History
 
-    * v0: initial version.
+    * v0: initial version (its task ``"stabilise"`` since renamed ``"stabilize"``, as 2kPi's;
+      the old name still works, with a ``DeprecationWarning``, and gives the same episodes).
     """
 
     params_cls = model.Params
