@@ -117,7 +117,7 @@ def test_copy_after_pushes_and_set_state_continues_bit_identically(env_id):
     ``apply_impulse`` (where the env has it) included."""
     env, controller, obs = mid_episode(env_id, steps=10)
     push = env.push_body is not None
-    dim = 2 if hasattr(env, "space") else 3
+    dim = env.wrench_shape[0]
     if push:
         env.apply_impulse(0.1 * np.eye(dim)[0])
     run(env, [controller.predict(obs)[0]] * 5)
