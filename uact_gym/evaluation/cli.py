@@ -45,6 +45,7 @@ import dataclasses
 import datetime
 import difflib
 import json
+import math
 import os
 import subprocess
 import sys
@@ -313,8 +314,17 @@ def evaluate(env_id: str, policy_name: str, episodes: int, seed: int, env_kwargs
 
 def plan_units(config: RunConfig) -> list[EpisodeUnit]:
     """Every unit of the run: the policies on their seeds (``tag`` ``None``), then each
-    sweep value's (``tag`` ``(spec, value)``), all with the same seeds."""
-    common = dict(workers=config.workers, env_kwargs=config.env_kwargs, algo=config.algo, labels=config.labels)
+    sweep value's (``tag`` ``(spec, value)``), all with the same seeds.
+
+    With at least two (policy, value) cells per worker, each cell is one unit (split only
+    above 25 episodes), so a policy is loaded once per cell; with fewer, the layer splits
+    each cell across the workers."""
+    cells = len(config.policies) * (1 + sum(len(axis.values) for _, axis in config.sweeps))
+    per_unit = None
+    if cells >= 2 * (config.workers or default_workers()):
+        per_unit = math.ceil(config.episodes / math.ceil(config.episodes / 25))
+    common = dict(workers=config.workers, env_kwargs=config.env_kwargs, algo=config.algo, labels=config.labels,
+                  episodes_per_unit=per_unit)
     units = plan_episode_units(config.env_id, config.policies, config.seeds, **common)
     for spec, axis in config.sweeps:
         for value in axis.values:
