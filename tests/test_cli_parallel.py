@@ -55,16 +55,15 @@ def test_eval_rows_are_the_same_in_process_on_two_workers_and_on_ray(tmp_path, m
     ray = pytest.importorskip("ray", reason="Ray is not installed (pip install 'uact_gym[ray]')")
     monkeypatch.delenv("RAY_ADDRESS", raising=False)
     monkeypatch.setenv("RAY_OVERRIDE_RESOURCES", '{"CPU": 2}')  # the local Ray the command starts: 2 CPUs
-    # 4 tasks in flight: fewer cells than 2 per task, so each cell is split in 1-episode units
-    on_ray = _run(tmp_path, "ray", "--backend", "ray", "--workers", "4")
+    on_ray = _run(tmp_path, "ray", "--backend", "ray")
     assert on_ray[:2] == (episodes, sweep)
-    assert (on_ray[2]["backend"], on_ray[2]["workers"], on_ray[2]["address"]) == ("ray", 4, None)
+    assert (on_ray[2]["backend"], on_ray[2]["workers"], on_ray[2]["address"]) == ("ray", None, None)
     assert not ray.is_initialized()  # the Ray the command started is shut down
 
 
 def unit_failing_for_ppo_seed_4(unit):
-    """``run_episode_unit``, except that PPO's unit holding seed 4 (without a sweep) raises
-    (module level, so a loky worker can import it)."""
+    """``run_episode_unit``, except that PPO's unit holding seed 4 raises (module level, so
+    a loky worker can import it)."""
     if unit.label == "ppo" and 4 in unit.seeds and unit.tag is None:
         raise RuntimeError("simulated divergence")
     return run_episode_unit(unit)
@@ -77,15 +76,15 @@ def test_a_raising_unit_is_reported_with_its_seeds_and_the_other_results_written
     err = capsys.readouterr().err.strip().splitlines()
     failure = [line for line in err if "simulated divergence" in line]
     assert len(failure) == 1 and "Traceback" not in "\n".join(err)
-    for words in ("UAct/Unicycle-v0", "policy ppo", "seeds 3, 4", "RuntimeError"):  # a cell per unit here
+    for words in ("UAct/Unicycle-v0", "policy ppo", "seeds 4", "RuntimeError"):
         assert words in failure[0], failure[0]
-    assert "1 of 6 units failed" in err[-1]
+    assert "1 of 12 units failed" in err[-1]
     rows = _rows(out / "episodes.csv")
-    assert [(r["policy"], r["seed"]) for r in rows] == [("analytic", "3"), ("analytic", "4")]
-    assert len(_rows(out / "sweep_param_M.csv")) == 4  # the sweep's units all ran, PPO's included
+    assert [(r["policy"], r["seed"]) for r in rows] == [("analytic", "3"), ("analytic", "4"), ("ppo", "3")]
+    assert len(_rows(out / "sweep_param_M.csv")) == 4  # the sweep's units all ran
     summary = json.loads((out / "summary.json").read_text())
-    assert [(f["policy"], f["seeds"], f["sweep"]) for f in summary["failures"]] == [("ppo", [3, 4], None)]
-    assert list(summary["results"]) == ["analytic"]
+    assert [(f["policy"], f["seeds"], f["sweep"]) for f in summary["failures"]] == [("ppo", [4], None)]
+    assert summary["results"]["ppo"]["return"]["mean"] == pytest.approx(float(rows[2]["return"]))
 
 
 def _one_line_status_2(capsys, argv, *words):

@@ -34,7 +34,6 @@ import numpy as np
 import uact_gym
 from uact_gym import agents
 from uact_gym.agents import files
-from uact_gym.evaluation.cli import unit_size
 from uact_gym.evaluation.summary import episode_row
 from uact_gym.execution import BACKENDS, plan_episode_units, run_episode_unit, run_units
 
@@ -76,19 +75,16 @@ def _admits(nominal, name: str) -> bool:
 
 def plan(env_policies: dict[str, list[str]], seeds: list[int], workers: int | None) -> list:
     """The episode units of every (env, policy): nominal (``tag`` ``(env, policy, None)``),
-    then each condition (``tag`` ``(env, policy, title)``), on the same seeds (sizes:
-    ``cli.unit_size``)."""
+    then each condition (``tag`` ``(env, policy, title)``), on the same seeds."""
     units = []
-    cells = sum(len(names) for names in env_policies.values()) * (1 + len(CONDITIONS))
-    per_unit = unit_size(cells, len(seeds), workers)
     for env_id, names in env_policies.items():
         probe = gym.make(env_id)
         specs = {None: None, **{title: condition(probe) for title, condition in CONDITIONS.items()}}
         probe.close()
         for name in names:
             for title, spec in specs.items():
-                units += plan_episode_units(env_id, [name], seeds, workers=workers, episodes_per_unit=per_unit,
-                                            wrapper=spec, tag=(env_id, name, title))
+                units += plan_episode_units(env_id, [name], seeds, workers=workers, wrapper=spec,
+                                            tag=(env_id, name, title))
     return units
 
 

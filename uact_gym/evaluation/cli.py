@@ -45,7 +45,6 @@ import dataclasses
 import datetime
 import difflib
 import json
-import math
 import os
 import subprocess
 import sys
@@ -314,26 +313,16 @@ def evaluate(env_id: str, policy_name: str, episodes: int, seed: int, env_kwargs
 
 def plan_units(config: RunConfig) -> list[EpisodeUnit]:
     """Every unit of the run: the policies on their seeds (``tag`` ``None``), then each
-    sweep value's (``tag`` ``(spec, value)``), all with the same seeds (sizes: :func:`unit_size`)."""
-    cells = len(config.policies) * (1 + sum(len(axis.values) for _, axis in config.sweeps))
-    common = dict(workers=config.workers, env_kwargs=config.env_kwargs, algo=config.algo, labels=config.labels,
-                  episodes_per_unit=unit_size(cells, config.episodes, config.workers))
+    sweep value's (``tag`` ``(spec, value)``), all with the same seeds. Each (policy,
+    value) cell is split across the workers (``plan_episode_units``: ≤ 25 episodes a
+    unit): finer units balance the workers better than a policy loaded once per cell."""
+    common = dict(workers=config.workers, env_kwargs=config.env_kwargs, algo=config.algo, labels=config.labels)
     units = plan_episode_units(config.env_id, config.policies, config.seeds, **common)
     for spec, axis in config.sweeps:
         for value in axis.values:
             units += plan_episode_units(config.env_id, config.policies, config.seeds, sweep=(axis, value),
                                         tag=(spec, value), **common)
     return units
-
-
-def unit_size(cells: int, episodes: int, workers: int | None) -> int | None:
-    """Episodes per unit for ``cells`` batches of ``episodes`` (one policy at one sweep value,
-    or one table cell) on ``workers`` (``None``: the cores): with at least two cells per
-    worker, a whole cell (split only above 25 episodes), so each policy is loaded once per
-    cell; else ``None``, and ``plan_episode_units`` splits each cell across the workers."""
-    if cells < 2 * (workers or default_workers()):
-        return None
-    return math.ceil(episodes / math.ceil(episodes / 25))
 
 
 def run_plan(config: RunConfig, units: Sequence[EpisodeUnit], progress: bool | Callable[[int, int], None] = True
