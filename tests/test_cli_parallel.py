@@ -62,9 +62,9 @@ def test_eval_rows_are_the_same_in_process_on_two_workers_and_on_ray(tmp_path, m
 
 
 def unit_failing_for_ppo_seed_4(unit):
-    """``run_episode_unit``, except that PPO's unit holding seed 4 raises (module level, so
-    a loky worker can import it)."""
-    if unit.label == "ppo" and 4 in unit.seeds and unit.tag is None:
+    """``run_episode_unit``, except that PPO's units holding seed 4 without a sweep or at
+    the mass ×1.3 raise (module level, so a loky worker can import it)."""
+    if unit.label == "ppo" and 4 in unit.seeds and (unit.sweep is None or unit.sweep[1] == 1.3):
         raise RuntimeError("simulated divergence")
     return run_episode_unit(unit)
 
@@ -75,15 +75,19 @@ def test_a_raising_unit_is_reported_with_its_seeds_and_the_other_results_written
     assert cli.main(ARGS + ["--out", str(out), "--workers", "2"]) == 1
     err = capsys.readouterr().err.strip().splitlines()
     failure = [line for line in err if "simulated divergence" in line]
-    assert len(failure) == 1 and "Traceback" not in "\n".join(err)
+    assert len(failure) == 2 and "Traceback" not in "\n".join(err)
     for words in ("UAct/Unicycle-v0", "policy ppo", "seeds 4", "RuntimeError"):
-        assert words in failure[0], failure[0]
-    assert "1 of 12 units failed" in err[-1]
+        assert all(words in line for line in failure), failure
+    assert "param:M=1.3" in failure[1]
+    assert "2 of 12 units failed" in err[-1]
     rows = _rows(out / "episodes.csv")
     assert [(r["policy"], r["seed"]) for r in rows] == [("analytic", "3"), ("analytic", "4"), ("ppo", "3")]
-    assert len(_rows(out / "sweep_param_M.csv")) == 4  # the sweep's units all ran
+    # the cell with a failed unit gets no row (not a mean over fewer seeds); the others are kept
+    sweep = _rows(out / "sweep_param_M.csv")
+    assert [(r["value"], r["policy"]) for r in sweep] == [("0.8", "analytic"), ("0.8", "ppo"), ("1.3", "analytic")]
     summary = json.loads((out / "summary.json").read_text())
-    assert [(f["policy"], f["seeds"], f["sweep"]) for f in summary["failures"]] == [("ppo", [4], None)]
+    assert [(f["policy"], f["seeds"], f["sweep"], f["value"]) for f in summary["failures"]] == [
+        ("ppo", [4], None, None), ("ppo", [4], "param:M=0.8,1.3", 1.3)]
     assert summary["results"]["ppo"]["return"]["mean"] == pytest.approx(float(rows[2]["return"]))
 
 

@@ -313,15 +313,15 @@ def evaluate(env_id: str, policy_name: str, episodes: int, seed: int, env_kwargs
 
 def plan_units(config: RunConfig) -> list[EpisodeUnit]:
     """Every unit of the run: the policies on their seeds (``tag`` ``None``), then each
-    sweep value's (``tag`` ``(spec, value)``), all with the same seeds. Each (policy,
+    sweep value's (``tag`` ``(spec, index of the value)``), all with the same seeds. Each (policy,
     value) cell is split across the workers (``plan_episode_units``: ≤ 25 episodes a
     unit): finer units balance the workers better than a policy loaded once per cell."""
     common = dict(workers=config.workers, env_kwargs=config.env_kwargs, algo=config.algo, labels=config.labels)
     units = plan_episode_units(config.env_id, config.policies, config.seeds, **common)
     for spec, axis in config.sweeps:
-        for value in axis.values:
+        for index, value in enumerate(axis.values):
             units += plan_episode_units(config.env_id, config.policies, config.seeds, sweep=(axis, value),
-                                        tag=(spec, value), **common)
+                                        tag=(spec, index), **common)
     return units
 
 
@@ -356,8 +356,9 @@ def collect(config: RunConfig, units: Sequence[EpisodeUnit], report: RunReport
         else:
             cells[cell] += result
     results = {label: cells.get((None, label), []) for label in config.labels}
-    sweep_rows = {spec: [_sweep_row(axis, value, label, cells[(spec, value), label], reductions)
-                         for value in axis.values for label in config.labels if ((spec, value), label) not in broken]
+    sweep_rows = {spec: [_sweep_row(axis, value, label, cells[(spec, i), label], reductions)
+                         for i, value in enumerate(axis.values) for label in config.labels
+                         if ((spec, i), label) not in broken]
                   for spec, axis in config.sweeps}
     return results, sweep_rows
 
@@ -566,7 +567,7 @@ def write_results(config: RunConfig, out: Path, results: dict[str, list[Episode]
                            for label, summ in summaries.items()},
                "failures": [{"env_id": f.unit.env_id, "policy": f.unit.label, "seeds": list(f.unit.seeds),
                              "sweep": f.unit.tag[0] if f.unit.tag else None,
-                             "value": f.unit.tag[1] if f.unit.tag else None, "error": f.error} for f in failures],
+                             "value": f.unit.sweep[1] if f.unit.sweep else None, "error": f.error} for f in failures],
                "files": [p.name for p in written]}
     (out / "summary.json").write_text(json.dumps(summary, indent=1, default=str))
     return written
