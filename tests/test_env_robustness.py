@@ -115,12 +115,15 @@ def test_every_info_has_the_same_keys_even_after_a_non_finite_state(env_id, monk
 def test_reward_terms_keep_their_keys_over_an_episode(env_id):
     env = gym.make(env_id)
     _, info = env.reset(seed=1)
+    env.action_space.seed(1)
     keys = set(info["reward_terms"])
     truncated = terminated = False
     while not (terminated or truncated):
         _, _, terminated, truncated, info = env.step(env.action_space.sample())
         assert set(info["reward_terms"]) == keys
-        assert set(info) - {"failure"} == INFO_KEYS
+        # importing rl_zoo3 (other tests do) replaces Gymnasium's TimeLimit process-wide by one
+        # that adds "TimeLimit.truncated" on the last step: a wrapper's key, not the env's
+        assert set(info) - {"failure", "TimeLimit.truncated"} == INFO_KEYS
 
 
 # ------------------------------------------------------------------ item 9: atomic reset
