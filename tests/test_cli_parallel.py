@@ -13,6 +13,7 @@ import time
 from pathlib import Path
 
 import pytest
+from processes import alive, children
 
 from uact_gym.evaluation import cli
 from uact_gym.execution import run_episode_unit
@@ -142,26 +143,6 @@ def test_compare_rows_are_the_same_in_process_and_on_two_workers():
     assert analytic["return"] != ppo["return"] and set(analytic["robust"]) == set(compare.CONDITIONS)
 
 
-def _children(pid: int) -> list[int]:
-    found = []
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
-            except OSError:
-                continue
-            if int(fields[1]) == pid:
-                found.append(int(entry.name))
-    return found
-
-
-def _alive(pid: int) -> bool:
-    try:
-        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
-    except OSError:
-        return False
-
-
 @pytest.mark.skipif(not Path("/proc").is_dir(), reason="reads child processes from /proc")
 def test_ctrl_c_ends_with_status_130_one_line_and_no_worker_left(tmp_path):
     out = tmp_path / "run"
@@ -170,9 +151,9 @@ def test_ctrl_c_ends_with_status_130_one_line_and_no_worker_left(tmp_path):
                              cwd=ROOT, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
     try:
         deadline = time.time() + 60
-        while len(_children(child.pid)) < 2 and time.time() < deadline and child.poll() is None:
+        while len(children(child.pid)) < 2 and time.time() < deadline and child.poll() is None:
             time.sleep(0.2)
-        workers = _children(child.pid)
+        workers = children(child.pid)
         assert len(workers) >= 2, "the loky workers should be children of the command"
         time.sleep(1.0)
         child.send_signal(signal.SIGINT)
@@ -183,7 +164,7 @@ def test_ctrl_c_ends_with_status_130_one_line_and_no_worker_left(tmp_path):
             child.kill()
     assert code == 130 and "Traceback" not in err and err.strip().splitlines()[-1] == "uact-eval: interrupted", err
     deadline = time.time() + 10
-    while any(_alive(pid) for pid in workers) and time.time() < deadline:
+    while any(alive(pid) for pid in workers) and time.time() < deadline:
         time.sleep(0.2)
-    assert not [pid for pid in workers if _alive(pid)], "worker processes outlived Ctrl-C"
+    assert not [pid for pid in workers if alive(pid)], "worker processes outlived Ctrl-C"
     assert not out.exists()  # nothing was written

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from processes import alive, children
 
 from uact_gym.evaluation.cli import evaluate
 from uact_gym.evaluation.summary import episode_row
@@ -152,27 +153,6 @@ def test_bad_addresses_fail_at_once_with_one_line(monkeypatch):
         run_units([1], abs, workers=0)
 
 
-def _children(pid: int) -> list[int]:
-    found = []
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
-            except OSError:
-                continue
-            if int(fields[1]) == pid:
-                found.append(int(entry.name))
-    return found
-
-
-def _alive(pid: int) -> bool:
-    try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except OSError:
-        return False
-    return state != "Z"
-
-
 @pytest.mark.skipif(not Path("/proc").is_dir(), reason="reads child processes from /proc")
 def test_ctrl_c_stops_the_local_workers():
     script = textwrap.dedent("""
@@ -186,7 +166,7 @@ def test_ctrl_c_stops_the_local_workers():
     try:
         assert child.stdout.readline().strip() == "started"
         time.sleep(0.5)
-        workers = _children(child.pid)
+        workers = children(child.pid)
         assert workers, "the loky workers should be children of the script"
         child.send_signal(signal.SIGINT)
         assert child.wait(timeout=20) != 0
@@ -194,9 +174,9 @@ def test_ctrl_c_stops_the_local_workers():
         if child.poll() is None:
             child.kill()
     deadline = time.time() + 10
-    while any(_alive(pid) for pid in workers) and time.time() < deadline:
+    while any(alive(pid) for pid in workers) and time.time() < deadline:
         time.sleep(0.2)
-    assert not [pid for pid in workers if _alive(pid)], "worker processes outlived Ctrl-C"
+    assert not [pid for pid in workers if alive(pid)], "worker processes outlived Ctrl-C"
 
 
 def test_perturbations_as_data_match_the_serial_evaluation():
