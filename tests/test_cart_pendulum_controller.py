@@ -1,5 +1,5 @@
 """The reference controller of ``UAct/CartPendulumSync-v0`` reproduces the paper's result
-(``docs/systems/cart_pendulum_sync.md``): from spread starts the angles synchronize in about one period,
+(``docs/reference/cart_pendulum_sync.md``): from spread starts the angles synchronize in about one period,
 reach the target amplitude, and the orbit distance decays exponentially — for N = 3, 1, 5
 carts and for another amplitude. Each configuration's episodes run once per module.
 

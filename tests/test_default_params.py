@@ -4,7 +4,7 @@ registered env must use them too (``gym.make(id)`` with no kwargs), so a default
 an env's constructor shows as well as one changed in a model's ``Params``.
 
 g = 9.81 m/s² everywhere: every spec states it. "The <system> spec" is the system's page
-``docs/systems/<system>.md``.
+``docs/reference/<system>.md``.
 """
 
 import math

@@ -1,4 +1,4 @@
-"""The lecture's computed-torque controller on UAct/Diver-v0 (spec ``docs/systems/diver.md``)."""
+"""The lecture's computed-torque controller on UAct/Diver-v0 (spec ``docs/reference/diver.md``)."""
 
 import itertools
 

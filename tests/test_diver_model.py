@@ -225,5 +225,5 @@ def test_two_rad_per_s_take_off_turns_about_one_revolution_under_the_lecture_pro
     rotation = model.rotation_under_profile(H, 1.5, [model.TOUCH_ANGLE] * 2, p)
     straight = model.rotation_under_profile(H, 1.5, [0.0, 0.0], p)
     assert straight == pytest.approx(3.0, rel=1e-9)  # no fold: Ω₀ t_f
-    # "about one revolution" (docs/systems/diver.md): within 2 % of 2π
+    # "about one revolution" (docs/reference/diver.md): within 2 % of 2π
     assert rotation / (2 * np.pi) == pytest.approx(1.0, abs=0.02)

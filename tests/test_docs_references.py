@@ -2,7 +2,7 @@
 
 A mention of a Markdown file (``something.md``) in any text file under ``uact_gym/``,
 ``tests/``, ``train/``, ``benchmarks/``, ``docs/`` or in ``README.md`` must name a file
-that exists: relative to the repository root (``docs/systems/unicycle.md``), relative to
+that exists: relative to the repository root (``docs/reference/unicycle.md``), relative to
 the mentioning file's folder (a link inside ``docs/``), or — for a bare file name — a file
 of that name anywhere in the repository. External URLs and name patterns
 (``<algo>/README.md``, ``{name}.md``, ``*.md``) are not paths. The design notes and source
@@ -75,7 +75,7 @@ def test_every_markdown_reference_exists_and_nothing_outside_is_named():
     assert not broken, f"{len(broken)} broken reference(s):\n" + "\n".join(broken)
 
 
-#: a repository path named in the documentation (``uact_gym/baselines/transverse.py``, ``docs/systems/``)
+#: a repository path named in the documentation (``uact_gym/baselines/transverse.py``, ``docs/reference/``)
 CODE_PATH = re.compile(r"(?<![\w./<>{}*-])((?:uact_gym|tests|train|benchmarks|scripts|requirements|docs)/[\w./<>{}*-]*[\w/])")
 
 
@@ -102,7 +102,7 @@ def test_the_documentation_index_lists_every_document():
 
 @pytest.mark.parametrize("text, broken", [
     ("spec ``systems/unicycle.md``", True),              # the old, unshipped location
-    ("see docs/systems/unicycle.md", False),
+    ("see docs/reference/unicycle.md", False),
     ("Spec (no_such_system.md): ...", True),
     ("Writes ``comparison.md``", False),                 # bare name of a shipped file
     ("https://example.org/guide.md", False),              # external URL

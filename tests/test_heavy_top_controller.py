@@ -1,5 +1,5 @@
 """The Chang–Marsden controlled-Lagrangian controller on the heavy top: the matching, the
-energy-Casimir function E_Φ and the results of ``docs/systems/heavy_top.md`` (the spec) in the MuJoCo env."""
+energy-Casimir function E_Φ and the results of ``docs/reference/heavy_top.md`` (the spec) in the MuJoCo env."""
 
 import warnings
 

@@ -3,7 +3,7 @@ cases with known answers: the cart-pendulum's reduced dynamics (closed-form I), 
 nonlinear constraint with β ≠ 0 (I against the spec's quadrature formula and conserved
 along the reduced flow), the spec's analytic transverse linearization, and the closed
 loop's measured contraction against its Floquet multipliers. "The spec" is
-``docs/systems/transverse_linearization.md`` and ``docs/systems/cart_pendulum_sync.md``.
+``docs/reference/transverse_linearization.md`` and ``docs/reference/cart_pendulum_sync.md``.
 
 Orbits and designs are computed once per module (module-scoped fixtures; the library
 caches them too).
@@ -205,7 +205,7 @@ def test_phase_projection_recovers_orbit_time(orbit3):
 
 
 def test_numerical_transverse_linearization_matches_spec_analytic_entries(orbit3, design3):
-    """Spec (docs/systems/cart_pendulum_sync.md): dδI/dt = −(2θ̇* cos θ*/α) V₁, Ÿ_xi = V_i,
+    """Spec (docs/reference/cart_pendulum_sync.md): dδI/dt = −(2θ̇* cos θ*/α) V₁, Ÿ_xi = V_i,
     Ÿ_θi = κ Y_θi − cos θ* (V_i − V₁), κ = g cos θ* + sin θ* ẍ₁*; every other entry 0.
     Central differences with step 1e-6: agreement to 1e-6."""
     c, n = orbit3.constraint.slope[0], 3

@@ -1,4 +1,4 @@
-"""The reference controller of ``UAct/SphericalPendulum-v0`` (spec ``docs/systems/spherical_pendulum.md``): the
+"""The reference controller of ``UAct/SphericalPendulum-v0`` (spec ``docs/reference/spherical_pendulum.md``): the
 transverse linearization has the spec's analytic entries, the closed loop's Floquet
 multipliers are inside the unit circle, and from out-of-plane starts the pendulum
 converges to the planar 0.2 rad orbit with exponentially decaying orbit distance.

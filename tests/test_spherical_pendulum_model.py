@@ -1,5 +1,5 @@
 """``models.spherical_pendulum`` against an independent sympy derivation of the Lagrangian
-from the bob position (not from the printed L of docs/systems/spherical_pendulum.md), and energy conservation."""
+from the bob position (not from the printed L of docs/reference/spherical_pendulum.md), and energy conservation."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""The paper's two-level tracking controller in ``UAct/2kPi-v0`` (spec ``docs/systems/two_k_pi.md``):
+"""The paper's two-level tracking controller in ``UAct/2kPi-v0`` (spec ``docs/reference/two_k_pi.md``):
 it swings the pendulum up from the lower equilibrium through the free-fall singularity and
 holds the upright with S back at O — from rest, with a few degrees of initial tilt in and
 out of the swing plane, with sensing at the robot's 4 ms period (the env's default

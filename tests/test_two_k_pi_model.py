@@ -151,7 +151,7 @@ def test_reference_starts_and_ends_at_rest_with_S_at_O_inside_the_arm_reach(refe
     np.testing.assert_allclose(ref.u, [[0, 0, -1], [0, 0, 1]], atol=1e-12)
     path = reference.evaluate(np.linspace(0, reference.T, 2001)).S
     reach = np.linalg.norm(path - model.shoulder_position(P), axis=1)
-    assert 0.15 < reach.min() < 0.17 and 0.52 < reach.max() < 0.54   # docs/systems/two_k_pi.md: 0.16–0.53 m
+    assert 0.15 < reach.min() < 0.17 and 0.52 < reach.max() < 0.54   # docs/reference/two_k_pi.md: 0.16–0.53 m
 
 
 def test_schedule_fall_is_the_time_reverse_of_the_rise():

@@ -1,5 +1,5 @@
 """The 2kπ controller's constants are the paper's, and the paper's reference is a fixed
-point of the law (Lenoir, Martin, Rouchon, CDC 1998, §4–6; the 2kπ spec, ``docs/systems/two_k_pi.md``).
+point of the law (Lenoir, Martin, Rouchon, CDC 1998, §4–6; the 2kπ spec, ``docs/reference/two_k_pi.md``).
 
 * Constants: s_c = 0.630, T = 1.238 s (printed, three digits); τ₁, τ₂, τ₃ = 150, 225, 675 ms
   at hover, i.e. 1.4715, 2.2073, 6.6218 in the time scale s_r (|ṡ_r| = g); the 66 ms speed

@@ -1,4 +1,4 @@
-"""The slides' three scenarios under the adaptive sliding-mode controller (``docs/systems/unicycle.md``)."""
+"""The slides' three scenarios under the adaptive sliding-mode controller (``docs/reference/unicycle.md``)."""
 
 import numpy as np
 import pytest

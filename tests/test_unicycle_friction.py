@@ -1,5 +1,5 @@
 """The unicycle's friction law on its own, against the slides' formula (Kuo; spec
-``docs/systems/unicycle.md``): bearing friction D_θ = μ_θ w + c_θ sgn w on the relative rate
+``docs/reference/unicycle.md``): bearing friction D_θ = μ_θ w + c_θ sgn w on the relative rate
 w = θ̇ − φ̇, rolling friction D_φ = μ_φ φ̇ + c_φ sgn φ̇, both subtracted from the generalized
 forces; with ``bearing_reaction=True`` the bearing's reaction −D_θ acts on φ too.
 

@@ -10,7 +10,7 @@ from uact_gym.models import unicycle as model
 @pytest.fixture(scope="module")
 def lagrangian_accelerations():
     """θ̈, φ̈ from Lagrange's equations of the wheel + body, derived from positions (not from
-    the kinetic energy in docs/systems/unicycle.md), with friction entering as generalized forces."""
+    the kinetic energy in docs/reference/unicycle.md), with friction entering as generalized forces."""
     t = sp.symbols("t")
     M, m, r, l, I_M, I_m, g, T, D_th, D_ph = sp.symbols("M m r l I_M I_m g T D_th D_ph")
     th, ph = sp.Function("theta")(t), sp.Function("phi")(t)

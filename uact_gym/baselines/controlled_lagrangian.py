@@ -1,5 +1,5 @@
 """Controlled Lagrangian + energy-Casimir stabilization of the slow upright heavy top
-(D. E. Chang, J. E. Marsden, CDC 2000; ``docs/systems/heavy_top.md``).
+(D. E. Chang, J. E. Marsden, CDC 2000; ``docs/reference/heavy_top.md``).
 
 Matching with σ = diag(J₁σ₁, J₂σ₂), ρ = diag(J₁ρ₁, J₂ρ₂), 1/σᵢ + 1/ρᵢ = 1 turns the
 rotor equations into d𝒥ᵢ/dt = uᵢ^diss for the controlled momenta 𝒥ᵢ = JᵢΩᵢ + Jᵢρᵢθ̇ᵢ, with

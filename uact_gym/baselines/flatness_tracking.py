@@ -1,5 +1,5 @@
 """Flatness-based two-level tracking of the 2kπ robot (Lenoir, Martin, Rouchon, CDC 1998,
-§5; ``docs/systems/two_k_pi.md``).
+§5; ``docs/reference/two_k_pi.md``).
 
 Reference: the oscillation centre H^r on the circle of §4 (``models.two_k_pi``), u^r, S^r and
 the time-scaling ṡ_r = sign(t − t_c)|V̇_H^r − g|. Law, with H = S + l_H u, V_H = V_S + l_H u̇:

@@ -3,8 +3,8 @@
 Shiriaev, Freidovich, Gusev (ACC 2009 / IEEE TAC 2010): transverse linearization along the
 orbit of the virtual holonomic constraints and periodic LQR (the machinery is
 :mod:`uact_gym.baselines.transverse`). The slides give neither constraints nor weights;
-the ones here are those of the specs (``docs/systems/cart_pendulum_sync.md``,
-``docs/systems/spherical_pendulum.md``), verified in the tests:
+the ones here are those of the specs (``docs/reference/cart_pendulum_sync.md``,
+``docs/reference/spherical_pendulum.md``), verified in the tests:
 
 * cart-pendulums: ``x⊥ = [δI, y_x1..N, y_θ2..N, ẏ…]``,
   ``Q = diag(200, 1·N, 10·(N−1), 1·N, 1·(N−1))``, ``R = I_N``. The spec's weight on δI is

@@ -2,7 +2,7 @@
 
 Reference: A. Shiriaev, L. Freidovich, S. Gusev, "Transverse linearization for controlled
 mechanical systems with several passive degrees of freedom (application to orbital
-stabilization)", ACC 2009 / IEEE TAC 55(4) 2010 (spec ``docs/systems/transverse_linearization.md``).
+stabilization)", ACC 2009 / IEEE TAC 55(4) 2010 (spec ``docs/reference/transverse_linearization.md``).
 
 Law: ``u = U(s, v)`` makes the actuated part of the constraint deviations obey ``ÿ_a = v``
 (partial feedback linearization); ``v = K(τ) x⊥(s)`` with ``x⊥ = [I, y, ẏ]`` the transverse

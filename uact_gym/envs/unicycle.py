@@ -102,6 +102,10 @@ class UnicycleEnv(PymunkEnv):
     ## Version History
 
     * v0: initial version.
+    * v0, revised in the same release: the same observations, rewards and episode ends from the
+      same seeds and actions; only inputs that used to fail late or silently changed (checked
+      types, finite observation bounds, copies that continue the episode, a non-finite
+      observation ending the episode instead of leaving the env, uniform ``info`` keys).
     """
 
     params_cls = model.Params

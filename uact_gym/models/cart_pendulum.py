@@ -1,5 +1,5 @@
 """N identical, mechanically independent cart-pendulums (Shiriaev, Freidovich, Gusev, ACC 2009,
-slides 28–29; spec ``docs/systems/cart_pendulum_sync.md``).
+slides 28–29; spec ``docs/reference/cart_pendulum_sync.md``).
 
 Each system: a cart of mass ``M`` on its own horizontal track (position ``x_i``, force
 ``u_i``) carrying a point bob of mass ``m`` on a massless rod of length ``l``; ``θ_i`` is

@@ -35,7 +35,7 @@ import numpy as np
 
 from uact_gym.models._params import Bound, ModelParams, NONNEGATIVE, POSITIVE
 
-#: 70 kg body split equally over three links (our default, ``docs/systems/diver.md``)
+#: 70 kg body split equally over three links (our default, ``docs/reference/diver.md``)
 _DEFAULT_LINK_MASS = 70.0 / 3.0
 #: joint angle at which the two outboard links of an equal-link diver close an equilateral
 #: triangle (feet touch hands); the lecture's peak of the manoeuvre

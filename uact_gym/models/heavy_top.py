@@ -1,7 +1,7 @@
 """Heavy top with two internal rotors: the reduced Euler–Poincaré equations.
 
 Source: D. E. Chang, J. E. Marsden, "Asymptotic Stabilization of the Heavy Top Using
-Controlled Lagrangians", Proc. CDC 39 (2000), §3; read through ``docs/systems/heavy_top.md``,
+Controlled Lagrangians", Proc. CDC 39 (2000), §3; read through ``docs/reference/heavy_top.md``,
 which restores the signs, squares and roots the copy lost.
 
 A rigid top turns about a fixed frictionless pivot O; the centre of mass of the whole

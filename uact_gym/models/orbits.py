@@ -2,7 +2,7 @@
 
 Reference: A. Shiriaev, L. Freidovich, S. Gusev, "Transverse linearization for controlled
 mechanical systems with several passive degrees of freedom", ACC 2009 / IEEE TAC 55(4),
-2010 (spec: ``docs/systems/transverse_linearization.md``, steps 1–4 and the section of step 7).
+2010 (spec: ``docs/reference/transverse_linearization.md``, steps 1–4 and the section of step 7).
 
 This module is pure mathematics, shared by the envs (orbit-distance metric, phase) and by
 ``uact_gym.baselines.transverse`` (the transverse linearization and periodic LQR built on

@@ -1,5 +1,5 @@
 """Spherical pendulum on a puck (Shiriaev, Freidovich, Gusev, ACC 2009, slide 27; spec
-``docs/systems/spherical_pendulum.md``).
+``docs/reference/spherical_pendulum.md``).
 
 A puck of mass ``M`` slides without friction on the horizontal plane (position ``x₁, x₂``,
 forces ``u₁, u₂``); a point bob of mass ``m`` on a massless rod of length ``l`` hangs from

@@ -1,7 +1,7 @@
 """The 2kπ robot: a three-joint arm carrying a two-axis Cardan pendulum.
 
 Source: Y. Lenoir, P. Martin, P. Rouchon, "2kπ, the juggling robot", CDC 1998; read through
-``docs/systems/two_k_pi.md``, which restores the figures and Greek letters the copy lost.
+``docs/reference/two_k_pi.md``, which restores the figures and Greek letters the copy lost.
 
 World frame {O; i, j, k}, k upward, O the reference point where S rests at the start
 (``shoulder_offset`` in front of the shoulder, at shoulder height). All SI units.

@@ -2,7 +2,7 @@
 at the wheel centre, driven by a torque between them.
 
 Source: T. C. Kuo, "Adaptive Hierarchical Decoupling Sliding-Mode Control of an Electric
-Unicycle" (slides); read through ``docs/systems/unicycle.md``, which restores the signs and
+Unicycle" (slides); read through ``docs/reference/unicycle.md``, which restores the signs and
 digits the copy lost.
 
 Coordinates (all SI):
