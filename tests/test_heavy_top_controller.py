@@ -6,6 +6,8 @@ import warnings
 import numpy as np
 import pytest
 
+from uact_gym.models.interface import ControlSpec
+
 from uact_gym import baselines
 from uact_gym.baselines.controlled_lagrangian import (HeavyTopControlledLagrangian, gain_conditions,
                                                       make_heavy_top_controller)
@@ -195,12 +197,15 @@ def test_invalid_gains_raise_value_error(overrides, match):
 
 
 def test_expected_spin_beyond_the_conditions_warns():
-    env = HeavyTopEnv(spin_fraction=0.8)  # up to 7.9 rad/s; the gains hold up to ≈ 6.5 rad/s
+    """Built without an env, from (params, task, spec): a task whose spins exceed what the
+    gains support warns."""
+    task = model.Task(spin_fraction=0.8)  # up to 7.9 rad/s; the gains hold up to ≈ 6.5 rad/s
+    spec = ControlSpec(model.observation_layout(task), -np.full(2, 2.0), np.full(2, 2.0), 0.01)
     with pytest.warns(UserWarning, match="Ω₃ᵉ"):
-        make_heavy_top_controller(env, env.params)
+        make_heavy_top_controller(model.Params(), task, spec)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        make_heavy_top_controller(HeavyTopEnv(), model.Params())  # default range: no warning
+        make_heavy_top_controller(model.Params(), model.Task(), spec)  # default range: no warning
 
 
 def test_controller_warns_at_an_observed_spin_outside_the_conditions(controller):

@@ -30,6 +30,7 @@ from gymnasium.wrappers.utils import rescale_box
 
 from uact_gym import systems
 from uact_gym.baselines.base import ReferenceController
+from uact_gym.models.interface import ControlSpec
 
 
 def available() -> list[str]:
@@ -54,9 +55,20 @@ def make(env: Any, params: Any = None, **overrides: Any) -> ReferenceController:
         raise ValueError(f"{type(base).__name__} is no env of the system table (uact_gym.systems), so it has no "
                          f"reference controller; the table's envs: {sorted(s.env for s in systems.SYSTEMS)}")
     factory = system.controller_factory()
-    controller = factory(base, base.params if params is None else params, **overrides)
+    model_params = base.params if params is None else params
+    if base.task_cls is None:  # a system that has not declared its Task yet
+        controller = factory(base, model_params, **overrides)
+    else:
+        controller = factory(model_params, base.task, control_spec(base), **overrides)
     controller.action_transforms = transforms
     return controller
+
+
+def control_spec(env: Any) -> ControlSpec:
+    """What a controller is told about ``env`` (unwrapped): its observation layout, action
+    bounds (physical units) and control period."""
+    base = getattr(env, "unwrapped", env)
+    return ControlSpec(base.observation_layout, base.action_space.low, base.action_space.high, base.control_period)
 
 
 def _action_transforms(env: Any) -> tuple[Callable[[Any], Any], ...]:
@@ -97,4 +109,4 @@ def _action_transforms(env: Any) -> tuple[Callable[[Any], Any], ...]:
     return tuple(reversed(transforms))
 
 
-__all__ = ["make", "available", "ReferenceController"]
+__all__ = ["make", "available", "control_spec", "ReferenceController", "ControlSpec"]

@@ -22,6 +22,7 @@ import numpy as np
 
 from uact_gym.baselines.base import ReferenceController
 from uact_gym.models import heavy_top as model
+from uact_gym.models.interface import ControlSpec, ObservationLayout
 
 #: the spec's gains (the paper gives no numbers): ρᵢ, εᵢ, cᵢ (N·m·s) and the proof's a₁, a₂
 DEFAULT_RHO = 0.08
@@ -87,8 +88,9 @@ def supported_spin(params: model.Params, rho: np.ndarray, eps: np.ndarray) -> fl
 
 
 class HeavyTopControlledLagrangian(ReferenceController):
-    """The Chang–Marsden law on observations ``[Ω₁, Ω₂, Ω₃, Γ₁, Γ₂, Γ₃, θ̇₁, θ̇₂]``
-    (rad/s, 1, rad/s); actions ``[u₁, u₂]``, N·m.
+    """The Chang–Marsden law on observations with the blocks ``omega`` (Ω, rad/s),
+    ``gamma`` (Γ) and ``rotor_rates`` (θ̇, rad/s) of ``models.heavy_top.observation_layout``;
+    actions ``[u₁, u₂]``, N·m.
 
     Args:
         params: the controller's model (may differ from the plant's).
@@ -101,6 +103,7 @@ class HeavyTopControlledLagrangian(ReferenceController):
         spin_range: the largest |Ω₃ᵉ| (rad/s) the controller is expected to meet (e.g. the
             env's largest initial spin). A warning is issued if the conditions fail
             anywhere in [0, spin_range]; if they fail at Ω₃ᵉ = 0, ``ValueError``.
+        layout: the observation's layout (default: the model's).
 
     On the first observation after :meth:`reset` it computes Ω₃ᵉ = Π·Γ/Ī₃ and warns if the
     conditions do not hold there. ``supported_spin`` holds the largest safe |Ω₃ᵉ|.
@@ -117,9 +120,12 @@ class HeavyTopControlledLagrangian(ReferenceController):
         a1: float = DEFAULT_A1,
         a2: float = DEFAULT_A2,
         spin_range: float = 0.0,
+        layout: ObservationLayout | None = None,
     ):
         bound = _pair("action_bound", action_bound)
-        super().__init__(8, -bound, bound)
+        layout = model.observation_layout(model.Task()) if layout is None else layout
+        super().__init__(layout.size, -bound, bound)
+        self._omega, self._gamma, self._rates = (layout.slice(n) for n in ("omega", "gamma", "rotor_rates"))
         self.params = params
         self.rho, self.eps, self.c = _pair("rho", rho), _pair("eps", eps), _pair("c", c)
         self.a1, self.a2 = float(a1), float(a2)
@@ -162,12 +168,12 @@ class HeavyTopControlledLagrangian(ReferenceController):
     def equilibrium_spin(self, observation: np.ndarray) -> float:
         """Ω₃ᵉ = Π·Γ/Ī₃ (rad/s) of the controller's model at ``observation``."""
         obs = np.asarray(observation, dtype=np.float64)
-        return model.equilibrium_spin(self.params, obs[0:3], obs[3:6], obs[6:8])
+        return model.equilibrium_spin(self.params, obs[self._omega], obs[self._gamma], obs[self._rates])
 
     def shaped_energy(self, observation: np.ndarray, spin: float) -> float:
         """E_Φ (J) of the controller's gains at ``observation``, on the level set of ``spin`` = Ω₃ᵉ."""
         obs = np.asarray(observation, dtype=np.float64)
-        return model.shaped_energy(self.params, obs[0:3], obs[3:6], obs[6:8], spin=spin,
+        return model.shaped_energy(self.params, obs[self._omega], obs[self._gamma], obs[self._rates], spin=spin,
                                    rho=self.rho, eps=self.eps, a1=self.a1, a2=self.a2)
 
     def act(self, observation: np.ndarray) -> np.ndarray:
@@ -179,7 +185,8 @@ class HeavyTopControlledLagrangian(ReferenceController):
                     f"heavy-top controller: Ω₃ᵉ = {spin:.4g} rad/s lies outside the range |Ω₃ᵉ| ≤ "
                     f"{self.supported_spin:.4g} where its gains meet the paper's conditions", stacklevel=2)
         p = self.params
-        w1, w2, w3, g1, g2, _, r1, r2 = (float(v) for v in observation)
+        x = observation.tolist()
+        (w1, w2, w3), (g1, g2, _), (r1, r2) = x[self._omega], x[self._gamma], x[self._rates]
         # f₁, f₂ of eq. 12 (the spec's explicit form)
         f1 = (p.lambda2 - p.I3bar) * w2 * w3 + p.J2 * w3 * r2 + p.Mgh * g2
         f2 = (p.I3bar - p.lambda1) * w1 * w3 - p.J1 * w3 * r1 - p.Mgh * g1
@@ -190,11 +197,12 @@ class HeavyTopControlledLagrangian(ReferenceController):
         ])
 
 
-def make_heavy_top_controller(env: Any, params: model.Params, **overrides: Any) -> HeavyTopControlledLagrangian:
-    """Factory for ``uact_gym.baselines.make``: the torque bound from the env's action space,
-    ``spin_range`` from the env's ``max_initial_spin`` (rad/s) unless overridden."""
-    kwargs: dict[str, Any] = dict(action_bound=np.asarray(env.action_space.high, dtype=np.float64),
-                                  spin_range=float(getattr(env, "max_initial_spin", 0.0)))
+def make_heavy_top_controller(params: model.Params, task: model.Task, spec: ControlSpec,
+                              **overrides: Any) -> HeavyTopControlledLagrangian:
+    """Factory for ``uact_gym.baselines.make``: the torque bound from the action bounds,
+    ``spin_range`` the task's largest initial spin (rad/s) under ``params`` unless overridden."""
+    kwargs: dict[str, Any] = dict(action_bound=spec.action_high, spin_range=task.max_initial_spin(params),
+                                  layout=spec.layout)
     kwargs.update(overrides)
     return HeavyTopControlledLagrangian(params, **kwargs)
 

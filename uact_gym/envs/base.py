@@ -55,11 +55,19 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.utils import EzPickle
 
-from uact_gym.models._params import (ModelParams, check_value, check_int, check_vector, NONNEGATIVE, POSITIVE, Bound,
-                                     UnknownArgumentError, unknown_names_message)
+from uact_gym.models._params import (ModelParams, ModelTask, check_choice, check_value, check_int, check_vector,
+                                     NONNEGATIVE, POSITIVE, Bound, UnknownArgumentError, unknown_names_message)
+from uact_gym.models.interface import ObservationLayout
 
 #: largest rendered frame side, pixels (the usual GL renderbuffer limit)
 MAX_RENDER_SIDE = 16384
+
+#: the options of every env and their defaults (a system's ``option_defaults`` replace
+#: them; ``control_period`` it must give): seconds between two actions; simulated seconds
+#: after which the episode is truncated (``None``: the system's default, ``math.inf``:
+#: never by the env itself); ``None``, ``"rgb_array"`` or ``"human"``; frame size in pixels
+BASE_OPTIONS: Mapping[str, Any] = {"control_period": None, "episode_time": None, "render_mode": None,
+                                   "render_size": (480, 360)}
 
 #: what every env class docstring says about training with stock tools (appended to it)
 TRAINING_NOTE = """
@@ -99,6 +107,15 @@ class UActEnv(gym.Env, EzPickle):
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"], "render_fps": 50}
 
     params_cls: ClassVar[type[ModelParams]]
+    #: the system's ``Task`` (``models/<system>.py``); its fields are constructor kwargs
+    task_cls: ClassVar[type[ModelTask] | None] = None
+    #: ``observation_layout(task) -> ObservationLayout`` of the system's model module
+    layout_of: ClassVar[Callable[[Any], ObservationLayout]]
+    #: the system's defaults of the base's and the engine's options (``control_period``,
+    #: ``episode_time``, ``substeps``...), over :data:`BASE_OPTIONS` and ``engine_options``
+    option_defaults: ClassVar[Mapping[str, Any]] = {}
+    #: the engine base's options and their defaults (checked by ``_configure_engine``)
+    engine_options: ClassVar[Mapping[str, Any]] = {}
     state_names: ClassVar[tuple[str, ...]]
     action_names: ClassVar[tuple[str, ...]]
     #: name of this env's published controller, for records (``uact_gym.systems`` finds its factory)
@@ -155,7 +172,93 @@ class UActEnv(gym.Env, EzPickle):
 
         cls.__init__ = recording_init
 
-    def __init__(
+    def __init__(self, **kwargs: Any):
+        """Build the env from keyword arguments: the base's options (:data:`BASE_OPTIONS`),
+        the engine's (``engine_options``), the fields of ``task_cls`` (``task``: the task's
+        ``name`` where it has one) and of ``params_cls`` (physical parameters), with the
+        system's ``option_defaults``. Every value is checked; an unknown name lists the
+        accepted ones."""
+        if type(self).task_cls is None:  # a system that still declares its own constructor
+            self._init_legacy(**kwargs)
+            return
+        cls = type(self)
+        unknown = set(kwargs) - set(cls.accepted_kwargs())
+        if unknown:
+            raise UnknownArgumentError(unknown_names_message(f"keyword argument(s) of {cls.__name__}", unknown, cls.accepted_kwargs()))
+        if not hasattr(self, "_ezpickle_kwargs"):
+            EzPickle.__init__(self, **kwargs)
+        options = {**BASE_OPTIONS, **cls.engine_options, **cls.option_defaults}
+        options.update((k, v) for k, v in kwargs.items() if k in options)
+        task_fields = cls.task_cls.field_names()
+        task_kwargs = {k: v for k, v in kwargs.items() if k in task_fields}
+        if "task" in kwargs and "task" not in task_fields:
+            task_kwargs["name"] = kwargs["task"]
+        params_kwargs = {k: v for k, v in kwargs.items() if k in cls.params_cls.field_names()}
+        self.control_period = check_value("control_period", options.pop("control_period"), POSITIVE)
+        render_mode = options.pop("render_mode")
+        self.render_mode = None if render_mode is None else check_choice(
+            "render_mode", render_mode, tuple(self.metadata["render_modes"]))
+        self.render_size = check_render_size(options.pop("render_size"))
+        episode_time = options.pop("episode_time")
+        self._configure_engine(**options)
+        self.metadata = dict(self.metadata, render_fps=max(1, int(round(1.0 / self.control_period))))
+        self.time = 0.0
+        self._steps = 0
+        self.nominal_task = self.task = cls.task_cls(**task_kwargs)
+        self.nominal_params = self.params = cls.params_cls(**params_kwargs)
+        self._check_params(self.nominal_params)
+        self._configure()
+        if episode_time is None:
+            episode_time = self._default_episode_time()
+        self.episode_time = self._checked_episode_time(episode_time)
+        #: the env's own truncation, in steps (``None``: none); see :meth:`set_max_episode_steps`
+        self.max_episode_steps = self.steps_for(self.episode_time)
+        self.action_space = self._action_space()
+        #: the observation's named blocks (``models/<system>.py``'s ``observation_layout``)
+        self.observation_layout = cls.layout_of(self.task)
+        #: ``{block: size}``, as Gymnasium v5's MuJoCo envs name theirs
+        self.observation_structure = self.observation_layout.structure()
+        low, high = (b.astype(np.float32) for b in self.observation_layout.bounds())
+        constant = low == high  # left unbounded: Gymnasium's checker warns on equal bounds
+        low[constant], high[constant] = -np.inf, np.inf
+        self.observation_space = gym.spaces.Box(low, high, dtype=np.float32)
+        self._last_obs = np.zeros(self.observation_layout.size, dtype=np.float32)
+
+    def _configure_engine(self, **options: Any) -> None:
+        """Check and keep the engine's options (``engine_options``); the engine base's."""
+        if options:
+            raise UnknownArgumentError(unknown_names_message("engine option(s)", options, ()))
+
+    def _configure(self) -> None:
+        """Derive what depends on ``self.task`` and ``self.params`` (orbits, schedules,
+        names sized by the task): called at construction and whenever a reset changes
+        either, before the simulator is built. Raise ``ValueError`` naming the setting."""
+
+    def _default_episode_time(self) -> float:
+        """``episode_time`` when none is given (``None``): the system's own default."""
+        raise ValueError(f"{type(self).__name__} needs an episode_time (s)")
+
+    def _checked_episode_time(self, episode_time: Any) -> float:
+        """``episode_time`` checked (positive, ``math.inf`` allowed); a system with a bound
+        (the diver's flight) narrows it."""
+        return check_value("episode_time", episode_time, POSITIVE, allow_inf=True)
+
+    def _action_space(self) -> gym.spaces.Box:
+        bound = np.asarray(self._action_bound(), dtype=np.float64)
+        if bound.shape != (len(self.action_names),):
+            raise TypeError(f"{type(self).__name__}._action_bound() must have shape ({len(self.action_names)},)")
+        return gym.spaces.Box(-bound.astype(np.float32), bound.astype(np.float32), dtype=np.float32)
+
+    def __getattr__(self, name: str) -> Any:
+        """Task settings read as env attributes (``env.amplitude`` is ``env.task.amplitude``),
+        as before the settings moved into ``Task``; read-only."""
+        if not name.startswith("_"):
+            task = self.__dict__.get("task")
+            if isinstance(task, ModelTask) and name in task.__dataclass_fields__:
+                return getattr(task, name)
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+
+    def _init_legacy(
         self,
         *,
         control_period: float,
@@ -195,13 +298,42 @@ class UActEnv(gym.Env, EzPickle):
         """Every keyword argument the constructor accepts: its named arguments, then the
         physical parameters (fields of ``params_cls``) when it takes them as ``**params``."""
         cached = cls.__dict__.get("_accepted_kwargs")
-        if cached is None:
+        if cached is None and cls.task_cls is not None:
+            task_fields = cls.task_cls.field_names()
+            names = [*BASE_OPTIONS, *cls.engine_options, *cls.option_defaults, *task_fields]
+            if "name" in task_fields:
+                names.insert(names.index("name"), "task")
+                names.remove("name")
+            names += cls.params_cls.field_names()
+            cached = tuple(dict.fromkeys(names))
+            cls._accepted_kwargs = cached
+        elif cached is None:
             parameters = inspect.signature(cls.__init__).parameters.values()
             named = [p.name for p in parameters if p.name != "self" and p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD)]
             physical = list(cls.params_cls.field_names()) if any(p.kind is p.VAR_KEYWORD for p in parameters) else []
             cached = tuple(named + [f for f in physical if f not in named])
             cls._accepted_kwargs = cached
         return cached
+
+    @classmethod
+    def kwarg_default(cls, name: str) -> Any:
+        """The value keyword argument ``name`` takes when not given (a task setting's,
+        an option's or a physical parameter's default); ``ValueError`` for an unknown name."""
+        if name not in cls.accepted_kwargs():
+            raise ValueError(unknown_names_message(f"keyword argument of {cls.__name__}", [name], cls.accepted_kwargs()))
+        if cls.task_cls is not None:
+            task_fields = cls.task_cls.field_names()
+            if name in task_fields or (name == "task" and "name" in task_fields):
+                return getattr(cls.task_cls(), "name" if name == "task" else name)
+            if name in cls.params_cls.field_names():
+                return getattr(cls.params_cls(), name)
+            return {**BASE_OPTIONS, **cls.engine_options, **cls.option_defaults}[name]
+        parameter = inspect.signature(cls.__init__).parameters.get(name)
+        if parameter is not None and parameter.default is not inspect.Parameter.empty:
+            return parameter.default
+        if name in cls.params_cls.field_names():
+            return getattr(cls.params_cls(), name)
+        raise ValueError(f"{cls.__name__}'s keyword argument {name!r} has no default")
 
     @property
     def dt(self) -> float:
@@ -273,10 +405,10 @@ class UActEnv(gym.Env, EzPickle):
         raises all the same (a bad task option, a model that does not compile, a start state
         whose observation is not finite) leaves the env as it was: params, simulator, time,
         episode and random generator; ``step`` continues the old episode."""
-        options, params, state = self._checked_reset_options(options)
-        backup = self._backup(in_place=self._sim_built() and params == self.params)
+        options, task, params, state = self._checked_reset_options(options)
+        backup = self._backup(in_place=self._sim_built() and params == self.params and task == self.__dict__.get("task"))
         try:
-            obs, info = self._start_episode(seed, options, params, state)
+            obs, info = self._start_episode(seed, options, task, params, state)
         except BaseException:
             self._restore(backup)
             raise
@@ -284,9 +416,11 @@ class UActEnv(gym.Env, EzPickle):
             self.render()
         return obs, info
 
-    def _checked_reset_options(self, options: Mapping[str, Any] | None) -> tuple[dict[str, Any], ModelParams, np.ndarray | None]:
-        """``(options, params, state)``: the options as a dict, the episode's params and the
-        requested start state (float64, or ``None``), all validated; nothing is changed."""
+    def _checked_reset_options(self, options: Mapping[str, Any] | None
+                               ) -> tuple[dict[str, Any], Any, ModelParams, np.ndarray | None]:
+        """``(options, task, params, state)``: the options as a dict, the episode's task and
+        params and the requested start state (float64, or ``None``), all validated; nothing
+        is changed."""
         if options is not None and not isinstance(options, Mapping):
             raise ValueError(f"reset options must be a mapping (option name -> value), got {type(options).__name__}")
         options = dict(options or {})
@@ -297,10 +431,44 @@ class UActEnv(gym.Env, EzPickle):
         if overrides is not None and not isinstance(overrides, Mapping):
             raise ValueError(f"reset option 'params' must be a mapping (field -> value), got {type(overrides).__name__}")
         params = self.episode_params(overrides or {})
+        task = self.__dict__.get("task")
+        if self.task_cls is not None:
+            task = self.episode_task(options.get("task"), params)
         state = options.get("state")
         if state is not None:
             state = self._checked_state(state, "reset option 'state'", finite=True)
-        return options, params, state
+        return options, task, params, state
+
+    def episode_task(self, overrides: Any, params: ModelParams | None = None) -> ModelTask:
+        """The task of an episode with ``overrides`` (setting -> value; a str: the task's
+        name), checked: unknown names, types and ranges, and that the observation and
+        action spaces stay those of the constructor's task (settings that change them, such
+        as a number of carts, cannot change for one episode)."""
+        if overrides is None:
+            return self.nominal_task
+        if isinstance(overrides, str) and "name" in self.task_cls.field_names():
+            overrides = {"name": overrides}
+        if not isinstance(overrides, Mapping):
+            raise ValueError(f"reset option 'task' must be a mapping (setting -> value), got {type(overrides).__name__}")
+        task = self.nominal_task.replace(**dict(overrides))
+        if task == self.nominal_task:
+            return self.nominal_task
+        changed = [name for name in overrides if getattr(task, name) != getattr(self.nominal_task, name)]
+        saved = self.__dict__.copy()
+        try:  # what the spaces would be under the episode's task
+            self.task, self.params = task, self.params if params is None else params
+            layout = type(self).layout_of(task)
+            self._configure()
+            bound = self._action_space()
+        finally:
+            self.__dict__.clear()
+            self.__dict__.update(saved)
+        if layout != self.observation_layout or bound != self.action_space:
+            what = "observation" if layout != self.observation_layout else "action"
+            raise ValueError(
+                f"task setting(s) {changed} change the {what} space and cannot change for one episode; "
+                f"pass them to the constructor: gymnasium.make(..., {', '.join(f'{k}={overrides[k]!r}' for k in changed)})")
+        return task
 
     def _checked_state(self, state: Any, what: str = "state", finite: bool = False) -> np.ndarray:
         """``state`` as a new float64 array, or ``ValueError``: exactly ``len(state_names)``
@@ -316,10 +484,16 @@ class UActEnv(gym.Env, EzPickle):
                              f"got {state!r}")
         return array.astype(np.float64)
 
-    def _start_episode(self, seed: int | None, options: dict[str, Any], params: ModelParams,
+    def _start_episode(self, seed: int | None, options: dict[str, Any], task: Any, params: ModelParams,
                        state: np.ndarray | None) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
-        if params != self.params or not self._sim_built():
+        task_changed = self.task_cls is not None and task != self.task
+        if params != self.params or task_changed or not self._sim_built():
+            if self.task_cls is not None:
+                self.task = task
+                if task_changed or params != self.params:
+                    self.params = params
+                    self._configure()
             self.params = params
             self._build_sim()
         else:
@@ -562,7 +736,7 @@ class UActEnv(gym.Env, EzPickle):
         self._restore_sim(sim, abandoned)
 
     def _reset_option_names(self) -> tuple[str, ...]:
-        return ("params", "state")
+        return ("params", "state") if self.task_cls is None else ("params", "task", "state")
 
     def _on_reset(self, options: Mapping[str, Any]) -> None:
         """Hook for task-specific reset options (after params, before the state is set)."""
@@ -682,23 +856,6 @@ def split_params(params_cls: type[ModelParams], kwargs: Mapping[str, Any]) -> di
     if unknown:
         raise UnknownArgumentError(unknown_names_message("physical parameter(s)", unknown, params_cls.field_names()))
     return dict(kwargs)
-
-
-def _same_kind(value: Any, choice: Any) -> bool:
-    if isinstance(choice, bool) or isinstance(value, (bool, np.bool_)):
-        return isinstance(value, (bool, np.bool_)) and isinstance(choice, bool)
-    if isinstance(choice, numbers.Integral):
-        return isinstance(value, numbers.Integral)
-    return isinstance(value, type(choice))
-
-
-def check_choice(name: str, value: Any, choices: tuple) -> Any:
-    """Return the one of ``choices`` equal to ``value`` and of its kind (an int choice is not
-    matched by ``True`` or ``1.0``, a str by a list), else raise ``ValueError`` naming it."""
-    for choice in choices:
-        if _same_kind(value, choice) and choice == value:
-            return choice
-    raise ValueError(f"parameter {name!r} must be one of {choices}, got {value!r} ({type(value).__name__})")
 
 
 def check_render_size(value: Any) -> tuple[int, int]:

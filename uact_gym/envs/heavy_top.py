@@ -2,15 +2,14 @@
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from typing import Any
 
 import mujoco
 import numpy as np
 
-from uact_gym.envs.base import per_state, split_params
+from uact_gym.envs.base import per_state
 from uact_gym.envs.mujoco_base import MujocoSimEnv, mjcf_vector
 from uact_gym.models import heavy_top as model
-from uact_gym.models._params import Bound, POSITIVE, check_value, check_vector
 
 #: reward weights (see the class docstring): the two uprightness terms share 1, the
 #: penalties at most 0.1 each, so a step's reward lies in [−0.2, 1]
@@ -120,6 +119,9 @@ class HeavyTopEnv(MujocoSimEnv):
     """
 
     params_cls = model.Params
+    task_cls = model.Task
+    layout_of = staticmethod(model.observation_layout)
+    option_defaults = {"control_period": 0.01, "timestep": 0.001, "episode_time": 10.0}
     state_names = model.STATE_NAMES
     action_names = ("rotor1_torque", "rotor2_torque")
     reference_controller = "heavy_top_controlled_lagrangian"
@@ -129,49 +131,11 @@ class HeavyTopEnv(MujocoSimEnv):
     #: the body that pushes (``apply_wrench``, ``apply_impulse``) act on
     disturbance_bodies = ("top",)
 
-    def __init__(
-        self,
-        *,
-        tilt_range: Sequence[float] = (0.05, 0.2),
-        spin_fraction: float = 0.5,
-        max_torque: float = 2.0,
-        max_rotor_speed: float = 100.0,
-        fall_angle: float = 1.2,
-        success_tilt: float = 0.01,
-        tilt_scale: float = 0.05,
-        control_period: float = 0.01,
-        timestep: float = 0.001,
-        integrator: str = "RK4",
-        episode_time: float = 10.0,
-        render_mode: str | None = None,
-        render_size: tuple[int, int] = (480, 360),
-        **params: Any,
-    ):
-        self.fall_angle = check_value("fall_angle", fall_angle, Bound(0.0, np.pi, high_open=True))
-        low, high = check_vector("tilt_range", tilt_range, 2)
-        low = check_value("tilt_range", low, Bound(0.0, self.fall_angle, low_open=False))
-        high = check_value("tilt_range", high, Bound(low, self.fall_angle, low_open=False))
-        self.tilt_range = (low, high)
-        self.spin_fraction = check_value("spin_fraction", spin_fraction, Bound(0.0, 1.0, low_open=False))
-        self.max_torque = check_value("max_torque", max_torque, POSITIVE)
-        self.max_rotor_speed = check_value("max_rotor_speed", max_rotor_speed, POSITIVE)
-        self.success_tilt = check_value("success_tilt", success_tilt, Bound(0.0, self.fall_angle))
-        self.tilt_scale = check_value("tilt_scale", tilt_scale, POSITIVE)
-        super().__init__(
-            timestep=timestep,
-            integrator=integrator,
-            control_period=control_period,
-            episode_time=episode_time,
-            render_mode=render_mode,
-            render_size=render_size,
-            params=split_params(model.Params, params),
-        )
-
     # ------------------------------------------------------------------ task
     @property
     def max_initial_spin(self) -> float:
         """Largest initial spin Ω₃ drawn at reset, rad/s: ``spin_fraction``·√(Mgh/Ī₃)."""
-        return self.spin_fraction * self.params.critical_spin
+        return self.task.max_initial_spin(self.params)
 
     @staticmethod
     def start_state(tilt: float, direction: float = 0.0, spin: float = 0.0) -> np.ndarray:
@@ -183,38 +147,30 @@ class HeavyTopEnv(MujocoSimEnv):
         return state
 
     def _action_bound(self) -> np.ndarray:
-        return np.full(2, self.max_torque)
-
-    def _observation_bounds(self, obs_dim: int) -> tuple[np.ndarray, np.ndarray]:
-        low, high = super()._observation_bounds(obs_dim)
-        low[3:6], high[3:6] = -1.0, 1.0  # Γ, a unit vector
-        return low, high
+        return np.full(2, self.task.max_torque)
 
     def _initial_state(self) -> np.ndarray:
-        tilt = self.np_random.uniform(*self.tilt_range)
+        tilt = self.np_random.uniform(*self.task.tilt_range)
         direction = self.np_random.uniform(0.0, 2.0 * np.pi)
         spin = self.np_random.uniform(0.0, self.max_initial_spin)
         return self.start_state(tilt, direction, spin)
 
     @per_state
     def _gamma(self, state: np.ndarray) -> np.ndarray:
-        q = state[model.QUAT]
-        if not np.any(q):  # the all-zero vector the base uses to size the observation
-            return np.array([0.0, 0.0, 1.0])
-        return model.gamma_from_quaternion(q)
+        return model.gamma_from_quaternion(state[model.QUAT])
 
     def _observation(self, state: np.ndarray) -> np.ndarray:
         return np.concatenate([state[model.OMEGA], self._gamma(state), state[model.ROTOR_RATE]]).astype(np.float32)
 
     def _reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
-        gamma = self._gamma(state)
-        cos_fall = np.cos(self.fall_angle)
+        gamma, task = self._gamma(state), self.task
+        cos_fall = np.cos(task.fall_angle)
         tilt = model.tilt_angle(gamma)
         terms = {
             "upright": UPRIGHT_WEIGHT * float((gamma[2] - cos_fall) / (1.0 - cos_fall)),
-            "precision": PRECISION_WEIGHT * float(np.exp(-((tilt / self.tilt_scale) ** 2))),
-            "rotor_rates": -ROTOR_RATE_WEIGHT * float(np.mean((state[model.ROTOR_RATE] / self.max_rotor_speed) ** 2)),
-            "effort": -EFFORT_WEIGHT * float(np.mean((action / self.max_torque) ** 2)),
+            "precision": PRECISION_WEIGHT * float(np.exp(-((tilt / task.tilt_scale) ** 2))),
+            "rotor_rates": -ROTOR_RATE_WEIGHT * float(np.mean((state[model.ROTOR_RATE] / task.max_rotor_speed) ** 2)),
+            "effort": -EFFORT_WEIGHT * float(np.mean((action / task.max_torque) ** 2)),
         }
         return float(sum(terms.values())), terms
 
@@ -230,14 +186,14 @@ class HeavyTopEnv(MujocoSimEnv):
         }
 
     def _failure(self, state: np.ndarray) -> str | None:
-        if model.tilt_angle(self._gamma(state)) > self.fall_angle:
+        if model.tilt_angle(self._gamma(state)) > self.task.fall_angle:
             return "fell"
-        if np.max(np.abs(state[model.ROTOR_RATE])) > self.max_rotor_speed:
+        if np.max(np.abs(state[model.ROTOR_RATE])) > self.task.max_rotor_speed:
             return "rotor overspeed"
         return None
 
     def _is_success(self, state: np.ndarray) -> bool:
-        return model.tilt_angle(self._gamma(state)) < self.success_tilt
+        return model.tilt_angle(self._gamma(state)) < self.task.success_tilt
 
     # ------------------------------------------------------------------ MuJoCo model
     @property
@@ -286,8 +242,8 @@ class HeavyTopEnv(MujocoSimEnv):
     </body>
   </worldbody>
   <actuator>
-    <motor name="rotor1_torque" joint="rotor1" gear="1" ctrlrange="{-self.max_torque:.17g} {self.max_torque:.17g}"/>
-    <motor name="rotor2_torque" joint="rotor2" gear="1" ctrlrange="{-self.max_torque:.17g} {self.max_torque:.17g}"/>
+    <motor name="rotor1_torque" joint="rotor1" gear="1" ctrlrange="{-self.task.max_torque:.17g} {self.task.max_torque:.17g}"/>
+    <motor name="rotor2_torque" joint="rotor2" gear="1" ctrlrange="{-self.task.max_torque:.17g} {self.task.max_torque:.17g}"/>
   </actuator>
 </mujoco>
 """

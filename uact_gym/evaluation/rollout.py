@@ -8,7 +8,6 @@ deterministic=True) -> (action, state)``: a reference controller from
 from __future__ import annotations
 
 import dataclasses
-import inspect
 import time as _time
 from typing import Any, Callable
 
@@ -93,10 +92,10 @@ class Episode:
             return self.env_kwargs[name]
         from uact_gym import systems
 
-        parameter = inspect.signature(systems.get(self.env_id).env_class().__init__).parameters.get(name)
-        if parameter is None or parameter.default is inspect.Parameter.empty:
-            raise ValueError(f"{self.env_id} has no task setting {name!r} with a default")
-        return parameter.default
+        try:
+            return systems.get(self.env_id).env_class().kwarg_default(name)
+        except ValueError:
+            raise ValueError(f"{self.env_id} has no task setting {name!r} with a default") from None
 
 
 def _series(records: list[dict[str, float]], length: int) -> dict[str, np.ndarray]:

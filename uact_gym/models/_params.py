@@ -1,4 +1,4 @@
-"""Shared machinery for the frozen ``Params`` dataclasses of every model.
+"""Shared machinery for the frozen ``Params`` and ``Task`` dataclasses of every system.
 
 A model's ``Params`` subclasses :class:`ModelParams`, declares its fields with defaults
 and units, and lists its constraints in ``_bounds`` (a field name -> ``(low, high)``
@@ -114,20 +114,51 @@ class UnknownArgumentError(TypeError, ValueError):
     ``ValueError`` as every other bad input to an env."""
 
 
-@dataclasses.dataclass(frozen=True)
-class ModelParams:
-    """Base of every model's physical parameters (frozen: a Params value never changes).
+def check_choice(name: str, value: Any, choices: tuple) -> Any:
+    """Return the one of ``choices`` equal to ``value`` and of its kind (an int choice is not
+    matched by ``True`` or ``1.0``, a str by a list), else raise ``ValueError`` naming it."""
+    for choice in choices:
+        if _same_kind(value, choice) and choice == value:
+            return choice
+    raise ValueError(f"parameter {name!r} must be one of {choices}, got {value!r} ({type(value).__name__})")
 
-    Subclasses set ``_bounds`` for per-field ranges and may override ``_check`` for
-    relations between fields (raise ``ValueError`` naming the parameters).
+
+def _same_kind(value: Any, choice: Any) -> bool:
+    if choice is None or value is None:
+        return value is None and choice is None
+    if isinstance(choice, bool) or isinstance(value, (bool, np.bool_)):
+        return isinstance(value, (bool, np.bool_)) and isinstance(choice, bool)
+    if isinstance(choice, numbers.Integral):
+        return isinstance(value, numbers.Integral)
+    return isinstance(value, type(choice))
+
+
+@dataclasses.dataclass(frozen=True)
+class Settings:
+    """Base of a frozen, validated group of named settings (a model's ``Params``, a
+    system's ``Task``): each field is checked against its annotation when the value is made
+    (and so by :meth:`replace`), and a value never changes.
+
+    Checked annotations: ``float``, ``int``, ``bool``, ``str`` and ``tuple[float, ...]``
+    (a vector, stored as a tuple of floats), each optionally ``| None``. Subclasses declare
+
+    * ``_bounds``: field -> :class:`Bound` (per entry for a vector);
+    * ``_choices``: field -> the allowed values (``str`` fields and any field with a
+      finite set of values);
+    * ``_lengths``: vector field -> its length (default: the length of its default);
+    * ``_check``: relations between fields (raise ``ValueError`` naming the fields).
     """
 
     _bounds: ClassVar[Mapping[str, Bound]] = {}
+    _choices: ClassVar[Mapping[str, tuple]] = {}
+    _lengths: ClassVar[Mapping[str, int]] = {}
+    #: the noun used in error messages ("parameter(s) of Params", "setting(s) of Task")
+    _what: ClassVar[str] = "parameter"
 
     def __post_init__(self) -> None:
         for field in dataclasses.fields(self):
             value = getattr(self, field.name)
-            object.__setattr__(self, field.name, self._checked_field(field.name, value))
+            object.__setattr__(self, field.name, self._checked_field(field, value))
         self._check()
 
     @classmethod
@@ -138,13 +169,15 @@ class ModelParams:
             cls._resolved_types = types
         return types
 
-    def _checked_field(self, name: str, value: Any) -> Any:
-        """``value`` checked against the field's annotation (``float``, ``int``, ``bool``,
-        optionally ``| None``) and its ``_bounds``; ``ValueError`` names the field."""
+    def _checked_field(self, field: dataclasses.Field, value: Any) -> Any:
+        """``value`` checked against the field's annotation, ``_choices`` and ``_bounds``;
+        ``ValueError`` names the field."""
+        name = field.name
+        if name in self._choices:
+            return check_choice(name, value, tuple(self._choices[name]))
         hint = self._field_types()[name]
         args = typing.get_args(hint)
-        optional = type(None) in args
-        if optional:
+        if type(None) in args and typing.get_origin(hint) is not tuple:
             (hint,) = [a for a in args if a is not type(None)]
             if value is None:
                 return None
@@ -154,21 +187,58 @@ class ModelParams:
             return check_int(name, value, self._bounds.get(name))
         if hint is float:
             return check_value(name, value, self._bounds.get(name))
+        if hint is str:
+            if not isinstance(value, str):
+                raise ValueError(f"parameter {name!r} must be a string, got {_describe(value)}")
+            return value
+        if typing.get_origin(hint) is tuple and typing.get_args(hint) == (float, ...):
+            return check_vector(name, value, self._vector_length(field), self._bounds.get(name))
         return value
+
+    def _vector_length(self, field: dataclasses.Field) -> int:
+        if field.name in self._lengths:
+            return self._lengths[field.name]
+        return len(field.default)
 
     def _check(self) -> None:
         """Cross-field constraints; override in subclasses."""
+
+    def _require(self, name: str, bound: Bound) -> None:
+        """Raise ``ValueError`` naming ``name`` unless its value (each entry of a vector) lies
+        in ``bound`` (for ranges that depend on other fields, in :meth:`_check`)."""
+        value = getattr(self, name)
+        for entry in value if isinstance(value, tuple) else (value,):
+            check_value(name, entry, bound)
 
     @classmethod
     def field_names(cls) -> tuple[str, ...]:
         return tuple(f.name for f in dataclasses.fields(cls))
 
-    def replace(self, **changes: Any) -> "ModelParams":
-        """A copy with ``changes`` applied; unknown names raise ``ValueError``."""
+    def replace(self, **changes: Any) -> "Settings":
+        """A copy with ``changes`` applied (checked); unknown names raise ``ValueError``."""
         unknown = sorted(set(changes) - set(self.field_names()), key=str)
         if unknown:
-            raise ValueError(unknown_names_message(f"parameter(s) of {type(self).__name__}", unknown, self.field_names()))
+            raise ValueError(unknown_names_message(f"{self._what}(s) of {type(self).__name__}", unknown, self.field_names()))
         return dataclasses.replace(self, **changes)
 
     def as_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
+
+
+@dataclasses.dataclass(frozen=True)
+class ModelParams(Settings):
+    """Base of every model's physical parameters (frozen: a Params value never changes).
+
+    Subclasses set ``_bounds`` for per-field ranges and may override ``_check`` for
+    relations between fields (raise ``ValueError`` naming the parameters).
+    """
+
+
+@dataclasses.dataclass(frozen=True)
+class ModelTask(Settings):
+    """Base of every system's ``Task``: the settings of the task shared by the env, its
+    controller and its figures (goal, tolerances, start distribution, bounds, reward
+    scales), beside the model's ``Params``. A system whose task has variants names them in a
+    ``name`` field (the env's ``task`` keyword argument)."""
+
+    _what: ClassVar[str] = "task setting"

@@ -45,7 +45,8 @@ from typing import Callable, ClassVar, Mapping
 
 import numpy as np
 
-from uact_gym.models._params import Bound, ModelParams, POSITIVE
+from uact_gym.models._params import Bound, ModelParams, ModelTask, POSITIVE
+from uact_gym.models.interface import ObservationBlock, ObservationLayout, layout
 
 #: state vector layout (see the module docstring)
 STATE_NAMES = ("q_w", "q_x", "q_y", "q_z", "omega_1", "omega_2", "omega_3", "theta_1", "theta_2",
@@ -144,6 +145,57 @@ class Params(ModelParams):
         return math.sqrt(self.Mgh / self.I3bar)
 
 
+# ---------------------------------------------------------------------------- task
+@dataclasses.dataclass(frozen=True)
+class Task(ModelTask):
+    """The stabilization task (``UAct/HeavyTop``): the start distribution, the bounds of a
+    run, the success threshold and the reward's scales. Every field is a keyword argument
+    of the env; ``max_torque`` is the controller's bound too and ``spin_fraction`` sets the
+    spins it must cover (:meth:`max_initial_spin`)."""
+
+    #: range of the initial tilt α, rad (within [0, fall_angle])
+    tilt_range: tuple[float, ...] = (0.05, 0.2)
+    #: largest initial spin as a fraction of √(Mgh/Ī₃)
+    spin_fraction: float = 0.5
+    #: torque bound of each rotor motor, N·m
+    max_torque: float = 2.0
+    #: rotor rate beyond which the episode fails, rad/s
+    max_rotor_speed: float = 100.0
+    #: tilt beyond which the top has fallen, rad
+    fall_angle: float = 1.2
+    #: tilt below which a step counts as a success, rad
+    success_tilt: float = 0.01
+    #: tilt giving a precision reward of e⁻¹·0.5, rad
+    tilt_scale: float = 0.05
+
+    _bounds: ClassVar[Mapping[str, Bound]] = {
+        "spin_fraction": Bound(0.0, 1.0, low_open=False, high_open=False),
+        "max_torque": POSITIVE, "max_rotor_speed": POSITIVE, "tilt_scale": POSITIVE,
+        "fall_angle": Bound(0.0, math.pi),
+    }
+
+    def _check(self) -> None:
+        low, high = self.tilt_range
+        self._require("tilt_range", Bound(0.0, self.fall_angle, low_open=False, high_open=False))
+        if low > high:
+            raise ValueError(f"parameter 'tilt_range' must be (low, high) with low <= high, got {self.tilt_range}")
+        self._require("success_tilt", Bound(0.0, self.fall_angle))
+
+    def max_initial_spin(self, params: Params) -> float:
+        """Largest initial spin Ω₃ drawn at reset, rad/s: ``spin_fraction``·√(Mgh/Ī₃)."""
+        return self.spin_fraction * params.critical_spin
+
+
+def observation_layout(task: Task) -> ObservationLayout:
+    """``[Ω (3), Γ (3), θ̇ (2)]``: the top's angular velocity and the upward vertical in the
+    body frame, and the rotor rates relative to the top."""
+    return layout(
+        ObservationBlock("omega", 3, "rad/s", "Ω: the top's angular velocity, body axes"),
+        ObservationBlock("gamma", 3, "1", "Γ: the upward unit vertical in the body frame", -1.0, 1.0),
+        ObservationBlock("rotor_rates", 2, "rad/s", "θ̇₁, θ̇₂: rotor rates relative to the top"),
+    )
+
+
 # ---------------------------------------------------------------------------- bodies
 @dataclasses.dataclass(frozen=True)
 class BodyInertia:
@@ -215,7 +267,10 @@ def gamma_from_quaternion(q: np.ndarray) -> np.ndarray:
     """Γ = Rᵀ e_z: the upward unit vertical in the body frame, (3,) — the third row of
     ``quaternion_to_matrix(q)``, computed alone (it runs several times per env step)."""
     w, x, y, z = (float(c) for c in q)
-    scale = 2.0 / (w * w + x * x + y * y + z * z)  # normalizes q on the way
+    norm2 = w * w + x * x + y * y + z * z
+    if norm2 == 0.0:  # not an attitude
+        return np.full(3, np.nan)
+    scale = 2.0 / norm2  # normalizes q on the way
     return np.array([scale * (x * z - w * y), scale * (y * z + w * x), 1.0 - scale * (x * x + y * y)])
 
 
@@ -352,6 +407,7 @@ def reduced_rhs(t: float, z: np.ndarray, u: np.ndarray | Callable[[float, np.nda
 
 
 __all__ = [
+    "Task", "observation_layout",
     "Params", "BodyInertia", "body_inertias", "STATE_NAMES", "CHI",
     "quaternion_to_matrix", "gamma_from_quaternion", "tilt_quaternion", "quaternion_multiply", "tilt_angle",
     "angular_momentum", "momentum_rate", "accelerations", "gamma_rate",

@@ -1,0 +1,118 @@
+"""Fingerprints of rollouts, to check that a refactoring changes no observation, action,
+reward or episode end: ``python scripts/rollout_fingerprint.py --write before.json`` on the
+old code, then ``--compare before.json`` on the new (exit status 1 and the differing cases
+listed when anything differs).
+
+Each case is one id with task arguments, run for a few episodes at fixed seeds under the
+reference controller and under seeded random actions; its fingerprint is a SHA-256 of every
+observation, action, reward, termination and truncation flag, the info's state, metrics and
+success, plus the observation and action spaces. ``--only`` restricts to ids containing a
+string (e.g. ``--only 2kPi``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import sys
+
+import gymnasium as gym
+import numpy as np
+
+import uact_gym  # noqa: F401  (registers the ids)
+from uact_gym import baselines
+
+#: (id, kwargs, steps per episode): the default task of every id and its variants
+CASES: tuple[tuple[str, dict, int], ...] = (
+    ("UAct/Unicycle-v0", {}, 300),
+    ("UAct/Unicycle-v0", {"scenario": 3}, 300),
+    ("UAct/Unicycle-v0", {"speed_schedule": [(0.5, 2.0), (1.5, -1.0)], "wheel_speed_command": 1.0}, 300),
+    ("UAct/HeavyTop-v0", {}, 300),
+    ("UAct/HeavyTop-v0", {"spin_fraction": 0.2, "tilt_range": (0.1, 0.15), "h": 0.08}, 300),
+    ("UAct/Diver-v0", {}, 150),
+    ("UAct/Diver-v0", {"task": "entry"}, 150),
+    ("UAct/Diver-v0", {"task": "entry", "t_f": 1.2, "entry_angle": 3.0}, 120),
+    ("UAct/DoublePendulum-v0", {}, 300),
+    ("UAct/DoublePendulum-v0", {"task": "track"}, 300),
+    ("UAct/2kPi-v0", {}, 400),
+    ("UAct/2kPi-v0", {"task": "stabilize"}, 300),
+    ("UAct/2kPi-v0", {"actuation": "torque"}, 300),
+    ("UAct/CartPendulumSync-v0", {}, 300),
+    ("UAct/CartPendulumSync-v0", {"n_carts": 2, "amplitude": 0.15}, 300),
+    ("UAct/SphericalPendulum-v0", {}, 300),
+)
+SEEDS = (0, 1)
+
+
+def _feed(digest, *arrays) -> None:
+    for array in arrays:
+        digest.update(np.ascontiguousarray(np.asarray(array, dtype=np.float64)).tobytes())
+
+
+def _info(digest, info: dict) -> None:
+    _feed(digest, info["state"], [info["time"], float(info["is_success"])])
+    _feed(digest, [info["metrics"][k] for k in sorted(info["metrics"])])
+    _feed(digest, [info["reward_terms"][k] for k in sorted(info["reward_terms"])])
+    digest.update(str(info.get("failure")).encode())
+
+
+def fingerprint(env_id: str, kwargs: dict, steps: int, policy: str) -> str:
+    digest = hashlib.sha256()
+    env = gym.make(env_id, **kwargs)
+    _feed(digest, env.observation_space.low, env.observation_space.high, env.action_space.low, env.action_space.high)
+    controller = baselines.make(env) if policy == "reference" else None
+    for seed in SEEDS:
+        obs, info = env.reset(seed=seed)
+        _feed(digest, obs)
+        _info(digest, info)
+        rng = np.random.default_rng(seed)
+        for t in range(steps):
+            if controller is None:
+                action = rng.uniform(env.action_space.low, env.action_space.high).astype(np.float32)
+            else:
+                action, _ = controller.predict(obs, episode_start=t == 0)
+            obs, reward, terminated, truncated, info = env.step(action)
+            _feed(digest, action, obs, [reward, float(terminated), float(truncated)])
+            _info(digest, info)
+            if terminated or truncated:
+                break
+    env.close()
+    return digest.hexdigest()
+
+
+def all_fingerprints(only: str | None) -> dict[str, str]:
+    out = {}
+    for env_id, kwargs, steps in CASES:
+        if only and only not in env_id:
+            continue
+        for policy in ("reference", "random"):
+            key = f"{env_id} {json.dumps(kwargs, sort_keys=True)} {policy}"
+            out[key] = fingerprint(env_id, kwargs, steps, policy)
+            print(f"{out[key][:12]}  {key}", flush=True)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    group = parser.add_mutually_exclusive_group(required=True)
+    group.add_argument("--write", metavar="FILE")
+    group.add_argument("--compare", metavar="FILE")
+    parser.add_argument("--only", help="only the ids containing this string")
+    args = parser.parse_args(argv)
+    prints = all_fingerprints(args.only)
+    if args.write:
+        with open(args.write, "w") as f:
+            json.dump(prints, f, indent=1)
+        return 0
+    with open(args.compare) as f:
+        before = json.load(f)
+    differing = [k for k, v in prints.items() if before.get(k) != v]
+    for key in differing:
+        print(f"DIFFERS: {key}")
+    print(f"{len(prints) - len(differing)}/{len(prints)} identical")
+    return 1 if differing else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
