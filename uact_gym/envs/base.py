@@ -215,7 +215,7 @@ class UActEnv(gym.Env, EzPickle):
         self.max_episode_steps = self.steps_for(self.episode_time)
         self.action_space = self._action_space()
         #: the observation's named blocks (``models/<system>.py``'s ``observation_layout``)
-        self.observation_layout = cls.layout_of(self.task)
+        self.observation_layout = self._layout(self.task)
         #: ``{block: size}``, as Gymnasium v5's MuJoCo envs name theirs
         self.observation_structure = self.observation_layout.structure()
         low, high = (b.astype(np.float32) for b in self.observation_layout.bounds())
@@ -233,6 +233,12 @@ class UActEnv(gym.Env, EzPickle):
         """Derive what depends on ``self.task`` and ``self.params`` (orbits, schedules,
         names sized by the task): called at construction and whenever a reset changes
         either, before the simulator is built. Raise ``ValueError`` naming the setting."""
+
+    def _layout(self, task: ModelTask) -> ObservationLayout:
+        """The observation layout under ``task``: ``layout_of(task)``. A system whose layout
+        also depends on a base option overrides it (the diver: its clock's bound is ``t_f``
+        on the control grid)."""
+        return type(self).layout_of(task)
 
     def _default_episode_time(self) -> float:
         """``episode_time`` when none is given (``None``): the system's own default."""
@@ -457,7 +463,7 @@ class UActEnv(gym.Env, EzPickle):
         saved = self.__dict__.copy()
         try:  # what the spaces would be under the episode's task
             self.task, self.params = task, self.params if params is None else params
-            layout = type(self).layout_of(task)
+            layout = self._layout(task)
             self._configure()
             bound = self._action_space()
         finally:

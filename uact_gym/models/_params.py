@@ -242,3 +242,8 @@ class ModelTask(Settings):
     ``name`` field (the env's ``task`` keyword argument)."""
 
     _what: ClassVar[str] = "task setting"
+
+    def _checked_field(self, field: dataclasses.Field, value: Any) -> Any:
+        if field.name == "name" and "name" in self._choices:  # errors name the env's kwarg, ``task``
+            return check_choice("task", value, tuple(self._choices["name"]))
+        return super()._checked_field(field, value)
