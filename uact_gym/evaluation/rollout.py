@@ -8,10 +8,14 @@ deterministic=True) -> (action, state)``: a reference controller from
 from __future__ import annotations
 
 import dataclasses
+import json
 import time as _time
-from typing import Any, Callable
+from pathlib import Path
+from typing import Any, Callable, Mapping
 
 import numpy as np
+
+from uact_gym.models.interface import ObservationLayout
 
 
 @dataclasses.dataclass
@@ -35,11 +39,17 @@ class Episode:
             settings, engine options, nominal physical parameters).
         params: the episode's physical parameters, field -> value (``Params.as_dict()``
             after any per-episode override, e.g. ``reset(options={"params": ...})``).
+        task: the episode's task settings, field -> value (``Task.as_dict()`` after any
+            per-episode override, ``reset(options={"task": ...})``); empty for an env
+            without a ``Task``.
+        layout_data: the observation's layout (``ObservationLayout.as_dict()``), ``None``
+            for an env that declares none; read it as :attr:`layout`.
 
-    What produced the episode is ``env_id``, ``env_kwargs`` and ``params``: figures rebuild
-    their model from them (:meth:`model_params`, :meth:`setting`), never from defaults. A
-    later record of the task (and of the observation layout) joins them the same way:
-    :meth:`setting` is where a figure reads a task setting.
+    What produced the episode is ``env_id``, ``env_kwargs``, ``params`` and ``task``:
+    figures rebuild their model from them (:meth:`model_params`, :meth:`task_settings`,
+    :meth:`setting`) and read observations by block name through :attr:`layout`, never
+    from defaults or fixed indices. :meth:`as_dict` / :meth:`from_dict` (and
+    :func:`save_episode` / :func:`load_episode`) carry an episode through JSON.
     """
 
     env_id: str
@@ -61,6 +71,8 @@ class Episode:
     frames: list[np.ndarray] = dataclasses.field(default_factory=list)
     env_kwargs: dict[str, Any] = dataclasses.field(default_factory=dict)
     params: dict[str, Any] = dataclasses.field(default_factory=dict)
+    task: dict[str, Any] = dataclasses.field(default_factory=dict)
+    layout_data: dict[str, Any] | None = None
 
     @property
     def episode_return(self) -> float:
@@ -84,10 +96,34 @@ class Episode:
             raise ValueError(f"the episode of {self.env_id} records no params: cannot rebuild its {params_cls.__name__}")
         return params_cls().replace(**self.params)
 
+    @property
+    def layout(self) -> ObservationLayout:
+        """The layout of :attr:`observations` (block name -> columns); ``ValueError`` if
+        the episode records none (an env without a declared layout, or one built by hand)."""
+        if self.layout_data is None:
+            raise ValueError(f"the episode of {self.env_id} records no observation layout: "
+                             "cannot read its observations by block name")
+        return ObservationLayout.from_dict(self.layout_data)
+
+    def observed(self, name: str) -> np.ndarray:
+        """The ``(T+1, size)`` observations of block ``name`` (through :attr:`layout`)."""
+        return self.layout.get(self.observations, name)
+
+    def task_settings(self, task_cls: type) -> Any:
+        """The episode's task settings as a ``task_cls`` (a system's ``Task``); ``ValueError``
+        if the episode records none, as :meth:`model_params`."""
+        if not self.task:
+            raise ValueError(f"the episode of {self.env_id} records no task: cannot rebuild its {task_cls.__name__}")
+        return task_cls().replace(**self.task)
+
     def setting(self, name: str) -> Any:
-        """The task setting (constructor kwarg) ``name`` the episode ran with: its env
-        kwarg, else the default of the env class's constructor (found by ``env_id`` in the
-        system table); ``ValueError`` if the constructor has no such argument."""
+        """The task setting (constructor kwarg) ``name`` the episode ran with: the recorded
+        task's field (``"task"`` is its ``name``), else its env kwarg, else the default of
+        the env class's constructor (found by ``env_id`` in the system table); ``ValueError``
+        if the constructor has no such argument."""
+        field = "name" if name == "task" else name
+        if field in self.task:
+            return self.task[field]
         if name in self.env_kwargs:
             return self.env_kwargs[name]
         from uact_gym import systems
@@ -96,6 +132,77 @@ class Episode:
             return systems.get(self.env_id).env_class().kwarg_default(name)
         except ValueError:
             raise ValueError(f"{self.env_id} has no task setting {name!r} with a default") from None
+
+    def record(self) -> dict[str, Any]:
+        """What produced the episode, JSON-ready: ``env_id``, ``env_kwargs`` (as given to
+        ``gymnasium.make``), ``params``, ``task`` and ``layout`` (see the attributes)."""
+        return {"env_id": self.env_id, "env_kwargs": _plain(self.env_kwargs), "params": _plain(self.params),
+                "task": _plain(self.task), "layout": _plain(self.layout_data)}
+
+    def as_dict(self) -> dict[str, Any]:
+        """The whole episode, JSON-ready (arrays as nested lists, NaN kept as ``NaN``;
+        frames left out): :meth:`record` plus the recorded series. :meth:`from_dict`
+        inverts it."""
+        series = {name: _plain(getattr(self, name)) for name in _ARRAYS}
+        return {**self.record(), "policy_name": self.policy_name, "seed": self.seed,
+                "state_names": list(self.state_names), "action_names": list(self.action_names), **series,
+                "metrics": _plain(self.metrics), "reward_terms": _plain(self.reward_terms),
+                "success": self.success, "failure": self.failure, "terminated": self.terminated,
+                "seconds_per_action": self.seconds_per_action}
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> "Episode":
+        """The episode :meth:`as_dict` wrote (``ValueError`` naming a missing key)."""
+        missing = [k for k in ("env_id", "policy_name", "seed", "state_names", "action_names", *_ARRAYS,
+                               "metrics", "reward_terms", "success", "failure", "terminated",
+                               "seconds_per_action") if k not in data]
+        if missing:
+            raise ValueError(f"not an episode record: missing {missing}")
+        n_act = len(data["action_names"])
+        arrays = {name: np.asarray(data[name], dtype=np.float64) for name in _ARRAYS}
+        arrays["states"] = arrays["states"].reshape(len(arrays["times"]), -1)
+        arrays["observations"] = arrays["observations"].reshape(len(arrays["times"]), -1)
+        arrays["actions"] = arrays["actions"].reshape(-1, n_act)
+        return cls(
+            env_id=data["env_id"], policy_name=data["policy_name"], seed=int(data["seed"]),
+            state_names=tuple(data["state_names"]), action_names=tuple(data["action_names"]), **arrays,
+            metrics={k: np.asarray(v, dtype=np.float64) for k, v in data["metrics"].items()},
+            reward_terms={k: np.asarray(v, dtype=np.float64) for k, v in data["reward_terms"].items()},
+            success=bool(data["success"]), failure=data["failure"], terminated=bool(data["terminated"]),
+            seconds_per_action=float(data["seconds_per_action"]),
+            env_kwargs=dict(data.get("env_kwargs") or {}), params=_settings(data.get("params")),
+            task=_settings(data.get("task")), layout_data=data.get("layout"),
+        )
+
+
+#: the array attributes of an :class:`Episode`, in the order of its fields
+_ARRAYS = ("times", "states", "observations", "actions", "rewards")
+
+
+def _plain(value: Any) -> Any:
+    """``value`` with numpy scalars and arrays, tuples and mappings made JSON types."""
+    if isinstance(value, Mapping):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return [_plain(v) for v in value]
+    return value.item() if isinstance(value, np.generic) else value
+
+
+def _settings(values: Mapping[str, Any] | None) -> dict[str, Any]:
+    """Settings read back from JSON: vectors (lists) as the tuples ``as_dict`` gave."""
+    return {k: tuple(v) if isinstance(v, list) else v for k, v in (values or {}).items()}
+
+
+def save_episode(episode: Episode, path: str | Path) -> Path:
+    """Write ``episode`` to ``path`` as JSON (:meth:`Episode.as_dict`); returns the path."""
+    path = Path(path)
+    path.write_text(json.dumps(episode.as_dict()))
+    return path
+
+
+def load_episode(path: str | Path) -> Episode:
+    """The episode :func:`save_episode` wrote to ``path``."""
+    return Episode.from_dict(json.loads(Path(path).read_text()))
 
 
 def _series(records: list[dict[str, float]], length: int) -> dict[str, np.ndarray]:
@@ -123,6 +230,7 @@ def run_episode(
         policy.reset()
     base = env.unwrapped
     params = base.params.as_dict() if hasattr(getattr(base, "params", None), "as_dict") else {}
+    task, layout = _task_and_layout(base)
     times, states, observations = [info["time"]], [info["state"]], [obs]
     metrics, actions, rewards, terms = [info.get("metrics", {})], [], [], []
     frames = [env.render()] if render else []
@@ -171,7 +279,17 @@ def run_episode(
         frames=frames,
         env_kwargs=_env_kwargs(base),
         params=params,
+        task=task,
+        layout_data=layout,
     )
+
+
+def _task_and_layout(base: Any) -> tuple[dict[str, Any], dict[str, Any] | None]:
+    """The env's task settings (``{}`` for an env without a ``Task``) and its observation
+    layout's ``as_dict()`` (``None`` for an env without one), after its reset."""
+    if getattr(base, "task_cls", None) is None:
+        return {}, None
+    return base.task.as_dict(), base.observation_layout.as_dict()
 
 
 def _env_kwargs(base: Any) -> dict[str, Any]:

@@ -52,18 +52,10 @@ def episode_row(episode: Episode, metric_reductions: Mapping[str, str | tuple[st
 
 
 def episode_record(episode: Episode) -> dict[str, object]:
-    """What produced the episode, JSON-ready: ``env_id``, ``env_kwargs`` (as given to
-    ``gymnasium.make``) and ``params`` (the episode's physical parameters)."""
-    return {"env_id": episode.env_id, "env_kwargs": _plain(episode.env_kwargs), "params": _plain(episode.params)}
-
-
-def _plain(value: object) -> object:
-    """``value`` with numpy scalars and arrays, tuples and mappings made JSON types."""
-    if isinstance(value, Mapping):
-        return {str(k): _plain(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple, np.ndarray)):
-        return [_plain(v) for v in value]
-    return value.item() if isinstance(value, np.generic) else value
+    """What produced the episode, JSON-ready (:meth:`Episode.record`): ``env_id``,
+    ``env_kwargs`` (as given to ``gymnasium.make``), ``params`` (the episode's physical
+    parameters), ``task`` (its task settings) and ``layout`` (its observation layout)."""
+    return episode.record()
 
 
 def aggregate(rows: list[dict]) -> dict[str, tuple[float, float]]:
