@@ -35,6 +35,8 @@ COMMON = {
     "solver_iterations": (INT, (0, -3)),
     "timestep": (FLOAT, (0.0, -0.001, math.nan)),
     "integrator": ((1, None, ["RK4"]), ("RK5", "rk4")),
+    "success": ((1, None, True), ("window", "Held")),
+    "success_window": (("1", True), (-1.0, math.nan)),
 }
 PER_ENV = {
     "UAct/Unicycle-v0": {

@@ -208,6 +208,7 @@ class UActEnv(gym.Env, EzPickle):
         self.nominal_params = self.params = cls.params_cls(**params_kwargs)
         self._check_params(self.nominal_params)
         self._configure()
+        self._configure_success()
         if episode_time is None:
             episode_time = self._default_episode_time()
         self.episode_time = self._checked_episode_time(episode_time)
@@ -500,6 +501,7 @@ class UActEnv(gym.Env, EzPickle):
                 if task_changed or params != self.params:
                     self.params = params
                     self._configure()
+                    self._configure_success()
             self.params = params
             self._build_sim()
         else:
@@ -516,6 +518,8 @@ class UActEnv(gym.Env, EzPickle):
             raise ValueError(f"the start state {state!r} gives a non-finite observation {obs!r} (float32 overflow?)")
         zero_action = np.zeros(self.action_space.shape, dtype=np.float64)
         self._reward_names = tuple(self._reward(state, zero_action)[1])
+        if self._held_success:
+            self._track_hold(state, start=True)
         self._last_obs = obs
         info = self._last_info = self._info(state, dict.fromkeys(self._reward_names, 0.0))
         return obs, info
@@ -541,6 +545,8 @@ class UActEnv(gym.Env, EzPickle):
             if all_finite(obs):
                 reward, terms = self._reward(state, action)
                 if math.isfinite(reward):
+                    if self._held_success:
+                        self._track_hold(state, start=False)
                     info = self._info(state, terms)
                     self._last_obs, self._last_info = obs, info
                     if failure is not None:
@@ -688,13 +694,58 @@ class UActEnv(gym.Env, EzPickle):
 
     def _info(self, state: np.ndarray, reward_terms: Mapping[str, float]) -> dict[str, Any]:
         metrics = {k: float(v) for k, v in self._metrics(state).items()}
+        if self._held_success:
+            held_time = self._held_steps * self.control_period
+            metrics["held_time"] = held_time
+            success = self._held_now and held_time >= self._success_window - 1e-9
+        else:
+            success = bool(self._is_success(state))
         return {
             "state": np.array(state, dtype=np.float64),
             "time": self.time,
             "reward_terms": dict(reward_terms),
             "metrics": metrics,
-            "is_success": bool(self._is_success(state)),
+            "is_success": success,
         }
+
+    # ------------------------------------------------------------------ success held over a window
+    #: whether ``info["is_success"]`` is the task held over a window (``task.success == "held"``)
+    _held_success: bool = False
+    #: under ``"held"``: whether the tolerance holds at this step, and for how many steps it
+    #: has held without a break (0 on the step it starts holding)
+    _held_now: bool = False
+    _held_steps: int = 0
+    #: seconds the tolerance must hold (``task.success_window`` or the system's default)
+    _success_window: float = 0.0
+
+    def _configure_success(self) -> None:
+        """Read ``task.success`` and ``task.success_window`` (at construction and whenever
+        the task changes); ``ValueError`` for ``"held"`` on a system that defines no held
+        tolerance."""
+        task = self.__dict__.get("task")
+        self._held_success = isinstance(task, ModelTask) and task.success == "held"
+        if not self._held_success:
+            return
+        if type(self)._task_held is UActEnv._task_held:
+            raise ValueError(f"parameter 'success' = 'held' is not defined for {type(self).__name__} "
+                             f"(it has no held tolerance); use 'step'")
+        window = task.success_window
+        self._success_window = self._default_success_window() if window is None else window
+
+    def _track_hold(self, state: np.ndarray, start: bool) -> None:
+        """Advance the held-tolerance clock to this step (``start``: the episode's first)."""
+        held = bool(self._task_held(state))
+        self._held_steps = self._held_steps + 1 if held and self._held_now and not start else 0
+        self._held_now = held
+
+    def _task_held(self, state: np.ndarray) -> bool:
+        """Under ``success="held"``: whether the task's tolerance holds at this step (called
+        once per step, in order, so it may keep running measurements); systems define it."""
+        raise NotImplementedError
+
+    def _default_success_window(self) -> float:
+        """Seconds the tolerance must hold when ``task.success_window`` is ``None``."""
+        return 1.0
 
     # ------------------------------------------------------------------ copies and rollback
     #: the info of the last step (or reset) whose state, observation and reward were finite

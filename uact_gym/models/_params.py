@@ -155,6 +155,15 @@ class Settings:
     #: the noun used in error messages ("parameter(s) of Params", "setting(s) of Task")
     _what: ClassVar[str] = "parameter"
 
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        """A subclass's ``_bounds``, ``_choices`` and ``_lengths`` extend its parents'."""
+        super().__init_subclass__(**kwargs)
+        for name in ("_bounds", "_choices", "_lengths"):
+            inherited: dict = {}
+            for klass in reversed(cls.__mro__[1:]):
+                inherited.update(klass.__dict__.get(name, {}))
+            setattr(cls, name, {**inherited, **cls.__dict__.get(name, {})})
+
     def __post_init__(self) -> None:
         for field in dataclasses.fields(self):
             value = getattr(self, field.name)
@@ -241,7 +250,16 @@ class ModelTask(Settings):
     scales), beside the model's ``Params``. A system whose task has variants names them in a
     ``name`` field (the env's ``task`` keyword argument)."""
 
+    #: what ``info["is_success"]`` means: ``"step"``, the task's criterion at that step (the
+    #: ``-v0`` ids); ``"held"``, the task's tolerance held without a break for the last
+    #: ``success_window`` seconds (the ``-v1`` ids; ``info["metrics"]["held_time"]`` says for how long)
+    success: str = "step"
+    #: seconds the tolerance must hold under ``success="held"`` (``None``: the system's default)
+    success_window: float | None = None
+
     _what: ClassVar[str] = "task setting"
+    _choices: ClassVar[Mapping[str, tuple]] = {"success": ("step", "held")}
+    _bounds: ClassVar[Mapping[str, Bound]] = {"success_window": NONNEGATIVE}
 
     def _checked_field(self, field: dataclasses.Field, value: Any) -> Any:
         if field.name == "name" and "name" in self._choices:  # errors name the env's kwarg, ``task``
