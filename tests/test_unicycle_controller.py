@@ -4,9 +4,11 @@ import numpy as np
 import pytest
 
 from uact_gym import baselines
+from uact_gym.baselines.sliding_mode import UnicycleSlidingMode, make_unicycle_controller
 from uact_gym.envs.unicycle import UnicycleEnv
 from uact_gym.evaluation.rollout import run_episode
 from uact_gym.models import unicycle as model
+from uact_gym.models.interface import ControlSpec, ObservationLayout
 
 
 def closed_loop(env):
@@ -66,3 +68,50 @@ def test_controller_rejects_alpha_outside_zero_dynamics_range(kwargs):
     for alpha in (0.0, -1e-6 * alpha_max, (1 + 1e-6) * alpha_max):
         with pytest.raises(ValueError, match=r"\balpha\b"):
             baselines.make(env, alpha=alpha)
+
+
+def spec_for(task, control_period=0.01):
+    return ControlSpec(model.observation_layout(task), [-task.max_torque], [task.max_torque], control_period)
+
+
+@pytest.mark.parametrize("scenario", [1, 2, 3])
+def test_controller_built_without_an_env_acts_as_the_env_made_one(scenario):
+    """From (Params, Task, ControlSpec) alone, the factory gives the controller
+    ``baselines.make`` gives for the env: equal actions (adaptive gains included) along a
+    closed-loop run of the env-made one."""
+    task = model.Task(scenario=scenario)
+    standalone = make_unicycle_controller(model.Params(), task, spec_for(task))
+    env = UnicycleEnv(scenario=scenario)
+    from_env = baselines.make(env)
+    obs, _ = env.reset(seed=0)
+    for t in range(200):
+        action, _ = from_env.predict(obs, episode_start=t == 0)
+        np.testing.assert_array_equal(standalone.predict(obs, episode_start=t == 0)[0], action)
+        obs, *_ = env.step(action)
+    assert standalone.k_v == from_env.k_v > 0.0
+
+
+def test_unknown_friction_scenarios_give_the_controller_a_frictionless_model():
+    """The slides' scenarios 2 and 3 withhold the friction from the controller's model; the
+    RL task (scenario None) and scenario 1 keep the plant's."""
+    plant = model.Params(c_phi=4.0)
+    for scenario, knows in ((None, True), (1, True), (2, False), (3, False)):
+        task = model.Task(scenario=scenario)
+        controller = make_unicycle_controller(plant, task, spec_for(task))
+        assert controller.params == (plant if knows else plant.without_friction()), scenario
+    assert model.Task(scenario=3).replace(scenario=None).controller_knows_friction
+
+
+def test_controller_reads_the_observation_by_block_name():
+    """A layout with the blocks in another order, and the observation permuted to match,
+    gives the same torque: nothing is read by position."""
+    default = model.observation_layout(model.Task())
+    shuffled = ObservationLayout(tuple(reversed(default.blocks)))
+    obs = np.array([0.12, -0.3, 1.5, 2.0])  # θ, θ̇, φ̇, φ̇_d
+    plain = UnicycleSlidingMode(model.Params(), control_period=0.01, action_bound=150.0)
+    reordered = UnicycleSlidingMode(model.Params(), control_period=0.01, action_bound=150.0, layout=shuffled)
+    torque = plain.predict(obs)[0]
+    assert torque[0] != 0.0
+    np.testing.assert_array_equal(reordered.predict(obs[::-1])[0], torque)
+    # and the command matters: another φ̇_d, another torque
+    assert plain.predict(np.array([0.12, -0.3, 1.5, -2.0]), episode_start=True)[0][0] != torque[0]

@@ -11,14 +11,19 @@ both starting at 0, compensating the friction the nominal model Â..D̂ lacks.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from uact_gym.baselines.base import ReferenceController
 from uact_gym.models import unicycle as model
+from uact_gym.models.interface import ControlSpec, ObservationLayout
 
 
 class UnicycleSlidingMode(ReferenceController):
-    """The slides' controller on observations ``[θ, θ̇, φ̇, φ̇_d]`` (rad, rad/s, rad/s, rad/s).
+    """The slides' controller on observations with the blocks ``lean`` (θ, rad),
+    ``lean_rate`` (θ̇, rad/s), ``wheel_speed`` (φ̇, rad/s) and ``speed_command`` (φ̇_d, rad/s)
+    of ``models.unicycle.observation_layout``; action ``[T]``, N·m.
 
     Args:
         params: the controller's nominal model (friction included or not).
@@ -28,6 +33,7 @@ class UnicycleSlidingMode(ReferenceController):
         lean_command: θ_d, rad (the slides use 0, which is not an equilibrium when
             rolling against friction: scenario 3's steady-state error).
         action_bound: torque bound, N·m.
+        layout: the observation's layout (default: the model's for the default task).
     """
 
     def __init__(
@@ -43,8 +49,12 @@ class UnicycleSlidingMode(ReferenceController):
         k_theta: float = 1.0,
         boundary_layer: float = 0.1,
         lean_command: float = 0.0,
+        layout: ObservationLayout | None = None,
     ):
-        super().__init__(4, [-action_bound], [action_bound])
+        layout = model.observation_layout(model.Task()) if layout is None else layout
+        super().__init__(layout.size, [-action_bound], [action_bound])
+        self._lean, self._lean_rate, self._wheel_speed, self._command = (
+            layout.index(name) for name in ("lean", "lean_rate", "wheel_speed", "speed_command"))
         alpha_max = (params.I_phi + params.M * params.r * params.l) / (params.I_theta + params.M * params.r * params.l)
         if not 0.0 < alpha < alpha_max:
             raise ValueError(f"alpha = {alpha:g} must lie in (0, {alpha_max:.4g}) for stable zero dynamics on S_T = 0")
@@ -66,7 +76,8 @@ class UnicycleSlidingMode(ReferenceController):
         self.k_c = 0.0
 
     def act(self, observation: np.ndarray) -> np.ndarray:
-        theta, theta_dot, phi_dot, phi_dot_d = observation
+        theta, theta_dot = observation[self._lean], observation[self._lean_rate]
+        phi_dot, phi_dot_d = observation[self._wheel_speed], observation[self._command]
         s_theta = theta_dot + self.k_theta * (theta - self.lean_command)
         s_phi = phi_dot - phi_dot_d
         s_total = s_theta + self.alpha * s_phi
@@ -81,9 +92,13 @@ class UnicycleSlidingMode(ReferenceController):
         return np.array([torque])
 
 
-def make_unicycle_controller(env, params: model.Params, **overrides) -> UnicycleSlidingMode:
-    """The reference controller for ``UnicycleEnv``: in scenarios 2 and 3 (the paper's
-    "uncertain friction") its nominal model has no friction."""
-    if not getattr(env, "controller_knows_friction", True):
+def make_unicycle_controller(params: model.Params, task: model.Task, spec: ControlSpec,
+                             **overrides: Any) -> UnicycleSlidingMode:
+    """Factory for ``uact_gym.baselines.make``: the task's torque bound, the spec's control
+    period and layout; in the slides' scenarios 2 and 3 (the "uncertain friction" runs,
+    ``task.controller_knows_friction`` false) its nominal model has no friction."""
+    if not task.controller_knows_friction:
         params = params.without_friction()
-    return UnicycleSlidingMode(params, control_period=env.control_period, action_bound=env.max_torque, **overrides)
+    kwargs: dict[str, Any] = dict(control_period=spec.control_period, action_bound=task.max_torque, layout=spec.layout)
+    kwargs.update(overrides)
+    return UnicycleSlidingMode(params, **kwargs)

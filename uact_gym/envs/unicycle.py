@@ -2,25 +2,15 @@
 
 from __future__ import annotations
 
-from typing import Any, Sequence
-
 import numpy as np
 import pymunk
 
-from uact_gym.envs.base import check_choice, split_params
 from uact_gym.envs.pymunk_base import PymunkEnv, set_torque
 from uact_gym.models import unicycle as model
-from uact_gym.models._params import Bound, NONNEGATIVE, POSITIVE, check_value, check_vector
 
-#: the paper's scenarios: commanded wheel speed (rad/s) and whether the reference
-#: controller's model includes the plant's friction
-SCENARIOS = {
-    1: {"wheel_speed_command": 0.0, "controller_knows_friction": True},
-    2: {"wheel_speed_command": 0.0, "controller_knows_friction": False},
-    3: {"wheel_speed_command": 5.0, "controller_knows_friction": False},
-}
-#: the slides' initial lean, 10°
-PAPER_INITIAL_LEAN = np.deg2rad(10.0)
+#: the slides' scenarios (``models.unicycle.SCENARIOS``) and initial lean, rad
+SCENARIOS = model.SCENARIOS
+PAPER_INITIAL_LEAN = model.PAPER_INITIAL_LEAN
 #: Chipmunk friction coefficient of the tyre/ground pair: high enough that the contact never
 #: slides at the torques allowed here (rolling without slip, as in the model)
 TYRE_FRICTION = 1e3
@@ -54,15 +44,17 @@ class UnicycleEnv(PymunkEnv):
 
     ## Observation Space
 
-    | Num | Observation                          | Unit  |
-    |-----|--------------------------------------|-------|
-    | 0   | lean θ from the upward vertical (+x) | rad   |
-    | 1   | lean rate θ̇                          | rad/s |
-    | 2   | wheel speed φ̇ (> 0 rolls toward +x)  | rad/s |
-    | 3   | commanded wheel speed φ̇_d            | rad/s |
+    | Num | Block             | Observation                          | Unit  |
+    |-----|-------------------|--------------------------------------|-------|
+    | 0   | ``lean``          | lean θ from the upward vertical (+x) | rad   |
+    | 1   | ``lean_rate``     | lean rate θ̇                          | rad/s |
+    | 2   | ``wheel_speed``   | wheel speed φ̇ (> 0 rolls toward +x)  | rad/s |
+    | 3   | ``speed_command`` | commanded wheel speed φ̇_d            | rad/s |
 
+    The blocks are ``models.unicycle.observation_layout(task)`` (``env.observation_layout``).
     Entry 3 is bounded in the observation space by the smallest and largest command
-    (``wheel_speed_command`` and the schedule's speeds); the others are unbounded.
+    (``wheel_speed_command``, or the scenario's, and the schedule's speeds); the others are
+    unbounded.
     ``info["state"]`` is ``[θ, φ, θ̇, φ̇]`` (rad, rad, rad/s, rad/s).
 
     ## Rewards
@@ -97,6 +89,10 @@ class UnicycleEnv(PymunkEnv):
     | ``episode_time`` | 10.0 | s |
     | physical parameters | see ``models.unicycle.Params`` | ``M, m, r, l, I_M, I_m, g, mu_theta, mu_phi, c_theta, c_phi, bearing_reaction`` |
 
+    The task settings (``scenario`` to ``speed_scale``) are the fields of
+    ``models.unicycle.Task`` (``env.task``); ``reset(options={"task": {...}})`` changes them
+    for one episode where the spaces stay the same.
+
     ``gymnasium.make("UAct/Unicycle-v0", scenario=3, episode_time=20.0, r=0.5)``
 
     ## Version History
@@ -109,6 +105,9 @@ class UnicycleEnv(PymunkEnv):
     """
 
     params_cls = model.Params
+    task_cls = model.Task
+    layout_of = staticmethod(model.observation_layout)
+    option_defaults = {"control_period": 0.01, "episode_time": 10.0}
     state_names = ("theta", "phi", "theta_dot", "phi_dot")
     action_names = ("torque",)
     reference_controller = "unicycle_sliding_mode"
@@ -117,107 +116,50 @@ class UnicycleEnv(PymunkEnv):
     metric_reductions = {"lean": ("final_abs", "max_abs"), "speed_error": ("final_abs", "mean_abs")}
     view_extent = (-1.6, 1.6, -0.4, 2.0)
 
-    def __init__(
-        self,
-        *,
-        scenario: int | None = None,
-        wheel_speed_command: float = 0.0,
-        speed_schedule: Sequence[tuple[float, float]] | None = None,
-        max_torque: float = 150.0,
-        fall_angle: float = 0.5,
-        initial_lean: float = float(PAPER_INITIAL_LEAN),
-        initial_rate: float = 0.1,
-        speed_scale: float = 1.0,
-        control_period: float = 0.01,
-        substeps: int = 10,
-        solver_iterations: int = 30,
-        episode_time: float = 10.0,
-        render_mode: str | None = None,
-        render_size: tuple[int, int] = (480, 360),
-        **params: Any,
-    ):
-        self.scenario = None if scenario is None else check_choice("scenario", scenario, tuple(SCENARIOS))
-        preset = SCENARIOS.get(self.scenario, {})
-        wheel_speed_command = check_value("wheel_speed_command", wheel_speed_command)
-        self.wheel_speed_command = preset.get("wheel_speed_command", wheel_speed_command)
-        self.controller_knows_friction = preset.get("controller_knows_friction", True)
-        self.speed_schedule = None if speed_schedule is None else self._check_schedule(speed_schedule)
-        self.max_torque = check_value("max_torque", max_torque, POSITIVE)
-        self.fall_angle = check_value("fall_angle", fall_angle, Bound(0.0, np.pi / 2, high_open=False))
-        self.initial_lean = check_value("initial_lean", initial_lean, Bound(0.0, self.fall_angle, low_open=False))
-        self.initial_rate = check_value("initial_rate", initial_rate, NONNEGATIVE)
-        self.speed_scale = check_value("speed_scale", speed_scale, POSITIVE)
-        super().__init__(
-            substeps=substeps,
-            solver_iterations=solver_iterations,
-            control_period=control_period,
-            episode_time=episode_time,
-            render_mode=render_mode,
-            render_size=render_size,
-            params=split_params(model.Params, params),
-        )
-
-    @staticmethod
-    def _check_schedule(schedule: Sequence[tuple[float, float]]) -> tuple[tuple[float, float], ...]:
-        if isinstance(schedule, (str, bytes, dict)) or not hasattr(schedule, "__iter__"):
-            raise ValueError(f"parameter 'speed_schedule' must be a sequence of (time, speed) pairs, got {schedule!r}")
-        checked = []
-        for entry in schedule:
-            time, speed = check_vector("speed_schedule", entry, 2)
-            checked.append((check_value("speed_schedule", time, NONNEGATIVE), speed))
-        times = [t for t, _ in checked]
-        if times != sorted(times):
-            raise ValueError(f"speed_schedule times must be increasing, got {times}")
-        return tuple(checked)
-
     # ------------------------------------------------------------------ task
+    @property
+    def controller_knows_friction(self) -> bool:
+        """Whether the reference controller's model includes the friction (the task's)."""
+        return self.task.controller_knows_friction
+
     def commanded_speed(self, time: float | None = None) -> float:
         """φ̇_d (rad/s) at ``time`` (default: now)."""
-        time = self.time if time is None else time
-        command = self.wheel_speed_command
-        for start, speed in self.speed_schedule or ():
-            if time >= start - 1e-12:
-                command = speed
-        return command
+        return self.task.commanded_speed(self.time if time is None else time)
 
     def _action_bound(self) -> np.ndarray:
-        return np.array([self.max_torque])
-
-    def _observation_bounds(self, obs_dim: int) -> tuple[np.ndarray, np.ndarray]:
-        low, high = super()._observation_bounds(obs_dim)
-        commands = [self.wheel_speed_command] + [speed for _, speed in self.speed_schedule or ()]
-        low[3], high[3] = min(commands), max(commands)  # the commanded wheel speed
-        return low, high
+        return np.array([self.task.max_torque])
 
     def _initial_state(self) -> np.ndarray:
-        if self.scenario is not None:
+        task = self.task
+        if task.paper_start:
             return np.array([PAPER_INITIAL_LEAN, 0.0, 0.0, 0.0])
-        theta = self.np_random.uniform(-self.initial_lean, self.initial_lean)
-        theta_dot = self.np_random.uniform(-self.initial_rate, self.initial_rate)
+        theta = self.np_random.uniform(-task.initial_lean, task.initial_lean)
+        theta_dot = self.np_random.uniform(-task.initial_rate, task.initial_rate)
         return np.array([theta, 0.0, theta_dot, 0.0])
 
     def _observation(self, state: np.ndarray) -> np.ndarray:
         theta, _, theta_dot, phi_dot = state
-        return np.array([theta, theta_dot, phi_dot, self.commanded_speed()], dtype=np.float32)
+        return np.array([theta, theta_dot, phi_dot, self.task.commanded_speed(self.time)], dtype=np.float32)
 
     def _reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
         theta, _, _, phi_dot = state
+        task = self.task
         terms = {
-            "upright": 0.5 * (1.0 - (theta / self.fall_angle) ** 2),
-            "speed": 0.5 * float(np.exp(-(((phi_dot - self.commanded_speed()) / self.speed_scale) ** 2))),
-            "effort": -0.1 * float((action[0] / self.max_torque) ** 2),
+            "upright": 0.5 * (1.0 - (theta / task.fall_angle) ** 2),
+            "speed": 0.5 * float(np.exp(-(((phi_dot - task.commanded_speed(self.time)) / task.speed_scale) ** 2))),
+            "effort": -0.1 * float((action[0] / task.max_torque) ** 2),
         }
         return float(sum(terms.values())), terms
 
     def _metrics(self, state: np.ndarray) -> dict[str, float]:
         theta, _, _, phi_dot = state
-        return {"lean": theta, "speed_error": phi_dot - self.commanded_speed()}
+        return {"lean": theta, "speed_error": phi_dot - self.task.commanded_speed(self.time)}
 
     def _failure(self, state: np.ndarray) -> str | None:
-        return "fell" if abs(state[0]) > self.fall_angle else None
+        return "fell" if abs(state[0]) > self.task.fall_angle else None
 
     def _is_success(self, state: np.ndarray) -> bool:
-        return abs(state[0]) < 0.05 and abs(state[3] - self.commanded_speed()) < 0.2
+        return abs(state[0]) < 0.05 and abs(state[3] - self.task.commanded_speed(self.time)) < 0.2
 
     # ------------------------------------------------------------------ pymunk scene
     def _build_space(self, space: pymunk.Space) -> None:

@@ -23,12 +23,15 @@ State vector ``x = [θ, φ, θ̇, φ̇]`` in rad, rad, rad/s, rad/s.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
-from typing import ClassVar, Mapping
+from typing import Any, ClassVar, Mapping, NamedTuple
 
 import numpy as np
 
-from uact_gym.models._params import Bound, ModelParams, NONNEGATIVE, POSITIVE
+from uact_gym.models._params import (Bound, ModelParams, ModelTask, NONNEGATIVE, POSITIVE, check_value,
+                                     check_vector)
+from uact_gym.models.interface import ObservationBlock, ObservationLayout, layout
 
 #: speed scale of the smooth Coulomb law sgn(v) ≈ tanh(v / ε), rad/s. Small against the
 #: rates of interest (≥ 0.1 rad/s) yet large enough for a 1 ms physics step to resolve.
@@ -82,6 +85,120 @@ class Params(ModelParams):
         """The same unicycle with all friction coefficients zero (a controller's nominal model
         in the "uncertain friction" scenarios)."""
         return self.replace(mu_theta=0.0, mu_phi=0.0, c_theta=0.0, c_phi=0.0)
+
+
+# ---------------------------------------------------------------------------- task
+class Scenario(NamedTuple):
+    """One of the slides' scenarios: the commanded wheel speed (rad/s) and whether the
+    reference controller's model includes the plant's friction."""
+
+    wheel_speed_command: float
+    controller_knows_friction: bool
+
+
+#: the slides' scenarios 1-3 (each starts at rest, leaning PAPER_INITIAL_LEAN)
+SCENARIOS: Mapping[int, Scenario] = {
+    1: Scenario(0.0, True),
+    2: Scenario(0.0, False),
+    3: Scenario(5.0, False),
+}
+#: the slides' initial lean, 10°, rad
+PAPER_INITIAL_LEAN = math.radians(10.0)
+
+
+@dataclasses.dataclass(frozen=True)
+class Task(ModelTask):
+    """The balance-and-roll task (``UAct/Unicycle``): the commanded wheel speed over time,
+    the start, the fall bound and the reward's scales. Every field is a keyword argument of
+    the env. A ``scenario`` (1-3) is one of the slides' runs: it replaces
+    ``wheel_speed_command`` and the start, and says whether the controller knows the
+    friction (:attr:`controller_knows_friction`); ``replace(scenario=None)`` is the RL task
+    with the fields as given."""
+
+    #: the slides' scenario 1, 2 or 3; None: the RL task
+    scenario: int | None = None
+    #: commanded wheel speed φ̇_d, rad/s (a scenario's replaces it)
+    wheel_speed_command: float = 0.0
+    #: ((t, φ̇_d), ...): from time t (s, increasing) on, the command is φ̇_d (rad/s); None: none
+    speed_schedule: tuple[tuple[float, float], ...] | None = None
+    #: motor torque bound, N·m
+    max_torque: float = 150.0
+    #: |θ| beyond which the rider has fallen, rad (in (0, π/2])
+    fall_angle: float = 0.5
+    #: the RL task's initial lean is drawn from U(±initial_lean), rad (in [0, fall_angle))
+    initial_lean: float = PAPER_INITIAL_LEAN
+    #: the RL task's initial lean rate is drawn from U(±initial_rate), rad/s
+    initial_rate: float = 0.1
+    #: speed error giving a speed reward of 0.5 e⁻¹, rad/s
+    speed_scale: float = 1.0
+
+    _bounds: ClassVar[Mapping[str, Bound]] = {
+        "max_torque": POSITIVE, "fall_angle": Bound(0.0, math.pi / 2, high_open=False),
+        "initial_rate": NONNEGATIVE, "speed_scale": POSITIVE,
+    }
+    _choices: ClassVar[Mapping[str, tuple]] = {"scenario": (None, *SCENARIOS)}
+
+    def _check(self) -> None:
+        self._require("initial_lean", Bound(0.0, self.fall_angle, low_open=False))
+        if self.speed_schedule is not None:
+            object.__setattr__(self, "speed_schedule", _checked_schedule(self.speed_schedule))
+
+    @functools.cached_property
+    def initial_command(self) -> float:
+        """φ̇_d before the schedule's first time, rad/s: the scenario's, else
+        ``wheel_speed_command``."""
+        return self.wheel_speed_command if self.scenario is None else SCENARIOS[self.scenario].wheel_speed_command
+
+    @property
+    def controller_knows_friction(self) -> bool:
+        """Whether the reference controller's model includes the friction (``False`` in the
+        slides' scenarios 2 and 3, the "uncertain friction" runs)."""
+        return True if self.scenario is None else SCENARIOS[self.scenario].controller_knows_friction
+
+    @property
+    def paper_start(self) -> bool:
+        """Whether an episode starts at the slides' state (θ = 10°, at rest): in a scenario."""
+        return self.scenario is not None
+
+    def commands(self) -> tuple[float, ...]:
+        """Every commanded wheel speed of an episode, rad/s (the initial one first)."""
+        return (self.initial_command, *(speed for _, speed in self.speed_schedule or ()))
+
+    def commanded_speed(self, time: float) -> float:
+        """φ̇_d (rad/s) at ``time`` (s): the initial command, replaced from each schedule
+        time on."""
+        command = self.initial_command
+        for start, speed in self.speed_schedule or ():
+            if time >= start - 1e-12:
+                command = speed
+        return command
+
+
+def _checked_schedule(schedule: Any) -> tuple[tuple[float, float], ...]:
+    """``schedule`` as ``((t, φ̇_d), ...)`` floats, times non-negative and increasing, or
+    ``ValueError`` naming ``speed_schedule``."""
+    if isinstance(schedule, (str, bytes, dict)) or not hasattr(schedule, "__iter__"):
+        raise ValueError(f"parameter 'speed_schedule' must be a sequence of (time, speed) pairs, got {schedule!r}")
+    checked = []
+    for entry in schedule:
+        time, speed = check_vector("speed_schedule", entry, 2)
+        checked.append((check_value("speed_schedule", time, NONNEGATIVE), speed))
+    times = [t for t, _ in checked]
+    if times != sorted(times):
+        raise ValueError(f"speed_schedule times must be increasing, got {times}")
+    return tuple(checked)
+
+
+def observation_layout(task: Task) -> ObservationLayout:
+    """``[θ, θ̇, φ̇, φ̇_d]``: lean, lean rate, wheel speed and the commanded wheel speed, the
+    last bounded by the task's smallest and largest command."""
+    commands = task.commands()
+    return layout(
+        ObservationBlock("lean", 1, "rad", "θ: inclination from the upward vertical, > 0 toward +x"),
+        ObservationBlock("lean_rate", 1, "rad/s", "θ̇"),
+        ObservationBlock("wheel_speed", 1, "rad/s", "φ̇: > 0 rolls toward +x"),
+        ObservationBlock("speed_command", 1, "rad/s", "φ̇_d: the commanded wheel speed", min(commands), max(commands)),
+    )
 
 
 def smooth_sign(v: float) -> float:
