@@ -14,8 +14,9 @@ Writes to ``--out`` (default ``runs/train/<env>/<algo>_seed<seed>``): TensorBoar
 checkpoints (``checkpoints/``, with the replay buffer for off-policy algorithms, so
 ``--resume`` continues where it stopped), periodic evaluations on a separate env
 (``eval/``, best model), the final ``model.zip`` and ``meta.json`` (command, seed, steps,
-wall-clock, evaluation score). Actions are normalized to [-1, 1] for the agent by
-Gymnasium's ``RescaleAction`` wrapper (the env keeps its physical units).
+wall-clock, evaluation score, the observation layout trained on). Actions are normalized
+to [-1, 1] for the agent by Gymnasium's ``RescaleAction`` wrapper (the env keeps its
+physical units).
 
 Every file is written atomically (temporary file, then rename), so an interrupted run
 leaves no truncated checkpoint; ``--resume`` continues from the newest checkpoint that
@@ -315,6 +316,9 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
         "versions": {"python": platform.python_version(), "stable_baselines3": stable_baselines3.__version__,
                      "torch": torch.__version__, "uact_gym": uact_gym.__version__},
     }
+    layout = zoo.training_layout(meta)  # the observation trained on; loading checks it (None: none declared)
+    if layout is not None:
+        meta["observation_layout"] = layout
     files.write_json(out / "meta.json", meta)
     if args.ship:
         ship(out, meta, args.ship_model, agents_dir=args.agents_dir, force=args.force)

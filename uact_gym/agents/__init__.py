@@ -20,10 +20,10 @@ from __future__ import annotations
 from typing import Any
 
 from uact_gym.agents.sb3 import ALGORITHMS, PolicyLoadError, RescaledAgent, algo_from_zip, load_sb3
-from uact_gym.agents.zoo import ZOO_DIR, available, card, find, meta
+from uact_gym.agents.zoo import ZOO_DIR, available, card, check_layout, find, meta
 
 __all__ = ["ALGORITHMS", "PolicyLoadError", "RescaledAgent", "ZOO_DIR", "algo_from_zip", "available", "card",
-           "find", "load", "load_sb3", "meta", "path"]
+           "check_layout", "find", "load", "load_sb3", "meta", "path"]
 
 
 def path(env_id: str, algo: str = "ppo") -> Any:
@@ -37,12 +37,17 @@ def load(env_id: str, algo: str = "ppo", env: Any = None) -> Any:
     Its actions are in the physical units of ``env`` (default: ``gym.make(env_id)`` with
     the kwargs the agent was trained on). Pass an env already wrapped in
     ``RescaleAction(-1, 1)`` to get the bare SB3 model acting in [-1, 1] instead.
+
+    ``PolicyLoadError`` (a ``ValueError``) naming the differences if the agent's record
+    says it was trained on another observation layout than ``env``'s (:func:`check_layout`).
     """
     zip_path = find(env_id, algo)
+    record = meta(env_id, algo)
     if env is None:
         import gymnasium as gym
 
         import uact_gym  # noqa: F401  (registers the ids)
 
-        env = gym.make(env_id, **(meta(env_id, algo).get("env_kwargs") or {}))
+        env = gym.make(env_id, **(record.get("env_kwargs") or {}))
+    check_layout(record, env)
     return load_sb3(zip_path, env, algo)

@@ -5,7 +5,8 @@ One agent per (algorithm, env id), in ``uact_gym/agents/zoo/`` (package data)::
     <algo>/<Env>_1/<Env>.zip           the SB3 model (acts in [-1, 1], see config.yml)
     <algo>/<Env>_1/<Env>/config.yml    rl-zoo3 hyperparameters, with the env_wrapper it needs
     <algo>/<Env>_1/<Env>/args.yml      rl-zoo3 run arguments (env_kwargs)
-    <algo>/<Env>_1/meta.json           the training record written by train/train.py
+    <algo>/<Env>_1/meta.json           the training record written by train/train.py (with the
+                                       observation layout trained on: ``observation_layout``)
     <algo>/<Env>_1/README.md           the model card, generated from meta.json
 
 ``<Env>`` is the env id with ``/`` replaced by ``-`` (rl-zoo3's ``EnvironmentName``), so
@@ -14,7 +15,14 @@ One agent per (algorithm, env id), in ``uact_gym/agents/zoo/`` (package data)::
 
 runs a shipped agent with its wrappers. ``python -m uact_gym.agents`` regenerates the
 cards and rl-zoo3 files from the ``meta.json`` files (``--spaces`` also re-records the
-current envs' spaces in the zips, weights untouched).
+current envs' spaces in the zips, weights untouched; ``--layouts`` records each training
+env's observation layout in its ``meta.json``).
+
+``meta.json``'s ``observation_layout`` is the ``ObservationLayout.as_dict()`` of the env the
+agent was trained on (absent for an env that declares no layout, and in older records).
+Loading an agent (:func:`check_layout`) compares it with the env's layout: a changed
+layout is a changed observation, which per Gymnasium's rule is a new env version, so the
+agent is refused rather than fed vectors it was not trained on.
 """
 
 from __future__ import annotations
@@ -75,6 +83,60 @@ def find(env_id: str, algo: str = "ppo", zoo: str | Path | None = None) -> Path:
 def meta(env_id: str, algo: str = "ppo", zoo: str | Path | None = None) -> dict[str, Any]:
     """The training record of the shipped agent (see ``train/train.py``)."""
     return json.loads((find(env_id, algo, zoo).parent / "meta.json").read_text())
+
+
+def env_layout(env: Any) -> Any:
+    """The ``ObservationLayout`` of ``env`` (wrapped or not); ``None`` for an env that
+    declares none (a system without a ``Task``)."""
+    base = env.unwrapped
+    return base.observation_layout if getattr(base, "task_cls", None) is not None else None
+
+
+def training_layout(record: dict[str, Any]) -> dict[str, Any] | None:
+    """The ``as_dict()`` of the observation layout of the env a training ``record`` names
+    (``gym.make(env_id, **env_kwargs)``, now), ``None`` if that env declares none."""
+    import gymnasium as gym
+
+    import uact_gym  # noqa: F401  (registers the ids)
+
+    env = gym.make(record["env_id"], **(record.get("env_kwargs") or {}))
+    try:
+        layout = env_layout(env)
+        return None if layout is None else layout.as_dict()
+    finally:
+        env.close()
+
+
+def check_layout(record: dict[str, Any], env: Any) -> None:
+    """Refuse (:class:`PolicyLoadError`, a ``ValueError``) an agent whose training
+    ``record`` has an ``observation_layout`` other than ``env``'s, naming the differences.
+    A record without one (older agents) or an env without a layout is not checked."""
+    recorded = record.get("observation_layout")
+    layout = env_layout(env)
+    if recorded is None or layout is None:
+        return
+    from uact_gym.models.interface import ObservationLayout
+
+    differences = layout.differences(ObservationLayout.from_dict(recorded))
+    if differences:
+        raise PolicyLoadError(
+            f"the {record.get('algo', '?')} agent for {record.get('env_id', '?')} was trained on another observation "
+            f"layout than this env's (trained -> now): {'; '.join(differences)}. A changed observation layout is a new "
+            "env version (Gymnasium's rule: bump the id's -vN), and the agent must be retrained for it")
+
+
+def record_layouts(zoo: str | Path | None = None) -> list[Path]:
+    """Write each shipped agent's training-env layout (:func:`training_layout`) into its
+    ``meta.json`` where the env declares one; returns the files that changed."""
+    changed = []
+    for folder in shipped_folders(zoo):
+        path = folder / "meta.json"
+        record = json.loads(path.read_text())
+        layout = training_layout(record)
+        if layout is not None and record.get("observation_layout") != layout:
+            files.write_json(path, {**record, "observation_layout": layout})
+            changed.append(path)
+    return changed
 
 
 def card(env_id: str, algo: str = "ppo", zoo: str | Path | None = None) -> str:

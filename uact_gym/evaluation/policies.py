@@ -29,7 +29,9 @@ def load_policy(name: str, env: Any, algo: str | None = None, **controller_overr
         return baselines.make(env, **controller_overrides)
     if name.lower() in (a.lower() for a in ALGORITHMS):
         env_id = env.spec.id if env.spec is not None else ""
-        return load_sb3(zoo.find(env_id, name), env, name)
+        path = zoo.find(env_id, name)
+        zoo.check_layout(zoo.meta(env_id, name), env)  # a changed layout: refused, naming the change
+        return load_sb3(path, env, name)
     if name.endswith(".zip") or Path(name).exists():
         return load_sb3(name, env, algo)
     raise PolicyLoadError(
