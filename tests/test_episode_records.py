@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import uact_gym  # noqa: F401
-from uact_gym import baselines
+from uact_gym import baselines, systems
 from uact_gym.evaluation.figures import heavy_top as heavy_top_figures
 from uact_gym.evaluation.rollout import Episode, load_episode, run_episode, save_episode
 from uact_gym.evaluation.summary import episode_record
@@ -39,6 +39,31 @@ def test_an_episode_of_a_migrated_env_records_exactly_its_task_and_layout():
     # the blocks read back the columns the env wrote
     np.testing.assert_array_equal(episode.observed("gamma"), episode.observations[:, 3:6])
     np.testing.assert_allclose(episode.observed("omega"), episode.states[:, model.OMEGA], rtol=1e-6, atol=1e-6)
+
+
+class _Zero:
+    """A policy acting 0 (the middle of every shipped env's action bounds)."""
+
+    def __init__(self, env):
+        self.shape = env.action_space.shape
+
+    def predict(self, obs, state=None, episode_start=None, deterministic=True):
+        return np.zeros(self.shape, dtype=np.float32), state
+
+
+@pytest.mark.parametrize("env_id", systems.ids())
+def test_every_migrated_env_records_its_task_and_layout_through_json(env_id):
+    env = gym.make(env_id, max_episode_steps=3)
+    base = env.unwrapped
+    if base.task_cls is None:
+        pytest.skip(f"{env_id} declares no Task yet")
+    episode = run_episode(env, _Zero(env), seed=1)
+    assert episode.task == base.task.as_dict() and episode.layout == base.observation_layout
+    assert episode.observations.shape[1] == episode.layout.size
+    back = Episode.from_dict(json.loads(json.dumps(episode.as_dict())))
+    assert back.task == episode.task and back.layout == episode.layout
+    assert back.task_settings(base.task_cls) == base.task
+    env.close()
 
 
 def test_a_reset_override_of_the_task_is_what_the_episode_records_and_setting_prefers():

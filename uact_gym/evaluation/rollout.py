@@ -189,8 +189,11 @@ def _plain(value: Any) -> Any:
 
 
 def _settings(values: Mapping[str, Any] | None) -> dict[str, Any]:
-    """Settings read back from JSON: vectors (lists) as the tuples ``as_dict`` gave."""
-    return {k: tuple(v) if isinstance(v, list) else v for k, v in (values or {}).items()}
+    """Settings read back from JSON: vectors (lists, nested too) as the tuples ``as_dict`` gave."""
+    def tuples(value: Any) -> Any:
+        return tuple(tuples(v) for v in value) if isinstance(value, list) else value
+
+    return {k: tuples(v) for k, v in (values or {}).items()}
 
 
 def save_episode(episode: Episode, path: str | Path) -> Path:
