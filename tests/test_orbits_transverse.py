@@ -263,7 +263,7 @@ def test_measured_contraction_per_period_matches_largest_multiplier(orbit3, desi
     """Continuous-time closed loop of the model (no hold) from a small perturbation: the
     ratio ‖x⊥(kT)‖/‖x⊥((k−1)T)‖ for k = 3..5 equals |ρ_max| within 10 % (the other
     multipliers are < 0.02, so one period already isolates the dominant mode)."""
-    controller = transverse.OrbitalStabilizer(design3, 12, -np.full(3, 1e9), np.full(3, 1e9), hold_compensation=False)
+    controller = transverse.OrbitalStabilizer(design3, -np.full(3, 1e9), np.full(3, 1e9), hold_compensation=False)
     system = orbit3.system
     s = orbit3.state(0.3) + 1e-3 * np.random.default_rng(1).standard_normal(12)
     norms = [np.linalg.norm(orbit3.transverse_coordinates(s))]

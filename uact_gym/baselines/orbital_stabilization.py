@@ -21,13 +21,14 @@ The design (linearization, Riccati, Floquet) is cached per (params, orbit, weigh
 from __future__ import annotations
 
 import functools
-from typing import Any, Sequence
+from typing import Sequence
 
 import numpy as np
 
 from uact_gym.baselines.transverse import (FeedbackTransform, OrbitalStabilizer, TransverseDesign, design,
                                           transverse_linearization)
 from uact_gym.models import cart_pendulum, spherical_pendulum
+from uact_gym.models.interface import ControlSpec
 
 #: weights (state order as in the module docstring); the spec's I weight is 50
 I_WEIGHT = 50.0
@@ -126,27 +127,32 @@ def spherical_pendulum_design(params: spherical_pendulum.Params, amplitude: floa
     return design(orbit, np.diag(Q), np.diag(R), n_samples)
 
 
-def make_cart_pendulum_sync_controller(env: Any, params: cart_pendulum.Params, *, Q: Sequence[float] | None = None,
-                                       R: Sequence[float] | None = None, hold_compensation: bool = True,
-                                       n_samples: int = N_SAMPLES) -> OrbitalStabilizer:
-    """Factory for ``UAct/CartPendulumSync-v0``; reads ``env.n_carts``, ``env.amplitude``,
-    ``env.period``. ``Q``, ``R``: diagonals overriding the spec's weights."""
-    n = int(env.n_carts)
+def make_cart_pendulum_sync_controller(params: cart_pendulum.Params, task: cart_pendulum.Task, spec: ControlSpec, *,
+                                       Q: Sequence[float] | None = None, R: Sequence[float] | None = None,
+                                       hold_compensation: bool = True, n_samples: int = N_SAMPLES) -> OrbitalStabilizer:
+    """Factory for ``UAct/CartPendulumSync-v0``: the orbit of ``task`` (``n_carts``,
+    ``amplitude``, ``period``) under ``params``, the state read from ``spec.layout``'s
+    blocks :data:`~uact_gym.models.cart_pendulum.STATE_BLOCKS`. ``Q``, ``R``: diagonals
+    overriding the spec's weights."""
+    n = task.n_carts
     q, r = _weights(Q, R, cart_pendulum_weights(n))
-    plan = cart_pendulum_design(params, n, float(env.amplitude), float(env.period), q, r, int(n_samples))
-    return OrbitalStabilizer(plan, env.observation_space.shape[0], env.action_space.low, env.action_space.high,
-                             hold_compensation=hold_compensation)
+    plan = cart_pendulum_design(params, n, task.amplitude, task.period, q, r, int(n_samples))
+    return OrbitalStabilizer(plan, spec.action_low, spec.action_high, layout=spec.layout,
+                             state_blocks=cart_pendulum.STATE_BLOCKS, hold_compensation=hold_compensation)
 
 
-def make_spherical_pendulum_controller(env: Any, params: spherical_pendulum.Params, *, Q: Sequence[float] | None = None,
+def make_spherical_pendulum_controller(params: spherical_pendulum.Params, task: spherical_pendulum.Task,
+                                       spec: ControlSpec, *, Q: Sequence[float] | None = None,
                                        R: Sequence[float] | None = None, hold_compensation: bool = True,
                                        n_samples: int = N_SAMPLES) -> OrbitalStabilizer:
-    """Factory for ``UAct/SphericalPendulum-v0``; reads ``env.amplitude``, ``env.period``.
-    ``Q``, ``R``: diagonals overriding the spec's weights."""
+    """Factory for ``UAct/SphericalPendulum-v0``: the orbit of ``task`` (``amplitude``,
+    ``period``) under ``params``, the state read from ``spec.layout``'s blocks
+    :data:`~uact_gym.models.spherical_pendulum.STATE_BLOCKS`. ``Q``, ``R``: diagonals
+    overriding the spec's weights."""
     q, r = _weights(Q, R, spherical_pendulum_weights())
-    plan = spherical_pendulum_design(params, float(env.amplitude), float(env.period), q, r, int(n_samples))
-    return OrbitalStabilizer(plan, env.observation_space.shape[0], env.action_space.low, env.action_space.high,
-                             hold_compensation=hold_compensation)
+    plan = spherical_pendulum_design(params, task.amplitude, task.period, q, r, int(n_samples))
+    return OrbitalStabilizer(plan, spec.action_low, spec.action_high, layout=spec.layout,
+                             state_blocks=spherical_pendulum.STATE_BLOCKS, hold_compensation=hold_compensation)
 
 
 __all__ = [

@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-from typing import Callable
+from typing import Sequence
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -39,6 +39,7 @@ from scipy.interpolate import CubicSpline
 from scipy.linalg.lapack import dgesv as _solve, dposv as _solve_spd
 
 from uact_gym.baselines.base import ReferenceController
+from uact_gym.models.interface import ObservationLayout
 from uact_gym.models.orbits import VHCOrbit
 
 #: relative step of the central finite differences of the transverse vector field: the
@@ -160,6 +161,26 @@ def transverse_linearization(orbit: VHCOrbit, feedback: FeedbackTransform, n_sam
     return times, A, Bv
 
 
+def state_entries(layout: ObservationLayout | None, blocks: Sequence[str], size: int) -> slice | np.ndarray:
+    """Where the ``size`` entries of the state lie in an observation of ``layout``: the
+    ``blocks`` concatenated in order, as a slice when they are contiguous (the usual case:
+    the observation is the state), else an index array. ``layout`` ``None``: the first
+    ``size`` entries. ``ValueError`` for a name the layout lacks or blocks that do not
+    hold ``size`` entries."""
+    if layout is None:
+        return slice(0, size)
+    missing = [name for name in blocks if name not in layout]
+    if not blocks or missing:
+        raise ValueError(f"state_blocks must name blocks of the observation layout that make up the state; "
+                         f"got {list(blocks)}, the layout's blocks: {list(layout.names)}")
+    index = np.concatenate([np.arange(layout.slice(name).start, layout.slice(name).stop) for name in blocks])
+    if len(index) != size:
+        raise ValueError(f"the state blocks {list(blocks)} hold {len(index)} entries; the orbit's state has {size}")
+    if np.array_equal(index, np.arange(index[0], index[0] + size)):
+        return slice(int(index[0]), int(index[0]) + size)
+    return index
+
+
 def _periodic_spline(times: np.ndarray, period: float, values: np.ndarray) -> CubicSpline:
     return CubicSpline(np.append(times, period), np.concatenate([values, values[:1]]), axis=0, bc_type="periodic")
 
@@ -273,12 +294,15 @@ def design(orbit: VHCOrbit, Q: np.ndarray, R: np.ndarray, n_samples: int = 256,
 
 
 class OrbitalStabilizer(ReferenceController):
-    """``u = U(s, K(τ) x⊥(s))`` for observations that start with the state ``s = [q, q̇]``.
+    """``u = U(s, K(τ) x⊥(s))`` on observations that hold the state ``s = [q, q̇]``.
 
     Args:
         design: a :class:`TransverseDesign`.
-        observation_dim, action_low, action_high: as :class:`ReferenceController`.
-        state_from_observation: maps an observation to ``s`` (default: its first 2n entries).
+        action_low, action_high: as :class:`ReferenceController` (physical units).
+        layout: the observation's layout; ``None``: the observation is the state itself
+            (``2n`` entries).
+        state_blocks: the blocks of ``layout`` whose entries, concatenated in this order,
+            are ``s`` (required with ``layout``).
         hold_compensation: the env holds each action for one control period (zero-order
             hold), which lags the orbit's feedforward force ``u*(t)`` by half a period; on
             these orbits the lag acts as a periodic disturbance of ``ÿ`` amplified by |α|
@@ -289,21 +313,26 @@ class OrbitalStabilizer(ReferenceController):
             per control period; :meth:`reset` forgets ``u_{k−1}``.
     """
 
-    def __init__(self, design: TransverseDesign, observation_dim: int, action_low: np.ndarray, action_high: np.ndarray,
-                 state_from_observation: Callable[[np.ndarray], np.ndarray] | None = None, hold_compensation: bool = True):
-        super().__init__(observation_dim, action_low, action_high)
+    def __init__(self, design: TransverseDesign, action_low: np.ndarray, action_high: np.ndarray, *,
+                 layout: ObservationLayout | None = None, state_blocks: Sequence[str] = (),
+                 hold_compensation: bool = True):
+        n = design.orbit.n
+        self._state = state_entries(layout, state_blocks, 2 * n)
+        super().__init__(2 * n if layout is None else layout.size, action_low, action_high)
         self.hold_compensation = bool(hold_compensation)
         self._previous: np.ndarray | None = None
         self.design = design
         self.orbit = design.orbit
-        n = self.orbit.n
         self._n = n
-        self._state_of = state_from_observation or (lambda obs: obs[: 2 * n])
         self._K = np.concatenate([design.K, design.K[:1]])  # wrap point for interpolation
         self._dt = float(design.times[1] - design.times[0])
         self._n_gain = len(design.times)
         self.last_phase = 0.0
         self.last_transverse = np.zeros(self.orbit.dim)
+
+    def state_of(self, observation: np.ndarray) -> np.ndarray:
+        """The state ``s = [q, q̇]``, shape ``(2n,)``, held by ``observation``."""
+        return observation[self._state]
 
     def reset_state(self) -> None:
         self._previous = None
@@ -325,7 +354,7 @@ class OrbitalStabilizer(ReferenceController):
         return self._K[i] + f * (self._K[i + 1] - self._K[i])
 
     def act(self, observation: np.ndarray) -> np.ndarray:
-        s = self._state_of(observation)
+        s = observation[self._state]
         n, k = self._n, self.orbit.generator
         tau = self.orbit.phase_time(s[k], s[n + k])
         x = self.orbit.transverse_coordinates(s)
@@ -347,4 +376,5 @@ __all__ = [
     "TransverseDesign",
     "design",
     "OrbitalStabilizer",
+    "state_entries",
 ]

@@ -3,16 +3,12 @@ the upright (Shiriaev, Freidovich, Gusev, ACC 2009, slides 28–29), in pymunk."
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 import pymunk
 
-from uact_gym.envs.base import split_params
-from uact_gym.envs.orbit_task import OrbitTask
+from uact_gym.envs.orbit_task import OrbitTaskEnv
 from uact_gym.envs.pymunk_base import PymunkEnv
 from uact_gym.models import cart_pendulum as model
-from uact_gym.models._params import Bound, NONNEGATIVE, POSITIVE, check_int, check_value
 
 #: drawing sizes relative to the rod length l (the dynamics do not depend on them)
 _CART_SIZE = (0.3, 0.12)
@@ -25,7 +21,7 @@ _GROOVE_MARGIN = 1.25
 _NO_COLLISIONS = pymunk.ShapeFilter(group=1)
 
 
-class CartPendulumSyncEnv(OrbitTask, PymunkEnv):
+class CartPendulumSyncEnv(OrbitTaskEnv, PymunkEnv):
     """
     ## Description
 
@@ -121,88 +117,43 @@ class CartPendulumSyncEnv(OrbitTask, PymunkEnv):
     """
 
     params_cls = model.Params
+    task_cls = model.Task
+    layout_of = staticmethod(model.observation_layout)
+    option_defaults = {"control_period": 0.01, "substeps": 20, "solver_iterations": 30, "episode_time": 20.0}
     reference_controller = "cart_pendulum_sync_transverse"
     #: what ``apply_wrench`` (and the push wrappers) may push: the first cart's bob or cart
     disturbance_bodies = ("bob", "cart")
     metric_reductions = {"orbit_distance": "final", "sync_error": "final", "amplitude": "final", "phase": "final"}
     log_scale_metrics = ("orbit_distance", "sync_error")
 
-    def __init__(
-        self,
-        *,
-        n_carts: int = 3,
-        amplitude: float = 0.2,
-        period: float = 5.0,
-        force_limit: float = 10.0,
-        angle_spread: float = 0.1,
-        rate_spread: float = 0.1,
-        position_spread: float = 0.1,
-        max_angle: float = 0.8,
-        track_half_length: float = 4.0,
-        distance_scale: float = 0.1,
-        force_cost: float = 0.05,
-        success_distance: float = 0.02,
-        control_period: float = 0.01,
-        substeps: int = 20,
-        solver_iterations: int = 30,
-        episode_time: float = 20.0,
-        render_mode: str | None = None,
-        render_size: tuple[int, int] = (480, 360),
-        **params: Any,
-    ):
-        self.n_carts = check_int("n_carts", n_carts, Bound(low=1, low_open=False))
-        self.amplitude = check_value("amplitude", amplitude, Bound(0.0, np.pi / 2))
-        self.period = check_value("period", period, POSITIVE)
-        self.force_limit = check_value("force_limit", force_limit, POSITIVE)
-        self.max_angle = check_value("max_angle", max_angle, Bound(self.amplitude, np.pi / 2))
-        self.angle_spread = check_value("angle_spread", angle_spread, Bound(0.0, self.max_angle, low_open=False))
-        self.rate_spread = check_value("rate_spread", rate_spread, NONNEGATIVE)
-        self.track_half_length = check_value("track_half_length", track_half_length, POSITIVE)
-        self.position_spread = check_value("position_spread", position_spread, Bound(0.0, self.track_half_length, low_open=False))
-        self.distance_scale = check_value("distance_scale", distance_scale, POSITIVE)
-        self.force_cost = check_value("force_cost", force_cost, NONNEGATIVE)
-        self.success_distance = check_value("success_distance", success_distance, POSITIVE)
-        n = self.n_carts
-        self.state_names = tuple(f"x_{i}" for i in range(1, n + 1)) + tuple(f"theta_{i}" for i in range(1, n + 1)) + tuple(
-            f"x_dot_{i}" for i in range(1, n + 1)) + tuple(f"theta_dot_{i}" for i in range(1, n + 1))
+    def _configure(self) -> None:
+        """The orbit (:class:`OrbitTaskEnv`), the names of the ``4 N`` state entries and
+        ``N`` forces, and the drawn extent of the ``N`` tracks."""
+        super()._configure()
+        n, l, half = self.task.n_carts, self.params.l, self.task.track_half_length
+        self.state_names = tuple(f"{name}_{i}" for name in ("x", "theta", "x_dot", "theta_dot") for i in range(1, n + 1))
         self.action_names = tuple(f"force_{i}" for i in range(1, n + 1))
-        self.orbit = None
-        super().__init__(
-            substeps=substeps, solver_iterations=solver_iterations, control_period=control_period,
-            episode_time=episode_time, render_mode=render_mode, render_size=render_size,
-            params=split_params(model.Params, params),
-        )
-        self._update_orbit()
-        l = self.nominal_params.l
-        self.view_extent = (-self.track_half_length, self.track_half_length, -(n - 1) * _TRACK_SPACING * l - 0.4 * l, 1.3 * l)
-
-    def _update_orbit(self) -> None:
-        """The target orbit of the current params (cached in ``models``)."""
-        self.orbit = model.sync_orbit(self.params, self.n_carts, self.amplitude, self.period)
-
-    def _on_reset(self, options) -> None:
-        self._update_orbit()
+        self.view_extent = (-half, half, -(n - 1) * _TRACK_SPACING * l - 0.4 * l, 1.3 * l)
 
     # ------------------------------------------------------------------ task
     def _action_bound(self) -> np.ndarray:
-        return np.full(self.n_carts, self.force_limit)
+        return np.full(self.task.n_carts, self.task.force_limit)
 
     def _initial_state(self) -> np.ndarray:
-        n, rng = self.n_carts, self.np_random
+        task, rng = self.task, self.np_random
+        n = task.n_carts
         return np.concatenate([
-            rng.uniform(-self.position_spread, self.position_spread, n),
-            rng.uniform(-self.angle_spread, self.angle_spread, n),
+            rng.uniform(-task.position_spread, task.position_spread, n),
+            rng.uniform(-task.angle_spread, task.angle_spread, n),
             np.zeros(n),
-            rng.uniform(-self.rate_spread, self.rate_spread, n),
+            rng.uniform(-task.rate_spread, task.rate_spread, n),
         ])
 
     def _observation(self, state: np.ndarray) -> np.ndarray:
         return np.asarray(state, dtype=np.float32)
 
     def _metrics(self, state: np.ndarray) -> dict[str, float]:
-        if self.orbit is None:  # observation-space sizing in the base constructor
-            return {}
-        n = self.n_carts
+        n = self.task.n_carts
         theta = state[n : 2 * n].tolist()  # plain floats: n is small, NumPy's per-call cost dominates
         return {
             **self._orbit_metrics(state),
@@ -211,14 +162,15 @@ class CartPendulumSyncEnv(OrbitTask, PymunkEnv):
         }
 
     def _tilt_fraction(self, state: np.ndarray) -> float:
-        n = self.n_carts
-        return float(np.mean((state[n : 2 * n] / self.max_angle) ** 2))
+        n = self.task.n_carts
+        return float(np.mean((state[n : 2 * n] / self.task.max_angle) ** 2))
 
     def _failure(self, state: np.ndarray) -> str | None:
-        n = self.n_carts
-        if np.any(np.abs(state[n : 2 * n]) > self.max_angle):
+        task = self.task
+        n = task.n_carts
+        if np.any(np.abs(state[n : 2 * n]) > task.max_angle):
             return "pendulum fell"
-        if np.any(np.abs(state[:n]) > self.track_half_length):
+        if np.any(np.abs(state[:n]) > task.track_half_length):
             return "cart left its track"
         return None
 
@@ -229,11 +181,12 @@ class CartPendulumSyncEnv(OrbitTask, PymunkEnv):
     def _build_space(self, space: pymunk.Space) -> None:
         p = self.params
         space.gravity = (0.0, -p.g)
-        groove = _GROOVE_MARGIN * self.track_half_length
+        half = self.task.track_half_length
+        groove = _GROOVE_MARGIN * half
         self.carts, self.bobs = [], []
-        for i in range(self.n_carts):
+        for i in range(self.task.n_carts):
             y = self._track_height(i)
-            track = pymunk.Segment(space.static_body, (-self.track_half_length, y), (self.track_half_length, y), 0.01 * p.l)
+            track = pymunk.Segment(space.static_body, (-half, y), (half, y), 0.01 * p.l)
             track.colour = (150, 150, 150)
             cart = pymunk.Body(p.M, float("inf"))  # slides, never turns
             cart.position = (0.0, y)
@@ -257,7 +210,7 @@ class CartPendulumSyncEnv(OrbitTask, PymunkEnv):
             cart.apply_force_at_local_point((float(force), 0.0), (0.0, 0.0))
 
     def get_state(self) -> np.ndarray:
-        n = self.n_carts
+        n = self.task.n_carts
         state = np.empty(4 * n)
         for i, (cart, bob) in enumerate(zip(self.carts, self.bobs)):
             rx, ry = bob.position - cart.position
@@ -269,7 +222,7 @@ class CartPendulumSyncEnv(OrbitTask, PymunkEnv):
         return state
 
     def set_state(self, state: np.ndarray) -> None:
-        n, l = self.n_carts, self.params.l
+        n, l = self.task.n_carts, self.params.l
         for i, (cart, bob) in enumerate(zip(self.carts, self.bobs)):
             x, theta, x_dot, theta_dot = (float(state[j * n + i]) for j in range(4))
             cart.position = (x, self._track_height(i))

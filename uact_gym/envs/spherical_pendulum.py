@@ -3,16 +3,12 @@ about the upright (Shiriaev, Freidovich, Gusev, ACC 2009, slide 27), in MuJoCo."
 
 from __future__ import annotations
 
-from typing import Any
-
 import mujoco
 import numpy as np
 
-from uact_gym.envs.base import split_params
-from uact_gym.envs.orbit_task import OrbitTask
 from uact_gym.envs.mujoco_base import MujocoSimEnv, mjcf_vector
+from uact_gym.envs.orbit_task import OrbitTaskEnv
 from uact_gym.models import spherical_pendulum as model
-from uact_gym.models._params import Bound, NONNEGATIVE, POSITIVE, check_value
 
 #: the bob is a solid sphere of this radius (relative to l); its own rotational inertia
 #: (2/5) m r² = 3.6e-4 m l² is the only departure from the point-bob model
@@ -21,7 +17,7 @@ BOB_RADIUS = 0.03
 _PUCK_RADIUS, _PUCK_HALF_HEIGHT, _ROD_RADIUS = 0.15, 0.03, 0.008
 
 
-class SphericalPendulumEnv(OrbitTask, MujocoSimEnv):
+class SphericalPendulumEnv(OrbitTaskEnv, MujocoSimEnv):
     """
     ## Description
 
@@ -113,6 +109,9 @@ class SphericalPendulumEnv(OrbitTask, MujocoSimEnv):
     """
 
     params_cls = model.Params
+    task_cls = model.Task
+    layout_of = staticmethod(model.observation_layout)
+    option_defaults = {"control_period": 0.01, "timestep": 0.002, "integrator": "RK4", "episode_time": 20.0}
     state_names = ("x1", "x2", "eps1", "eps2", "x1_dot", "x2_dot", "eps1_dot", "eps2_dot")
     action_names = ("force_x1", "force_x2")
     reference_controller = "spherical_pendulum_transverse"
@@ -122,77 +121,27 @@ class SphericalPendulumEnv(OrbitTask, MujocoSimEnv):
     log_scale_metrics = ("orbit_distance", "out_of_plane")
     default_camera_config = {"distance": 5.0, "elevation": -15.0, "azimuth": 90.0, "lookat": np.array([0.0, 0.0, 0.5])}
 
-    def __init__(
-        self,
-        *,
-        amplitude: float = 0.2,
-        period: float = 5.0,
-        force_limit: float = 10.0,
-        angle_spread: float = 0.25,
-        out_of_plane_spread: float = 0.08,
-        rate_spread: float = 0.1,
-        position_spread: float = 0.3,
-        max_tilt: float = 0.8,
-        arena_half_size: float = 4.0,
-        distance_scale: float = 0.1,
-        force_cost: float = 0.05,
-        success_distance: float = 0.02,
-        control_period: float = 0.01,
-        timestep: float = 0.002,
-        integrator: str = "RK4",
-        episode_time: float = 20.0,
-        render_mode: str | None = None,
-        render_size: tuple[int, int] = (480, 360),
-        **params: Any,
-    ):
-        self.amplitude = check_value("amplitude", amplitude, Bound(0.0, np.pi / 2))
-        self.period = check_value("period", period, POSITIVE)
-        self.force_limit = check_value("force_limit", force_limit, POSITIVE)
-        self.max_tilt = check_value("max_tilt", max_tilt, Bound(self.amplitude, np.pi / 2))
-        self.angle_spread = check_value("angle_spread", angle_spread, Bound(0.0, self.max_tilt, low_open=False))
-        self.out_of_plane_spread = check_value("out_of_plane_spread", out_of_plane_spread, Bound(0.0, self.max_tilt, low_open=False))
-        self.rate_spread = check_value("rate_spread", rate_spread, NONNEGATIVE)
-        self.arena_half_size = check_value("arena_half_size", arena_half_size, POSITIVE)
-        self.position_spread = check_value("position_spread", position_spread, Bound(0.0, self.arena_half_size, low_open=False))
-        self.distance_scale = check_value("distance_scale", distance_scale, POSITIVE)
-        self.force_cost = check_value("force_cost", force_cost, NONNEGATIVE)
-        self.success_distance = check_value("success_distance", success_distance, POSITIVE)
-        self.orbit = None
-        super().__init__(
-            timestep=timestep, integrator=integrator, control_period=control_period, episode_time=episode_time, render_mode=render_mode,
-            render_size=render_size, params=split_params(model.Params, params),
-        )
-        self._update_orbit()
-
-    def _update_orbit(self) -> None:
-        self.orbit = model.planar_orbit(self.params, self.amplitude, self.period)
-
-    def _on_reset(self, options) -> None:
-        self._update_orbit()
-
     # ------------------------------------------------------------------ task
     def _action_bound(self) -> np.ndarray:
-        return np.full(2, self.force_limit)
+        return np.full(2, self.task.force_limit)
 
     def _initial_state(self) -> np.ndarray:
-        rng = self.np_random
+        task, rng = self.task, self.np_random
         return np.array([
-            rng.uniform(-self.position_spread, self.position_spread),
-            rng.uniform(-self.position_spread, self.position_spread),
-            rng.uniform(-self.angle_spread, self.angle_spread),
-            rng.uniform(-self.out_of_plane_spread, self.out_of_plane_spread),
+            rng.uniform(-task.position_spread, task.position_spread),
+            rng.uniform(-task.position_spread, task.position_spread),
+            rng.uniform(-task.angle_spread, task.angle_spread),
+            rng.uniform(-task.out_of_plane_spread, task.out_of_plane_spread),
             0.0,
             0.0,
-            rng.uniform(-self.rate_spread, self.rate_spread),
-            rng.uniform(-self.rate_spread, self.rate_spread),
+            rng.uniform(-task.rate_spread, task.rate_spread),
+            rng.uniform(-task.rate_spread, task.rate_spread),
         ])
 
     def _observation(self, state: np.ndarray) -> np.ndarray:
         return np.asarray(state, dtype=np.float32)
 
     def _metrics(self, state: np.ndarray) -> dict[str, float]:
-        if self.orbit is None:
-            return {}
         return {
             **self._orbit_metrics(state),
             "amplitude": self.orbit.amplitude_of(state[2], state[6]),
@@ -200,12 +149,13 @@ class SphericalPendulumEnv(OrbitTask, MujocoSimEnv):
         }
 
     def _tilt_fraction(self, state: np.ndarray) -> float:
-        return (max(abs(state[2]), abs(state[3])) / self.max_tilt) ** 2
+        return (max(abs(state[2]), abs(state[3])) / self.task.max_tilt) ** 2
 
     def _failure(self, state: np.ndarray) -> str | None:
-        if max(abs(state[2]), abs(state[3])) > self.max_tilt:
+        task = self.task
+        if max(abs(state[2]), abs(state[3])) > task.max_tilt:
             return "pendulum fell"
-        if max(abs(state[0]), abs(state[1])) > self.arena_half_size:
+        if max(abs(state[0]), abs(state[1])) > task.arena_half_size:
             return "puck left the arena"
         return None
 
@@ -216,9 +166,7 @@ class SphericalPendulumEnv(OrbitTask, MujocoSimEnv):
         bob_inertia = 0.4 * p.m * (BOB_RADIUS * l) ** 2
         puck_r, puck_h = _PUCK_RADIUS * l, _PUCK_HALF_HEIGHT * l
         puck_inertia = (p.M * (3 * puck_r**2 + 4 * puck_h**2) / 12, p.M * (3 * puck_r**2 + 4 * puck_h**2) / 12, p.M * puck_r**2 / 2)
-        arena = self.arena_half_size
-
-
+        arena, force = self.task.arena_half_size, self.task.force_limit
         return self._mjcf_preamble("spherical_pendulum_on_puck", p.g, skybox=False) + f"""
   <default>
     <geom contype="0" conaffinity="0" mass="0"/>
@@ -242,8 +190,8 @@ class SphericalPendulumEnv(OrbitTask, MujocoSimEnv):
     </body>
   </worldbody>
   <actuator>
-    <motor name="force_x1" joint="x1" gear="1" ctrlrange="{-self.force_limit:.17g} {self.force_limit:.17g}"/>
-    <motor name="force_x2" joint="x2" gear="1" ctrlrange="{-self.force_limit:.17g} {self.force_limit:.17g}"/>
+    <motor name="force_x1" joint="x1" gear="1" ctrlrange="{-force:.17g} {force:.17g}"/>
+    <motor name="force_x2" joint="x2" gear="1" ctrlrange="{-force:.17g} {force:.17g}"/>
   </actuator>
 </mujoco>
 """

@@ -19,6 +19,9 @@ The target orbit (spec, "Goal and target orbit"): VHC ``x_i = c θ₁`` for ever
 ``θ_i = θ₁`` (i ≥ 2), motion generator ``θ = θ₁``, reduced dynamics
 ``α = m l (l + c cos θ)``, ``β = 0``, ``γ = −m g l sin θ``; ``c`` is chosen so the orbit
 through the turning point ``θ₀ = amplitude`` has the requested period.
+
+The task (``UAct/CartPendulumSync``): :class:`Task`; its observation, the state itself:
+:func:`observation_layout`.
 """
 
 from __future__ import annotations
@@ -26,11 +29,16 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+from typing import ClassVar, Mapping
 
 import numpy as np
 
-from uact_gym.models._params import ModelParams, POSITIVE
-from uact_gym.models.orbits import AffineConstraint, ReducedDynamics, VHCOrbit, solve_for_period
+from uact_gym.models._params import Bound, ModelParams, POSITIVE
+from uact_gym.models.interface import ObservationBlock, ObservationLayout, layout
+from uact_gym.models.orbits import AffineConstraint, OrbitTask, ReducedDynamics, VHCOrbit, solve_for_period
+
+#: the observation blocks that make up the state ``s = [q, q̇]``, in order
+STATE_BLOCKS = ("x", "theta", "x_dot", "theta_dot")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -43,6 +51,40 @@ class Params(ModelParams):
     g: float = 9.81  #: gravitational acceleration, m/s²
 
     _bounds = {"M": POSITIVE, "m": POSITIVE, "l": POSITIVE, "g": POSITIVE}
+
+
+@dataclasses.dataclass(frozen=True)
+class Task(OrbitTask):
+    """The synchronization task (``UAct/CartPendulumSync``): ``n_carts`` pendulums on the
+    synchronous orbit :func:`sync_orbit` of amplitude ``amplitude`` and period ``period``;
+    the shared settings are :class:`~uact_gym.models.orbits.OrbitTask`'s. ``n_carts`` sizes
+    the state, action and observation (it cannot change for one episode)."""
+
+    #: number N of cart-pendulums
+    n_carts: int = 3
+    #: |θ_i| beyond which a pendulum has fallen, rad, in (amplitude, π/2)
+    max_angle: float = 0.8
+    #: half-length of each track, m: |x_i| beyond it ends the episode
+    track_half_length: float = 4.0
+
+    _bounds: ClassVar[Mapping[str, Bound]] = {**OrbitTask._bounds, "n_carts": Bound(low=1, low_open=False)}
+    _fall_limit: ClassVar[str] = "max_angle"
+    _workspace: ClassVar[str] = "track_half_length"
+
+    def target_orbit(self, params: Params) -> VHCOrbit:
+        """:func:`sync_orbit` of ``n_carts`` systems under ``params``."""
+        return sync_orbit(params, self.n_carts, self.amplitude, self.period)
+
+
+def observation_layout(task: Task) -> ObservationLayout:
+    """The state ``[x_1..x_N, θ_1..θ_N, ẋ_1..ẋ_N, θ̇_1..θ̇_N]`` (N = ``task.n_carts``)."""
+    n = task.n_carts
+    return layout(
+        ObservationBlock("x", n, "m", "cart positions x_i on their tracks"),
+        ObservationBlock("theta", n, "rad", "pendulum angles θ_i from the upward vertical, + with the bob on the cart's +x side"),
+        ObservationBlock("x_dot", n, "m/s", "cart velocities ẋ_i"),
+        ObservationBlock("theta_dot", n, "rad/s", "pendulum rates θ̇_i"),
+    )
 
 
 class CartPendulums:
@@ -139,4 +181,4 @@ def sync_orbit(params: Params, n_carts: int, amplitude: float = 0.2, period: flo
     return VHCOrbit(CartPendulums(params, n_carts), sync_constraint(n_carts, c), float(amplitude), equation=0)
 
 
-__all__ = ["Params", "CartPendulums", "sync_constraint", "sync_slope", "sync_orbit"]
+__all__ = ["Params", "Task", "observation_layout", "STATE_BLOCKS", "CartPendulums", "sync_constraint", "sync_slope", "sync_orbit"]

@@ -25,6 +25,10 @@ R^m, m < n):
    increases monotonically along every orbit of the reduced dynamics that encircles the
    centre ``θ_c``; a precomputed table maps ψ to the orbit time ``τ``.
 
+:class:`OrbitTask` is the base of the two systems' ``Task``: the settings every
+orbital-stabilization task shares (target amplitude and period, force bound, start spreads,
+reward scales, success threshold).
+
 The model interface (:class:`MechanicalSystem`) needs only the mass matrix, the bias
 ``h(q, q̇) = C(q, q̇) q̇ + G(q)`` (quadratic in q̇: no velocity-linear friction) and a
 constant input matrix ``B``. Everything expensive happens once in :class:`VHCOrbit`'s
@@ -33,12 +37,15 @@ constructor; its per-state methods are table look-ups costing a few microseconds
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from typing import Callable, Protocol, Sequence
+from typing import Any, Callable, ClassVar, Mapping, Protocol, Sequence
 
 import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
+
+from uact_gym.models._params import NONNEGATIVE, POSITIVE, Bound, ModelTask
 
 #: tolerances for the reduced-dynamics integrations (θ ~ 1 rad, θ̇ ~ 1 rad/s): the orbit is
 #: the reference every transverse coordinate is measured from, so it is computed to near
@@ -511,7 +518,60 @@ class VHCOrbit:
         return self.phase_time(float(state[self.generator]), float(state[self.n + self.generator]))
 
 
+# ---------------------------------------------------------------------------- task
+@dataclasses.dataclass(frozen=True)
+class OrbitTask(ModelTask):
+    """The settings shared by the orbital-stabilization tasks: reach and stay on the target
+    orbit of :meth:`target_orbit` (amplitude ``amplitude``, period ``period``) from a random
+    start near the upright. The env's reward is ``0.3 (1 − tilt fraction) + 0.7
+    exp(−d/distance_scale) − force_cost · mean((u/force_limit)²)``, ``d`` the orbit distance;
+    a step succeeds while ``d < success_distance``.
+
+    A subclass adds its fall limit and the extent of its workspace and names them in
+    ``_fall_limit`` (an angle, rad, in (amplitude, π/2)) and ``_workspace`` (m, > 0): the
+    angle spread lies in [0, fall limit), the position spread in [0, workspace)."""
+
+    #: amplitude of the target oscillation of the motion generator θ, rad, in (0, π/2)
+    amplitude: float = 0.2
+    #: its period, s
+    period: float = 5.0
+    #: bound on each force, N (also the controller's)
+    force_limit: float = 10.0
+    #: start spread of the swing angle(s): θ ~ U(±angle_spread), rad
+    angle_spread: float = 0.1
+    #: start spread of the angle rates, rad/s
+    rate_spread: float = 0.1
+    #: start spread of the positions, m
+    position_spread: float = 0.1
+    #: orbit distance giving the orbit term e⁻¹ (mixed units, as the distance)
+    distance_scale: float = 0.1
+    #: weight of the force term of the reward
+    force_cost: float = 0.05
+    #: orbit distance below which a step counts as a success
+    success_distance: float = 0.02
+
+    _bounds: ClassVar[Mapping[str, Bound]] = {
+        "amplitude": Bound(0.0, math.pi / 2), "period": POSITIVE, "force_limit": POSITIVE,
+        "rate_spread": NONNEGATIVE, "distance_scale": POSITIVE, "force_cost": NONNEGATIVE,
+        "success_distance": POSITIVE,
+    }
+    #: the subclass's fields of the fall limit (rad) and the workspace's half-size (m)
+    _fall_limit: ClassVar[str]
+    _workspace: ClassVar[str]
+
+    def _check(self) -> None:
+        self._require(self._fall_limit, Bound(self.amplitude, math.pi / 2))
+        self._require("angle_spread", Bound(0.0, getattr(self, self._fall_limit), low_open=False))
+        self._require(self._workspace, POSITIVE)
+        self._require("position_spread", Bound(0.0, getattr(self, self._workspace), low_open=False))
+
+    def target_orbit(self, params: Any) -> "VHCOrbit":
+        """The target orbit of this task under the model's ``params`` (cached by the model)."""
+        raise NotImplementedError
+
+
 __all__ = [
+    "OrbitTask",
     "MechanicalSystem",
     "VirtualConstraint",
     "AffineConstraint",

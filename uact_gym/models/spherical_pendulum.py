@@ -17,6 +17,9 @@ Target orbit (spec): VHC ``x₁ = c ε₁``, ``x₂ = 0``, ``ε₂ = 0`` with ge
 swing in the x₁–z plane; the ε₁ equation reduces to the cart-pendulum's
 ``α = m l (l + c cos θ)``, ``β = 0``, ``γ = −m g l sin θ``, the ε₂ equation is trivial
 (ε₂ is the second passive degree of freedom, stabilized through the transverse dynamics).
+
+The task (``UAct/SphericalPendulum``): :class:`Task`; its observation, the state itself:
+:func:`observation_layout`.
 """
 
 from __future__ import annotations
@@ -24,11 +27,16 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+from typing import ClassVar
 
 import numpy as np
 
-from uact_gym.models._params import ModelParams, POSITIVE
-from uact_gym.models.orbits import AffineConstraint, ReducedDynamics, VHCOrbit, solve_for_period
+from uact_gym.models._params import Bound, ModelParams, POSITIVE
+from uact_gym.models.interface import ObservationBlock, ObservationLayout, layout
+from uact_gym.models.orbits import AffineConstraint, OrbitTask, ReducedDynamics, VHCOrbit, solve_for_period
+
+#: the observation blocks that make up the state ``s = [q, q̇]``, in order
+STATE_BLOCKS = ("puck_position", "angles", "puck_velocity", "angle_rates")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -41,6 +49,44 @@ class Params(ModelParams):
     g: float = 9.81  #: gravitational acceleration, m/s²
 
     _bounds = {"M": POSITIVE, "m": POSITIVE, "l": POSITIVE, "g": POSITIVE}
+
+
+@dataclasses.dataclass(frozen=True)
+class Task(OrbitTask):
+    """The planar-swing task (``UAct/SphericalPendulum``): the orbit :func:`planar_orbit`
+    of amplitude ``amplitude`` and period ``period`` in the x₁–z plane; the shared settings
+    are :class:`~uact_gym.models.orbits.OrbitTask`'s (here ε₁ ~ U(±angle_spread),
+    x₁, x₂ ~ U(±position_spread))."""
+
+    angle_spread: float = 0.25
+    position_spread: float = 0.3
+    #: start spread of the out-of-plane angle: ε₂ ~ U(±out_of_plane_spread), rad
+    out_of_plane_spread: float = 0.08
+    #: |ε₁| or |ε₂| beyond which the pendulum has fallen, rad, in (amplitude, π/2)
+    max_tilt: float = 0.8
+    #: half-size of the square arena, m: |x₁| or |x₂| beyond it ends the episode
+    arena_half_size: float = 4.0
+
+    _fall_limit: ClassVar[str] = "max_tilt"
+    _workspace: ClassVar[str] = "arena_half_size"
+
+    def _check(self) -> None:
+        super()._check()
+        self._require("out_of_plane_spread", Bound(0.0, self.max_tilt, low_open=False))
+
+    def target_orbit(self, params: Params) -> VHCOrbit:
+        """:func:`planar_orbit` under ``params``."""
+        return planar_orbit(params, self.amplitude, self.period)
+
+
+def observation_layout(task: Task) -> ObservationLayout:
+    """The state ``[x₁, x₂, ε₁, ε₂, ẋ₁, ẋ₂, ε̇₁, ε̇₂]``."""
+    return layout(
+        ObservationBlock("puck_position", 2, "m", "x₁, x₂: the puck's position on the plane"),
+        ObservationBlock("angles", 2, "rad", "ε₁ (swing, towards +x), ε₂ (out of the swing plane, towards +y)"),
+        ObservationBlock("puck_velocity", 2, "m/s", "ẋ₁, ẋ₂"),
+        ObservationBlock("angle_rates", 2, "rad/s", "ε̇₁, ε̇₂"),
+    )
 
 
 class SphericalPendulumOnPuck:
@@ -138,4 +184,4 @@ def planar_orbit(params: Params, amplitude: float = 0.2, period: float = 5.0) ->
     return VHCOrbit(SphericalPendulumOnPuck(params), planar_constraint(c), float(amplitude), equation=0)
 
 
-__all__ = ["Params", "SphericalPendulumOnPuck", "planar_constraint", "planar_slope", "planar_orbit"]
+__all__ = ["Params", "Task", "observation_layout", "STATE_BLOCKS", "SphericalPendulumOnPuck", "planar_constraint", "planar_slope", "planar_orbit"]
