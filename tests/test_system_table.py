@@ -56,9 +56,9 @@ def test_former_registries_are_views_of_the_table(env_id, monkeypatch):
     module, name = row.controller.split(":")
     factory, calls = row.controller_factory(), []
 
-    def recording_factory(env, params, **overrides):
-        calls.append(type(env))
-        return factory(env, params, **overrides)
+    def recording_factory(*args, **overrides):
+        calls.append(args)
+        return factory(*args, **overrides)
 
     monkeypatch.setattr(importlib.import_module(module), name, recording_factory)
     env = gym.make(env_id)
@@ -66,7 +66,16 @@ def test_former_registries_are_views_of_the_table(env_id, monkeypatch):
         baselines.make(env)
     finally:
         env.close()
-    assert calls == [row.env_class()]  # make called the row's factory, once, with the bare env
+    # make called the row's factory once, with the env's (params, task, spec) (or, for a
+    # system still without a Task, with the bare env)
+    base = env.unwrapped
+    assert len(calls) == 1
+    if base.task_cls is None:
+        assert type(calls[0][0]) is row.env_class()
+    else:
+        params, task, spec = calls[0]
+        assert params == base.params and task == base.task
+        assert spec.layout == base.observation_layout and spec.control_period == base.control_period
     assert set(uact_gym.ENV_IDS) == set(ROWS) and set(baselines.available()) == set(ROWS)
 
 

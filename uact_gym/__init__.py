@@ -11,7 +11,7 @@ from uact_gym.systems import SYSTEMS
 
 __version__ = "0.1.0"
 
-#: env id -> entry point (a view of the system table; every id listed here exists)
+#: each system's first id (``-v0``) -> entry point (a view of the system table)
 ENV_IDS: dict[str, str] = {s.env_id: s.env for s in SYSTEMS}
 
 #: env id -> registered ``max_episode_steps``: its default ``episode_time / control_period``
@@ -20,7 +20,13 @@ MAX_EPISODE_STEPS: dict[str, int] = {s.env_id: s.max_episode_steps for s in SYST
 
 _EPISODE_LIMIT = WrapperSpec(name="EpisodeLimit", entry_point="uact_gym.envs.limits:EpisodeLimit", kwargs={})
 
+#: every registered id, all versions (``ENV_IDS`` holds each system's first, ``-v0``) -> entry point
+ALL_ENV_IDS: dict[str, str] = {env_id: s.env for s in SYSTEMS for env_id, _, _ in s.registered()}
+#: the newest version of each system (what the README and the leaderboard use)
+LATEST_ENV_IDS: tuple[str, ...] = tuple(s.latest_id for s in SYSTEMS)
+
 for _system in SYSTEMS:
-    if _system.env_id not in registry:
-        register(id=_system.env_id, entry_point=_system.env, disable_env_checker=False,
-                 max_episode_steps=_system.max_episode_steps, additional_wrappers=(_EPISODE_LIMIT,))
+    for _env_id, _kwargs, _steps in _system.registered():
+        if _env_id not in registry:
+            register(id=_env_id, entry_point=_system.env, kwargs=_kwargs, disable_env_checker=False,
+                     max_episode_steps=_steps, additional_wrappers=(_EPISODE_LIMIT,))

@@ -50,6 +50,24 @@ class Figure:
 
 
 @dataclasses.dataclass(frozen=True)
+class Version:
+    """A later version of a system's id (Gymnasium's rule: what changes the meaning of
+    observations, rewards, success or episode end is a new id; the earlier ones stay).
+
+    Attributes:
+        number: the ``-vN`` suffix.
+        kwargs: the keyword arguments the id registers (task settings), as pairs.
+        note: the Version History line.
+        max_episode_steps: the registered ``TimeLimit`` (``None``: the row's).
+    """
+
+    number: int
+    kwargs: tuple[tuple[str, Any], ...]
+    note: str
+    max_episode_steps: int | None = None
+
+
+@dataclasses.dataclass(frozen=True)
 class System:
     """One row of :data:`SYSTEMS` (see the module docstring)."""
 
@@ -60,6 +78,28 @@ class System:
     description: str
     figures: tuple[Figure, ...] = ()
     no_hyperparams: tuple[tuple[str, str], ...] = ()
+    #: the later versions of ``env_id`` (the row's id is its first version, ``-v0``)
+    versions: tuple[Version, ...] = ()
+
+    def version_id(self, number: int) -> str:
+        """The id of version ``number`` (``"UAct/HeavyTop-v1"``); ``ValueError`` if the
+        system has none of that number."""
+        if number != 0 and number not in {v.number for v in self.versions}:
+            raise ValueError(f"{self.env_id} has no version {number}; versions: {[0] + [v.number for v in self.versions]}")
+        return f"{self.env_id.rsplit('-v', 1)[0]}-v{number}"
+
+    def registered(self) -> list[tuple[str, dict[str, Any], int]]:
+        """``(id, kwargs, max_episode_steps)`` of every version, oldest first."""
+        rows = [(self.env_id, {}, self.max_episode_steps)]
+        for version in self.versions:
+            rows.append((self.version_id(version.number), dict(version.kwargs),
+                         version.max_episode_steps or self.max_episode_steps))
+        return rows
+
+    @property
+    def latest_id(self) -> str:
+        """The newest version's id (the one the README and the leaderboard use)."""
+        return self.version_id(max([0] + [v.number for v in self.versions]))
 
     @property
     def hyperparams_key(self) -> str:
@@ -95,6 +135,8 @@ SYSTEMS: tuple[System, ...] = (
         "heavy top with two internal rotors (Chang & Marsden 2000), controlled Lagrangian, MuJoCo",
         figures=(Figure("tilt_and_gamma", f"{_FIGURES}.heavy_top:tilt_and_gamma"),
                  Figure("tilt_many", f"{_FIGURES}.heavy_top:tilt_many", many=True)),
+        versions=(Version(1, (("success", "held"), ("success_tilt", 0.1)),
+                          "success: tilt below 0.1 rad held for the last 1 s"),),
     ),
     System(
         "UAct/Diver-v0", "uact_gym.envs.diver:DiverEnv",
@@ -130,6 +172,8 @@ SYSTEMS: tuple[System, ...] = (
 )
 
 _BY_ID: dict[str, System] = {s.env_id: s for s in SYSTEMS}
+#: every registered id (all versions) -> its row
+_BY_ANY_ID: dict[str, System] = {env_id: s for s in SYSTEMS for env_id, _, _ in s.registered()}
 _BY_ENV: dict[str, System] = {s.env: s for s in SYSTEMS}
 
 
@@ -138,12 +182,23 @@ def ids() -> list[str]:
     return list(_BY_ID)
 
 
+def all_ids() -> list[str]:
+    """Every registered id, every version, in table order."""
+    return list(_BY_ANY_ID)
+
+
+def latest_ids() -> list[str]:
+    """The newest version of each system, in table order."""
+    return [s.latest_id for s in SYSTEMS]
+
+
 def get(env_id: str) -> System:
-    """The row of ``env_id``; ``ValueError`` listing the known ids if there is none."""
+    """The row of ``env_id`` (any of its versions); ``ValueError`` listing the known ids if
+    there is none."""
     try:
-        return _BY_ID[env_id]
+        return _BY_ANY_ID[env_id]
     except KeyError:
-        raise ValueError(f"unknown uact_gym env id {env_id!r}; known: {sorted(_BY_ID)}") from None
+        raise ValueError(f"unknown uact_gym env id {env_id!r}; known: {sorted(_BY_ANY_ID)}") from None
 
 
 def for_env_class(cls: type) -> System | None:
@@ -156,4 +211,4 @@ def for_env_class(cls: type) -> System | None:
     return None
 
 
-__all__ = ["Figure", "SYSTEMS", "System", "for_env_class", "get", "ids", "resolve"]
+__all__ = ["Figure", "SYSTEMS", "System", "Version", "all_ids", "for_env_class", "get", "ids", "latest_ids", "resolve"]

@@ -116,6 +116,15 @@ class HeavyTopEnv(MujocoSimEnv):
       same seeds and actions; only inputs that used to fail late or silently changed (checked
       types, finite observation bounds, copies that continue the episode, a non-finite
       observation ending the episode instead of leaving the env, uniform ``info`` keys).
+    * v1: ``info["is_success"]`` is the task held: the tilt below ``success_tilt`` = 0.1 rad
+      (5.7°) without a break for the last ``success_window`` = 1 s (``success="held"``;
+      ``info["metrics"]["held_time"]`` says for how long it has held). Why 0.1 rad: the
+      controller brings the nominal top below 10⁻⁴ rad within a few seconds, and under 5 %
+      action noise (σ = 0.1 N·m) it keeps it within 0.06 rad, which is a top standing up;
+      v0's 0.01 rad at the last step measured that precision, not the task (it scored 20 %
+      under that noise). A top left alone falls (tilt beyond ``fall_angle`` within a second
+      from the start distribution) and never counts. Observations, actions, rewards and episode ends
+      are those of v0.
     """
 
     params_cls = model.Params
@@ -193,6 +202,9 @@ class HeavyTopEnv(MujocoSimEnv):
         return None
 
     def _is_success(self, state: np.ndarray) -> bool:
+        return model.tilt_angle(self._gamma(state)) < self.task.success_tilt
+
+    def _task_held(self, state: np.ndarray) -> bool:
         return model.tilt_angle(self._gamma(state)) < self.task.success_tilt
 
     # ------------------------------------------------------------------ MuJoCo model

@@ -133,7 +133,7 @@ def _count(minimum: int) -> Callable[[str], int]:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="uact-eval", description=__doc__, formatter_class=_HelpFormatter)
-    parser.add_argument("env_id", help=f"one of {sorted(uact_gym.ENV_IDS)}")
+    parser.add_argument("env_id", help=f"one of {sorted(uact_gym.ALL_ENV_IDS)}")
     parser.add_argument("--policy", action="append", default=None, metavar="POLICY",
                         help="'analytic' (the default), a shipped agent's algorithm ('ppo', 'sac', ...) "
                              "or a path to an SB3 .zip; repeat to compare several on the same seeds")
@@ -192,9 +192,9 @@ def parse_args(argv: Sequence[str] | None = None) -> RunConfig:
     argv = list(sys.argv[1:] if argv is None else argv)
     args = build_parser().parse_args(argv)
     if args.env_id not in gym.registry:
-        close = difflib.get_close_matches(args.env_id, list(uact_gym.ENV_IDS), n=1)
+        close = difflib.get_close_matches(args.env_id, list(uact_gym.ALL_ENV_IDS), n=1)
         hint = f" (did you mean {close[0]!r}?)" if close else ""
-        raise UsageError(f"unknown env id {args.env_id!r}{hint}; known: {sorted(uact_gym.ENV_IDS)}")
+        raise UsageError(f"unknown env id {args.env_id!r}{hint}; known: {sorted(uact_gym.ALL_ENV_IDS)}")
     try:
         env_kwargs = parse_kwargs(args.env_kwarg)
     except ValueError as error:
@@ -262,7 +262,7 @@ def _make_env(env_id: str, env_kwargs: dict[str, Any]) -> gym.Env:
         raise UsageError(f"{env_id}: {_one_line(error)}") from None
     if not isinstance(env.unwrapped, UActEnv):
         env.close()
-        raise UsageError(f"{env_id} is not a uact_gym env; known: {sorted(uact_gym.ENV_IDS)}")
+        raise UsageError(f"{env_id} is not a uact_gym env; known: {sorted(uact_gym.ALL_ENV_IDS)}")
     return env
 
 
