@@ -6,8 +6,8 @@ import pytest
 
 import uact_gym  # noqa: F401  (registers the ids)
 from uact_gym import baselines
-from uact_gym.wrappers import (ActionDelay, ActionNoise, ObservationNoise, RandomizeParams, RandomPushes,
-                               ResidualControl, TeacherAction)
+from uact_gym.wrappers import (ActionDelay, ActionNoise, ActuatorGain, Encoder, ObservationNoise, RandomizeParams,
+                               RandomPushes, ResidualControl, TeacherAction)
 
 
 class EchoEnv(gym.Env):
@@ -214,3 +214,65 @@ def test_action_delay_works_before_the_first_reset_and_keeps_long_delays_cheap()
     long = ActionDelay(EchoEnv(), steps=10**12)  # zeros are counted, not stored
     long.reset(seed=0)
     assert long.step(np.ones(2))[0][0] == 0
+
+
+def test_actuator_gain_scales_the_applied_action_exactly():
+    env = ActuatorGain(EchoEnv(), factor=0.5)
+    env.reset(seed=0)
+    command = np.array([1.5, -0.25], np.float32)
+    obs, _, _, _, info = env.step(command)
+    np.testing.assert_array_equal(obs, 0.5 * command)
+    np.testing.assert_array_equal(info["applied_action"], 0.5 * command.astype(np.float64))
+
+
+def test_actuator_gain_above_one_is_clipped_where_the_env_clips():
+    """On a uact_gym env the stronger actuator saturates at the bound, as the env would."""
+    plain, strong = _unicycle_at_rest(), ActuatorGain(_unicycle_at_rest(), factor=1.5)
+    bound = plain.action_space.high
+    plain.reset(seed=0)
+    strong.reset(seed=0)
+    _, _, _, _, info = strong.step(0.9 * bound)
+    np.testing.assert_array_equal(info["applied_action"], bound)
+    half = ActuatorGain(_unicycle_at_rest(), factor=0.5)
+    half.reset(seed=0)
+    plain_obs = plain.step(0.3 * bound)[0]
+    np.testing.assert_array_equal(half.step(0.6 * bound)[0], plain_obs)  # 0.5 × 0.6 = 0.3 of the bound
+
+
+def test_encoder_reports_multiples_of_its_resolution_and_the_difference_quotient_as_rate():
+    resolution = 0.000628
+    plain = gym.make("UAct/Unicycle-v0")
+    env = Encoder(gym.make("UAct/Unicycle-v0"), resolution=resolution, blocks={"lean": "lean_rate"})
+    layout = plain.unwrapped.observation_layout
+    lean, rate = layout.index("lean"), layout.index("lean_rate")
+    others = [layout.index("wheel_speed"), layout.index("speed_command")]
+    period = plain.unwrapped.control_period
+    true_obs, _ = plain.reset(seed=3)
+    obs, _ = env.reset(seed=3)
+    previous = obs[lean]
+    controller = baselines.make(plain)
+    for _ in range(50):
+        action = controller.predict(true_obs)[0]
+        true_obs = plain.step(action)[0]
+        obs = env.step(action)[0]
+        counts = obs[lean] / resolution
+        assert abs(counts - round(counts)) < 1e-3  # a whole number of counts (float32)
+        assert abs(obs[lean] - true_obs[lean]) <= resolution / 2 + 1e-7
+        assert obs[rate] == pytest.approx((float(obs[lean]) - float(previous)) / period, abs=1e-3)
+        np.testing.assert_array_equal(obs[others], true_obs[others])  # the other blocks are untouched
+        previous = obs[lean]
+
+
+@pytest.mark.parametrize("make, words", [
+    (lambda: Encoder(EchoEnv(), 0.001, {"lean": None}), "layout"),
+    (lambda: Encoder(_unicycle_at_rest(), 0.001, {"tilt": None}), "tilt"),
+    (lambda: Encoder(_unicycle_at_rest(), 0.001, {"lean_rate": None}), "rad"),
+    (lambda: Encoder(_unicycle_at_rest(), 0.001, {"lean": "wheel_speed_x"}), "wheel_speed_x"),
+    (lambda: Encoder(_unicycle_at_rest(), -0.001, {"lean": None}), "resolution"),
+    (lambda: Encoder(_unicycle_at_rest(), 0.001, {}), "angle block"),
+    (lambda: ActuatorGain(_unicycle_at_rest(), factor=float("nan")), "factor"),
+    (lambda: ActuatorGain(_unicycle_at_rest(), factor=-1.0), "factor"),
+])
+def test_encoder_and_actuator_refuse_bad_arguments_by_name(make, words):
+    with pytest.raises(ValueError, match=words):
+        make()

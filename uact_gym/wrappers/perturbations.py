@@ -1,8 +1,9 @@
 """Perturbation wrappers: the robustness conditions under which policies are compared.
 
-Each draws its randomness from its own generator, seeded from the ``seed`` given to
-``reset`` (so paired seeds give paired perturbations across policies), and records what
-it did in ``info`` under its own key. A wrapper that acts on actions checks each action
+Each random one draws its randomness from its own generator, seeded from the ``seed``
+given to ``reset`` (so paired seeds give paired perturbations across policies), and
+records what it did in ``info`` under its own key (:class:`ActuatorGain` and
+:class:`Encoder` are deterministic). A wrapper that acts on actions checks each action
 on entry by the env's own rules (the same ``ValueError``) and clips it where the env would,
 so a perturbation never turns a valid action into an invalid one, nor defers an error.
 """
@@ -266,6 +267,115 @@ class RandomPushes(_SeededWrapper):
         obs, reward, terminated, truncated, info = self.env.step(action)
         info["push"] = impulse
         return obs, reward, terminated, truncated, info
+
+
+class ActuatorGain(gym.Wrapper):
+    """A weaker or stronger actuator: the env receives ``factor`` × the commanded action
+    (after the env's own check and clipping of the command), clipped again to the bounds.
+    ``info["applied_action"]`` holds what was applied (float64, physical units)."""
+
+    def __init__(self, env: gym.Env, factor: float):
+        super().__init__(env)
+        require_box_actions(env, "ActuatorGain")
+        if isinstance(factor, bool) or not isinstance(factor, numbers.Real) or not (factor >= 0 and math.isfinite(factor)):
+            raise ValueError(f"actuator factor must be a finite number >= 0, got {factor!r}")
+        self.factor = float(factor)
+
+    def step(self, action):
+        space = self.env.action_space
+        applied = self.factor * checked_action(self.env, action)
+        if clips_actions(self.env):
+            applied = np.clip(applied, space.low, space.high)
+        obs, reward, terminated, truncated, info = self.env.step(applied)
+        info["applied_action"] = applied
+        return obs, reward, terminated, truncated, info
+
+
+class Encoder(gym.Wrapper):
+    """Angles as an incremental encoder reports them and their rates as a first-order
+    derivator estimates them, as on the 2kπ robot (0.000628 rad, i.e. 10 000 counts per
+    turn, at a 4 ms period).
+
+    Each entry of an angle block is replaced by ``resolution · round(angle / resolution)``
+    and, where the angle has a rate block in the observation, that rate by the difference
+    quotient of the quantized angle over the control period,
+    ``(q̂ₖ − q̂ₖ₋₁) / control_period``, the difference wrapped to [−π, π) (an angle reported
+    modulo 2π does not jump). At reset there is no earlier sample: the previous one is the
+    angle one period back along the true rate, ``q₀ − T·q̇₀``, quantized, so the estimate
+    has the same form from the first observation on. ``resolution`` 0: no quantization
+    (the derivator alone).
+
+    Args:
+        env: an env with an observation layout (``env.unwrapped.observation_layout``).
+        resolution: rad per count, ≥ 0.
+        blocks: angle block name -> the name of its rate block, or ``None`` when the rate
+            is not observed; every angle block in rad, every rate block in rad/s, of the
+            angle's size.
+    """
+
+    def __init__(self, env: gym.Env, resolution: float, blocks: Mapping[str, str | None]):
+        super().__init__(env)
+        if isinstance(resolution, bool) or not isinstance(resolution, numbers.Real) or not (
+                resolution >= 0 and math.isfinite(resolution)):
+            raise ValueError(f"encoder resolution must be a finite number >= 0 (rad), got {resolution!r}")
+        layout = getattr(env.unwrapped, "observation_layout", None)
+        if layout is None:
+            raise ValueError(f"Encoder needs an observation layout; {type(env.unwrapped).__name__} declares none")
+        if not blocks:
+            raise ValueError("Encoder needs at least one angle block")
+        angles, rates = [], []
+        for angle, rate in dict(blocks).items():
+            block = _layout_block(layout, angle, "rad")
+            angles.append(np.arange(block.size) + layout.slice(angle).start)
+            if rate is not None:
+                if _layout_block(layout, rate, "rad/s").size != block.size:
+                    raise ValueError(f"rate block {rate!r} has {layout.block(rate).size} entries, the angle block "
+                                     f"{angle!r} {block.size}")
+                rates.append(np.arange(block.size) + layout.slice(rate).start)
+            else:
+                rates.append(np.full(block.size, -1))
+        self.resolution = float(resolution)
+        self.period = float(env.unwrapped.control_period)
+        self._angles = np.concatenate(angles)
+        rate_index = np.concatenate(rates)
+        self._has_rate = rate_index >= 0
+        self._rates = rate_index[self._has_rate]
+        self._previous = np.zeros(len(self._angles))
+
+    def quantize(self, angle: np.ndarray) -> np.ndarray:
+        """``resolution · round(angle / resolution)`` (the angle itself at resolution 0)."""
+        if self.resolution == 0:
+            return np.asarray(angle, dtype=np.float64)
+        return self.resolution * np.round(np.asarray(angle, dtype=np.float64) / self.resolution)
+
+    def _measured(self, obs: np.ndarray, previous: np.ndarray) -> np.ndarray:
+        quantized = self.quantize(obs[self._angles])
+        out = np.array(obs, dtype=np.float64)
+        out[self._angles] = quantized
+        step = np.remainder(quantized - previous + np.pi, 2 * np.pi) - np.pi
+        out[self._rates] = step[self._has_rate] / self.period
+        self._previous = quantized
+        return out.astype(obs.dtype)
+
+    def reset(self, *, seed=None, options=None):
+        obs, info = self.env.reset(seed=seed, options=options)
+        rate = np.zeros(len(self._angles))
+        rate[self._has_rate] = obs[self._rates]
+        return self._measured(obs, self.quantize(obs[self._angles] - self.period * rate)), info
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        return self._measured(obs, self._previous), reward, terminated, truncated, info
+
+
+def _layout_block(layout: Any, name: str, unit: str) -> Any:
+    try:
+        block = layout.block(name)
+    except KeyError as error:
+        raise ValueError(str(error).strip("'\"")) from None
+    if block.unit != unit:
+        raise ValueError(f"observation block {name!r} is in {block.unit}, an encoder block must be in {unit}")
+    return block
 
 
 def _broadcast_std(std: Any, shape: tuple[int, ...], what: str) -> np.ndarray:
