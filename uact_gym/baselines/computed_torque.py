@@ -23,6 +23,7 @@ import numpy as np
 from uact_gym.baselines.base import ReferenceController
 from uact_gym.models import diver as diver_model
 from uact_gym.models import double_pendulum as pendulum_model
+from uact_gym.models.interface import ControlSpec, ObservationLayout
 
 #: the lecture's closed-loop error dynamics: critically damped, ω = 20 rad/s
 DEFAULT_ZETA = 1.0
@@ -137,50 +138,76 @@ class ComputedTorqueController(ReferenceController):
 _ENTRY_PLAN_SAMPLES = 33
 
 
-class DiverController(ComputedTorqueController):
-    """Computed torque for ``UAct/Diver-v0`` on the full 5×5 mass matrix.
+def _symmetric_bound(action_bound: Any, default: float) -> np.ndarray:
+    """``(low, high)`` of both joint torques from a bound (a number or two, N·m)."""
+    bound = np.broadcast_to(np.asarray(default if action_bound is None else action_bound, dtype=np.float64), (2,))
+    if not (np.all(np.isfinite(bound)) and np.all(bound > 0.0)):
+        raise ValueError(f"action_bound must be positive and finite (N·m), got {action_bound!r}")
+    return -bound, bound.copy()
 
-    Task ``"profile"``: track the env's profile ``A sin²(π t/t_f)``. Task ``"entry"``: at the
-    first call of an episode, read the angular momentum about the centre of mass from the
-    observation and choose the fold ``s A`` (0 ≤ s ≤ 1) whose perfectly tracked rotation
-    (``models.diver.rotation_under_profile`` on the controller's Params) ends at the
-    commanded entry angle; then track it (s clipped to [0, 1] when the angle is out of reach).
+
+class DiverController(ComputedTorqueController):
+    """Computed torque for ``UAct/Diver-v0`` on the full 5×5 mass matrix, on observations
+    with the blocks ``time``, ``theta``, ``joint_angles``, ``theta_dot``, ``joint_rates``
+    (and, task ``"entry"``, ``entry_angle``) of ``models.diver.observation_layout``; actions
+    the hip and shoulder torques, N·m.
+
+    Task ``"profile"``: track the task's profile ``A sin²(π t/t_f)`` (``Task.reference``).
+    Task ``"entry"``: at the first call of an episode, read the angular momentum about the
+    centre of mass and the commanded entry angle from the observation and choose the fold
+    ``s A`` (0 ≤ s ≤ 1) whose perfectly tracked rotation
+    (``models.diver.rotation_under_profile`` on the controller's Params) ends at the entry
+    angle; then track it (s clipped to [0, 1] when the angle is out of reach).
+
+    Args:
+        params: the controller's model (may differ from the plant's).
+        task: the task (default ``Task()``).
+        zeta, omega: damping ratio and natural frequency (rad/s) of the error dynamics.
+        action_bound: torque bound, N·m (a number or one per joint; default the task's
+            ``max_torque``).
+        layout: the observation's layout (default: the model's for ``task``).
     """
 
-    def __init__(self, env: Any, params: diver_model.Params, zeta: float, omega: float):
-        self.params = params
-        self.t_f = float(env.t_f)
-        self.amplitude = np.asarray(env.profile_amplitude, dtype=np.float64)
-        self.task = env.task
-        self.scale: float | None = None if self.task == "entry" else 1.0
-        if self.task == "entry":
+    def __init__(self, params: diver_model.Params, task: diver_model.Task | None = None, *,
+                 zeta: float = DEFAULT_ZETA, omega: float = DEFAULT_OMEGA, action_bound: Any = None,
+                 layout: ObservationLayout | None = None):
+        task = diver_model.Task() if task is None else task
+        layout = diver_model.observation_layout(task) if layout is None else layout
+        self.params, self.task = params, task
+        self._time, self._theta, self._theta_dot = (layout.index(n) for n in ("time", "theta", "theta_dot"))
+        self._phi, self._phi_dot = layout.slice("joint_angles"), layout.slice("joint_rates")
+        entry = task.name == "entry"
+        self._entry_angle = layout.index("entry_angle") if entry else None
+        self.scale: float | None = None if entry else 1.0
+        if entry:
             # rotation(s; H) = H a(s) − b(s): tabulate a, b once (the law is linear in H)
+            amplitude, t_f = np.asarray(task.profile_amplitude, dtype=np.float64), task.t_f
             self._scales = np.linspace(0.0, 1.0, _ENTRY_PLAN_SAMPLES)
-            zero = np.array([diver_model.rotation_under_profile(0.0, self.t_f, s * self.amplitude, params) for s in self._scales])
-            unit = np.array([diver_model.rotation_under_profile(1.0, self.t_f, s * self.amplitude, params) for s in self._scales])
+            zero = np.array([diver_model.rotation_under_profile(0.0, t_f, s * amplitude, params) for s in self._scales])
+            unit = np.array([diver_model.rotation_under_profile(1.0, t_f, s * amplitude, params) for s in self._scales])
             self._per_momentum, self._offset = unit - zero, -zero
-
+        low, high = _symmetric_bound(action_bound, task.max_torque)
         super().__init__(
             dynamics=diver_model.ClosedFormDynamics(params).mass_matrix_and_bias,  # the constants once per Params
             actuated=diver_model.ACTUATED, decode=self._decode, reference=self._reference, zeta=zeta, omega=omega,
-            observation_dim=env.observation_space.shape[0],
-            action_low=env.action_space.low, action_high=env.action_space.high,
+            observation_dim=layout.size, action_low=low, action_high=high,
         )
 
-    @staticmethod
-    def _decode(obs: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+    def _decode(self, obs: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
         # M and h do not depend on the position or the velocity of link 2's centre (the
         # flight is translation invariant), which the env does not observe: set them to 0
-        t, theta, phi1, phi3, theta_dot, phi1_dot, phi3_dot = obs[:7]
-        return float(t), np.array([0.0, 0.0, theta, phi1, phi3]), np.array([0.0, 0.0, theta_dot, phi1_dot, phi3_dot])
+        x = obs.tolist()
+        (phi1, phi3), (phi1_dot, phi3_dot) = x[self._phi], x[self._phi_dot]
+        return (x[self._time], np.array([0.0, 0.0, x[self._theta], phi1, phi3]),
+                np.array([0.0, 0.0, x[self._theta_dot], phi1_dot, phi3_dot]))
 
     def _reference(self, t: float):
-        return diver_model.sine_squared_profile(t, self.t_f, self.scale * self.amplitude)
+        return self.task.reference(t, self.scale)
 
     def plan_entry(self, observation: np.ndarray) -> float:
         """Fold scale s in [0, 1] whose tracked rotation reaches the commanded entry angle."""
         _, q, qd = self._decode(observation)
-        entry_angle = float(observation[11])
+        entry_angle = float(observation[self._entry_angle])
         row = diver_model.rotational_mass_matrix(q[3], q[4], self.params)[0]
         H = float(row @ qd[2:])
         rotations = H * self._per_momentum - self._offset
@@ -192,7 +219,7 @@ class DiverController(ComputedTorqueController):
         return float(np.interp(needed, rotations, self._scales))  # clipped to [0, 1] at the ends
 
     def reset_state(self) -> None:
-        if self.task == "entry":
+        if self.task.name == "entry":
             self.scale = None
 
     def act(self, observation: np.ndarray) -> np.ndarray:
@@ -201,35 +228,59 @@ class DiverController(ComputedTorqueController):
         return super().act(observation)
 
 
-def make_diver_controller(env: Any, params: diver_model.Params, zeta: float = DEFAULT_ZETA,
-                          omega: float = DEFAULT_OMEGA) -> DiverController:
-    """The lecture's computed-torque controller for ``UAct/Diver-v0`` (ζ, ω in —, rad/s)."""
-    return DiverController(env, params, zeta, omega)
+def make_diver_controller(params: diver_model.Params, task: diver_model.Task, spec: ControlSpec,
+                          **overrides: Any) -> DiverController:
+    """Factory for ``uact_gym.baselines.make``: the lecture's computed torque for
+    ``UAct/Diver-v0`` with the spec's torque bound and layout; ``overrides``: ``zeta``,
+    ``omega`` (—, rad/s) and the other arguments of :class:`DiverController`."""
+    kwargs: dict[str, Any] = dict(action_bound=spec.action_high, layout=spec.layout)
+    kwargs.update(overrides)
+    return DiverController(params, task, **kwargs)
 
 
 # ---------------------------------------------------------------------- the double pendulum
-def make_double_pendulum_controller(env: Any, params: pendulum_model.Params, zeta: float = DEFAULT_ZETA,
-                                    omega: float = DEFAULT_OMEGA) -> ComputedTorqueController:
+class DoublePendulumController(ComputedTorqueController):
     """The lecture's computed torque for ``UAct/DoublePendulum-v0``: both angles actuated,
-    so ``τ = M v + h``; the reference is the env's (upright, or its out-of-phase sinusoids)."""
-    stabilize = env.task == "stabilize"
-    amplitude, frequency, phase = np.asarray(env.amplitude), float(env.frequency), np.asarray(env.phase)
+    so ``τ = M v + h``, tracking the task's reference (``Task.reference``: the upright, or
+    the out-of-phase sinusoids), on observations with the blocks ``time``, ``angles`` and
+    ``rates`` of ``models.double_pendulum.observation_layout``; actions τ₁, τ₂ in N·m.
 
-    def reference(t: float):
-        if stabilize:
-            return np.zeros(2), np.zeros(2), np.zeros(2)
-        return pendulum_model.sinusoid_reference(t, amplitude, frequency, phase)
+    Args:
+        params: the controller's model (may differ from the plant's).
+        task: the task (default ``Task()``).
+        zeta, omega: damping ratio and natural frequency (rad/s) of the error dynamics.
+        action_bound: torque bound, N·m (a number or one per joint; default the task's
+            ``max_torque``).
+        layout: the observation's layout (default: the model's for ``task``).
+    """
 
-    def decode(obs: np.ndarray):
-        return float(obs[0]), np.asarray(obs[1:3], dtype=np.float64), np.asarray(obs[3:5], dtype=np.float64)
+    def __init__(self, params: pendulum_model.Params, task: pendulum_model.Task | None = None, *,
+                 zeta: float = DEFAULT_ZETA, omega: float = DEFAULT_OMEGA, action_bound: Any = None,
+                 layout: ObservationLayout | None = None):
+        task = pendulum_model.Task() if task is None else task
+        layout = pendulum_model.observation_layout(task) if layout is None else layout
+        self.params, self.task = params, task
+        self._time, self._angles, self._rates = layout.index("time"), layout.slice("angles"), layout.slice("rates")
+        low, high = _symmetric_bound(action_bound, task.max_torque)
+        super().__init__(
+            dynamics=functools.partial(pendulum_model.mass_matrix_and_bias, p=params),
+            actuated=pendulum_model.ACTUATED, decode=self._decode, reference=task.reference, zeta=zeta, omega=omega,
+            observation_dim=layout.size, action_low=low, action_high=high,
+        )
 
-    return ComputedTorqueController(
-        dynamics=lambda q, qd: pendulum_model.mass_matrix_and_bias(q, qd, params),
-        actuated=pendulum_model.ACTUATED, decode=decode, reference=reference, zeta=zeta, omega=omega,
-        observation_dim=env.observation_space.shape[0],
-        action_low=env.action_space.low, action_high=env.action_space.high,
-    )
+    def _decode(self, obs: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+        return float(obs[self._time]), np.asarray(obs[self._angles], dtype=np.float64), np.asarray(obs[self._rates], dtype=np.float64)
+
+
+def make_double_pendulum_controller(params: pendulum_model.Params, task: pendulum_model.Task, spec: ControlSpec,
+                                    **overrides: Any) -> DoublePendulumController:
+    """Factory for ``uact_gym.baselines.make``: :class:`DoublePendulumController` with the
+    spec's torque bound and layout; ``overrides``: ``zeta``, ``omega`` (—, rad/s) and the
+    other arguments of the class."""
+    kwargs: dict[str, Any] = dict(action_bound=spec.action_high, layout=spec.layout)
+    kwargs.update(overrides)
+    return DoublePendulumController(params, task, **kwargs)
 
 
 __all__ = ["outer_loop", "computed_torque", "ComputedTorqueController", "DiverController", "make_diver_controller",
-           "make_double_pendulum_controller"]
+           "DoublePendulumController", "make_double_pendulum_controller"]

@@ -7,13 +7,14 @@ from typing import Any, Mapping, NamedTuple, Sequence
 import numpy as np
 import pymunk
 
-from uact_gym.envs.base import check_choice, per_state, split_params
+from uact_gym.envs.base import per_state
 from uact_gym.envs import pymunk_links as links
 from uact_gym.envs.pymunk_base import PymunkEnv
 from uact_gym.models import diver as model
-from uact_gym.models._params import Bound, NONNEGATIVE, POSITIVE, check_value, check_vector
+from uact_gym.models._params import Bound, check_value
+from uact_gym.models.diver import TASKS
+from uact_gym.models.interface import ObservationLayout
 
-TASKS = ("profile", "entry")
 #: joint-angle error (rad) at which the tracking reward falls to e⁻¹
 TRACKING_SCALE = 0.1
 #: entry-angle error (rad) at which the entry bonus falls to e⁻¹
@@ -164,6 +165,9 @@ class DiverEnv(PymunkEnv):
     """
 
     params_cls = model.Params
+    task_cls = model.Task
+    layout_of = staticmethod(model.observation_layout)
+    option_defaults = {"control_period": 0.01, "substeps": 10, "solver_iterations": 50}
     state_names = ("y2", "z2", "theta", "phi1", "phi3", "y2_dot", "z2_dot", "theta_dot", "phi1_dot", "phi3_dot")
     action_names = ("hip_torque", "shoulder_torque")
     reference_controller = "diver_computed_torque"
@@ -182,87 +186,49 @@ class DiverEnv(PymunkEnv):
     log_scale_metrics = ("tracking_error", "joint_separation")
     view_extent = (-1.4, 1.4, -1.05, 1.05)
 
-    def __init__(
-        self,
-        *,
-        task: str = "profile",
-        t_f: float = 1.5,
-        takeoff_spin: float = 2.0,
-        takeoff_velocity: Sequence[float] | None = None,
-        profile_amplitude: Sequence[float] = (model.TOUCH_ANGLE, model.TOUCH_ANGLE),
-        entry_angle: float = float(np.pi),
-        max_torque: float = 400.0,
-        joint_limit: float = 0.9 * np.pi,
-        reset_noise_scale: float = 0.02,
-        control_period: float = 0.01,
-        substeps: int = 10,
-        solver_iterations: int = 50,
-        episode_time: float | None = None,
-        render_mode: str | None = None,
-        render_size: tuple[int, int] = (480, 360),
-        **params: Any,
-    ):
-        self.task = check_choice("task", task, TASKS)
-        self.t_f = check_value("t_f", t_f, POSITIVE)
-        self.takeoff_spin = check_value("takeoff_spin", takeoff_spin)
-        self.takeoff_velocity = None if takeoff_velocity is None else check_vector("takeoff_velocity", takeoff_velocity, 2)
-        self.joint_limit = check_value("joint_limit", joint_limit, Bound(0.0, np.pi, high_open=False))
-        self.profile_amplitude = check_vector("profile_amplitude", profile_amplitude, 2,
-                                              Bound(-self.joint_limit, self.joint_limit))
-        self.entry_angle = check_value("entry_angle", entry_angle)
-        self.max_torque = check_value("max_torque", max_torque, POSITIVE)
-        self.reset_noise_scale = check_value("reset_noise_scale", reset_noise_scale, NONNEGATIVE)
-        episode_time = self.t_f if episode_time is None else check_value(
-            "episode_time", episode_time, Bound(0.0, self.t_f, high_open=False))
-        self._bodies: list[pymunk.Body] = []
-        self._joints: list[pymunk.PivotJoint] = []
-        self._anchors: list = []
-        self._lengths: tuple[float, float, float] = ()
-        self._dynamics: model.ClosedFormDynamics | None = None
-        self._reference_now: tuple = (None, (), ())
-        self._theta0 = 0.0
-        self._max_tracking_error = 0.0
-        self._gap_at_half_time: float | None = None
-        super().__init__(
-            substeps=substeps,
-            solver_iterations=solver_iterations,
-            control_period=control_period,
-            episode_time=episode_time,
-            render_mode=render_mode,
-            render_size=render_size,
-            params=split_params(model.Params, params),
-        )
+    #: the pymunk bodies (legs, trunk, arms), the hip and shoulder joints with their
+    #: anchors, the link lengths and the closed-form dynamics of the metrics (``_build_space``)
+    _bodies: Sequence[pymunk.Body] = ()
+    _joints: Sequence[pymunk.PivotJoint] = ()
+    _anchors: Sequence = ()
+    _lengths: tuple[float, ...] = ()
+    _dynamics: model.ClosedFormDynamics | None = None
+    #: θ at the start, the largest tracking error so far and the gap at t_f/2 (per episode)
+    _theta0 = 0.0
+    _max_tracking_error = 0.0
+    _gap_at_half_time: float | None = None
 
     # ------------------------------------------------------------------ task
-    def reference(self, time: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The shape profile ``(φ_d, φ̇_d, φ̈_d)`` (rad, rad/s, rad/s²; each (2,)) at ``time``
-        (default: now)."""
-        return model.sine_squared_profile(self.time if time is None else time, self.t_f, self.profile_amplitude)
+    def _configure(self) -> None:
+        self._reference_now: tuple = (None, (), ())  # (time, φ_d, φ̇_d) of the task's profile
 
-    def _action_bound(self) -> np.ndarray:
-        return np.full(2, self.max_torque)
+    def _layout(self, task: model.Task) -> ObservationLayout:
+        # the clock runs to the last step: t_f on the control grid
+        return model.observation_layout(task, self.steps_for(task.t_f) * self.control_period)
+
+    def _default_episode_time(self) -> float:
+        return self.task.t_f  # the water entry
+
+    def _checked_episode_time(self, episode_time: Any) -> float:
+        return check_value("episode_time", episode_time, Bound(0.0, self.task.t_f, high_open=False))
 
     def longest_episode_time(self) -> float:
-        return self.t_f  # the water entry
+        return self.task.t_f
 
-    def _observation_bounds(self, obs_dim: int) -> tuple[np.ndarray, np.ndarray]:
-        low, high = super()._observation_bounds(obs_dim)
-        amplitude = np.array(self.profile_amplitude)
-        rate = np.abs(amplitude) * np.pi / self.t_f
-        low[0], high[0] = 0.0, self.steps_for(self.t_f) * self.control_period  # time
-        low[7:9], high[7:9] = np.minimum(amplitude, 0.0), np.maximum(amplitude, 0.0)  # φ_d = A sin²(π t/t_f)
-        # φ̇_d = A (π/t_f) sin(2π t/t_f): one float32 step wider, for the rounding of 2 sin cos
-        low[9:11], high[9:11] = np.nextafter(-rate.astype(np.float32), -np.inf), np.nextafter(rate.astype(np.float32), np.inf)
-        if self.task == "entry":
-            low[11] = high[11] = self.entry_angle
-        return low, high
+    def reference(self, time: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The shape profile ``(φ_d, φ̇_d, φ̈_d)`` (rad, rad/s, rad/s²; each (2,)) at ``time``
+        (default: now): the task's (``Task.reference``)."""
+        return self.task.reference(self.time if time is None else time)
+
+    def _action_bound(self) -> np.ndarray:
+        return np.full(2, self.task.max_torque)
 
     def _initial_state(self) -> np.ndarray:
-        p = self.params
-        noise = self.np_random.uniform(-self.reset_noise_scale, self.reset_noise_scale, size=6)
+        p, task = self.params, self.task
+        noise = self.np_random.uniform(-task.reset_noise_scale, task.reset_noise_scale, size=6)
         q = np.array([0.0, 0.0, noise[0], noise[1], noise[2]])
-        qd = np.array([0.0, 0.0, self.takeoff_spin + noise[3], noise[4], noise[5]])
-        velocity = np.array(self.takeoff_velocity if self.takeoff_velocity is not None else (0.0, p.g * self.t_f / 2.0))
+        qd = np.array([0.0, 0.0, task.takeoff_spin + noise[3], noise[4], noise[5]])
+        velocity = np.array(task.takeoff_centre_velocity(p))
         # place and launch link 2 so that the system's centre of mass starts at the origin
         # with the take-off velocity (the centre of mass is affine in (y₂, z₂), (ẏ₂, ż₂))
         q[:2] -= model.centre_of_mass(q, p)
@@ -278,7 +244,7 @@ class DiverEnv(PymunkEnv):
         success all need them, so they are kept for the current time."""
         cached = self._reference_now
         if cached[0] != self.time:
-            phi_d, phi_d_dot, _ = model.sine_squared_profile_values(self.time, self.t_f, self.profile_amplitude)
+            phi_d, phi_d_dot, _ = self.task.reference_values(self.time)
             cached = self._reference_now = (self.time, phi_d, phi_d_dot)
         return cached[1], cached[2]
 
@@ -294,8 +260,9 @@ class DiverEnv(PymunkEnv):
         phi_d, phi_d_dot = self._reference_values()
         x = state.tolist()
         obs = [self.time, *x[2:5], *x[7:10], *phi_d, *phi_d_dot]
-        if self.task == "entry":
-            obs.append(self.entry_angle)
+        task = self.task
+        if task.name == "entry":
+            obs.append(task.entry_angle)
         return np.array(obs, dtype=np.float32)
 
     def _tracking_error(self, state: np.ndarray) -> float:
@@ -307,9 +274,10 @@ class DiverEnv(PymunkEnv):
         return self.time >= self.episode_time - 1e-9
 
     def _reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
-        r1, r3 = (a / self.max_torque for a in action.tolist())
+        task = self.task
+        r1, r3 = (a / task.max_torque for a in action.tolist())
         terms = {"effort": EFFORT_WEIGHT * (1.0 - (r1 * r1 + r3 * r3) / 2.0)}
-        if self.task == "profile":
+        if task.name == "profile":
             (d1, d3), _ = self._reference_values()
             phi1, phi3 = state[3:5].tolist()
             e1, e3 = phi1 - d1, phi3 - d3
@@ -320,7 +288,7 @@ class DiverEnv(PymunkEnv):
             bonus = 0.0
             if self._at_end():
                 steps = int(round(self.episode_time / self.control_period))
-                miss2 = (state[2] - self.entry_angle) ** 2 / ENTRY_SCALE**2 + float(np.sum(state[3:5] ** 2)) / TRACKING_SCALE**2
+                miss2 = (state[2] - task.entry_angle) ** 2 / ENTRY_SCALE**2 + float(np.sum(state[3:5] ** 2)) / TRACKING_SCALE**2
                 bonus = (1.0 - EFFORT_WEIGHT) * steps * float(np.exp(-miss2))
             terms["entry"] = bonus
         return float(sum(terms.values())), terms
@@ -331,7 +299,8 @@ class DiverEnv(PymunkEnv):
         error = self._tracking_error(state)
         self._max_tracking_error = max(self._max_tracking_error, error)
         gap = derived.feet_hands_gap
-        if self._gap_at_half_time is None and self.time >= self.t_f / 2.0 - 1e-9:
+        task = self.task
+        if self._gap_at_half_time is None and self.time >= task.t_f / 2.0 - 1e-9:
             self._gap_at_half_time = gap
         return {
             "tracking_error": error,
@@ -339,24 +308,26 @@ class DiverEnv(PymunkEnv):
             "feet_hands_gap": gap,
             "gap_at_half_time": gap if self._gap_at_half_time is None else self._gap_at_half_time,
             "body_angle": theta,
-            "entry_error": theta - self.entry_angle,
+            "entry_error": theta - task.entry_angle,
             "angular_momentum": derived.angular_momentum,
             "joint_separation": derived.joint_separation,
         }
 
     def _failure(self, state: np.ndarray) -> str | None:
         phi1, phi3 = state[3:5].tolist()
-        if abs(phi1) > self.joint_limit or abs(phi3) > self.joint_limit:
+        limit = self.task.joint_limit
+        if abs(phi1) > limit or abs(phi3) > limit:
             return "joint limit"
         if self._derived(state).joint_separation > MAX_JOINT_SEPARATION * min(self._lengths):
             return "constraint failure"
         return None
 
     def _is_success(self, state: np.ndarray) -> bool:
-        if self.task == "profile":
+        task = self.task
+        if task.name == "profile":
             return max(self._max_tracking_error, self._tracking_error(state)) < SUCCESS_TRACKING_ERROR
         theta, phi1, phi3 = state[2:5].tolist()
-        return (self._at_end() and abs(theta - self.entry_angle) < SUCCESS_ENTRY_ERROR
+        return (self._at_end() and abs(theta - task.entry_angle) < SUCCESS_ENTRY_ERROR
                 and abs(phi1) < SUCCESS_ENTRY_ERROR and abs(phi3) < SUCCESS_ENTRY_ERROR)
 
     # ------------------------------------------------------------------ pymunk scene

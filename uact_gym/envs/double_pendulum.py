@@ -2,21 +2,16 @@
 
 from __future__ import annotations
 
-import warnings
-from typing import Any, Sequence
+from typing import Sequence
 
 import numpy as np
 import pymunk
 
 from uact_gym.envs import pymunk_links as links
-from uact_gym.envs.base import check_choice, split_params
 from uact_gym.envs.pymunk_base import PymunkEnv, set_torque
 from uact_gym.models import double_pendulum as model
-from uact_gym.models._params import Bound, NONNEGATIVE, POSITIVE, check_value, check_vector
+from uact_gym.models.double_pendulum import DEPRECATED_TASKS, TASKS
 
-TASKS = ("stabilize", "track")
-#: former task names still accepted, with a DeprecationWarning naming the current one
-DEPRECATED_TASKS = {"stabilise": "stabilize"}
 #: angle error (rad) at which the tracking reward falls to e⁻¹
 TRACKING_SCALE = 0.1
 #: share of the per-step reward given for low effort
@@ -28,14 +23,6 @@ MAX_JOINT_SEPARATION = 0.05
 _LINK_DRAW_RADIUS = 0.03  # fraction of l1, drawing only
 _PENDULUM_GROUP = 1
 _LINK_COLOURS = ((40, 90, 170), (200, 80, 40))
-
-
-def _current_task_name(task: Any) -> Any:
-    """``task``, or the current name of a deprecated one (with a ``DeprecationWarning``)."""
-    if isinstance(task, str) and task in DEPRECATED_TASKS:
-        warnings.warn(f"task={task!r} is deprecated; use task={DEPRECATED_TASKS[task]!r}", DeprecationWarning, stacklevel=3)
-        return DEPRECATED_TASKS[task]
-    return task
 
 
 class DoublePendulumEnv(PymunkEnv):
@@ -122,6 +109,9 @@ class DoublePendulumEnv(PymunkEnv):
     """
 
     params_cls = model.Params
+    task_cls = model.Task
+    layout_of = staticmethod(model.observation_layout)
+    option_defaults = {"control_period": 0.01, "substeps": 10, "solver_iterations": 50, "episode_time": 5.0}
     state_names = ("theta1", "theta2", "theta1_dot", "theta2_dot")
     action_names = ("base_torque", "elbow_torque")
     reference_controller = "double_pendulum_computed_torque"
@@ -131,65 +121,23 @@ class DoublePendulumEnv(PymunkEnv):
                          "joint_separation": "max"}
     log_scale_metrics = ("tracking_error", "joint_separation")
     view_extent = (-2.4, 2.4, -0.6, 2.6)
-
-    def __init__(
-        self,
-        *,
-        task: str = "stabilize",
-        amplitude: Sequence[float] = (0.5, 0.5),
-        frequency: float = float(np.pi),
-        phase: Sequence[float] = (0.0, float(np.pi)),
-        initial_angle: float = 0.1,
-        max_torque: float = 150.0,
-        fall_angle: float = float(np.pi / 2),
-        control_period: float = 0.01,
-        substeps: int = 10,
-        solver_iterations: int = 50,
-        episode_time: float = 5.0,
-        render_mode: str | None = None,
-        render_size: tuple[int, int] = (480, 360),
-        **params: Any,
-    ):
-        self.task = check_choice("task", _current_task_name(task), TASKS)
-        self.fall_angle = check_value("fall_angle", fall_angle, Bound(0.0, np.pi, high_open=False))
-        self.amplitude = check_vector("amplitude", amplitude, 2, Bound(-self.fall_angle, self.fall_angle))
-        self.frequency = check_value("frequency", frequency, NONNEGATIVE)
-        self.phase = check_vector("phase", phase, 2)
-        self.initial_angle = check_value("initial_angle", initial_angle, Bound(0.0, self.fall_angle, low_open=False))
-        self.max_torque = check_value("max_torque", max_torque, POSITIVE)
-        self._bodies: list[pymunk.Body] = []
-        self._joints: list[pymunk.PivotJoint] = []
-        super().__init__(
-            substeps=substeps, solver_iterations=solver_iterations, control_period=control_period,
-            episode_time=episode_time, render_mode=render_mode, render_size=render_size,
-            params=split_params(model.Params, params),
-        )
+    #: the pymunk bodies (lower, upper link) and the base and elbow joints (``_build_space``)
+    _bodies: Sequence[pymunk.Body] = ()
+    _joints: Sequence[pymunk.PivotJoint] = ()
 
     # ------------------------------------------------------------------ task
     def reference(self, time: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(θ_d, θ̇_d, θ̈_d)`` (rad, rad/s, rad/s²; each (2,)) at ``time`` (default: now)."""
-        if self.task == "stabilize":
-            return np.zeros(2), np.zeros(2), np.zeros(2)
-        return model.sinusoid_reference(self.time if time is None else time, self.amplitude, self.frequency, self.phase)
+        """``(θ_d, θ̇_d, θ̈_d)`` (rad, rad/s, rad/s²; each (2,)) at ``time`` (default: now):
+        the task's (``Task.reference``)."""
+        return self.task.reference(self.time if time is None else time)
 
     def _action_bound(self) -> np.ndarray:
-        return np.full(2, self.max_torque)
-
-    def _observation_bounds(self, obs_dim: int) -> tuple[np.ndarray, np.ndarray]:
-        low, high = super()._observation_bounds(obs_dim)
-        low[0] = 0.0  # time
-        if self.task == "stabilize":
-            low[5:9] = high[5:9] = 0.0  # no reference
-        else:
-            amplitude = np.abs(np.array(self.amplitude))
-            low[5:7], high[5:7] = -amplitude, amplitude  # θ_d = A sin(Ω t + ψ)
-            rate = np.abs(np.array(self.amplitude) * self.frequency)  # θ̇_d = A Ω cos(Ω t + ψ)
-            low[7:9], high[7:9] = -rate, rate
-        return low, high
+        return np.full(2, self.task.max_torque)
 
     def _initial_state(self) -> np.ndarray:
         theta_d, theta_d_dot, _ = self.reference(0.0)
-        offset = self.np_random.uniform(-self.initial_angle, self.initial_angle, size=2)
+        spread = self.task.initial_angle
+        offset = self.np_random.uniform(-spread, spread, size=2)
         return np.concatenate([theta_d + offset, theta_d_dot])
 
     def _observation(self, state: np.ndarray) -> np.ndarray:
@@ -203,7 +151,7 @@ class DoublePendulumEnv(PymunkEnv):
         error2 = float(np.sum(self._errors(state) ** 2))
         terms = {
             "tracking": (1.0 - EFFORT_WEIGHT) * float(np.exp(-error2 / TRACKING_SCALE**2)),
-            "effort": EFFORT_WEIGHT * (1.0 - float(np.mean((action / self.max_torque) ** 2))),
+            "effort": EFFORT_WEIGHT * (1.0 - float(np.mean((action / self.task.max_torque) ** 2))),
         }
         return float(sum(terms.values())), terms
 
@@ -217,7 +165,7 @@ class DoublePendulumEnv(PymunkEnv):
         }
 
     def _failure(self, state: np.ndarray) -> str | None:
-        if np.any(np.abs(state[:2]) > self.fall_angle):
+        if np.any(np.abs(state[:2]) > self.task.fall_angle):
             return "fell"
         if self.joint_separation() > MAX_JOINT_SEPARATION * min(self.params.l1, self.params.l2):
             return "constraint failure"

@@ -33,7 +33,8 @@ from typing import Callable, ClassVar, Mapping
 
 import numpy as np
 
-from uact_gym.models._params import Bound, ModelParams, NONNEGATIVE, POSITIVE
+from uact_gym.models._params import Bound, ModelParams, ModelTask, NONNEGATIVE, POSITIVE
+from uact_gym.models.interface import ObservationBlock, ObservationLayout, layout
 
 #: 70 kg body split equally over three links (our default, ``docs/reference/diver.md``)
 _DEFAULT_LINK_MASS = 70.0 / 3.0
@@ -45,6 +46,8 @@ N_Q = 5
 #: indices of the unactuated (y₂, z₂, θ) and actuated (φ₁, φ₃) coordinates in q
 UNACTUATED = (0, 1, 2)
 ACTUATED = (3, 4)
+#: the task variants (``Task.name``, the env's ``task`` keyword argument)
+TASKS = ("profile", "entry")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -89,6 +92,92 @@ class Params(ModelParams):
     @property
     def total_mass(self) -> float:
         return float(self.m1 + self.m2 + self.m3)
+
+
+# ---------------------------------------------------------------------- task
+@dataclasses.dataclass(frozen=True)
+class Task(ModelTask):
+    """The task of ``UAct/Diver-v0``, shared by the env, its computed-torque controller and
+    its figures: the flight (time, take-off), the shape profile φ_d(t) = A sin²(π t/t_f)
+    (:meth:`reference`), the entry angle, the torque and joint bounds and the start spread.
+    Every field is a keyword argument of the env (``name`` as ``task``)."""
+
+    #: ``"profile"`` (follow the shape profile) or ``"entry"`` (θ(t_f) = ``entry_angle``, straight)
+    name: str = "profile"
+    #: flight time from take-off to water entry, s
+    t_f: float = 1.5
+    #: Ω₀ = θ̇(0), the take-off spin, rad/s
+    takeoff_spin: float = 2.0
+    #: centre-of-mass velocity at take-off, (y, z) m/s; ``None``: (0, g t_f/2), back at
+    #: take-off height at t_f
+    takeoff_velocity: tuple[float, ...] | None = None
+    #: peaks (A₁, A₃) of the shape profile, rad (each inside (−joint_limit, joint_limit))
+    profile_amplitude: tuple[float, ...] = (TOUCH_ANGLE, TOUCH_ANGLE)
+    #: commanded θ(t_f) of the ``"entry"`` task, rad (π: head first, vertical)
+    entry_angle: float = math.pi
+    #: bound of both joint torques, N·m
+    max_torque: float = 400.0
+    #: |φᵢ| beyond which the episode terminates, rad
+    joint_limit: float = 0.9 * math.pi
+    #: half-width of the uniform start spread of θ, φ₁, φ₃ (rad) and their rates (rad/s)
+    reset_noise_scale: float = 0.02
+
+    _choices: ClassVar[Mapping[str, tuple]] = {"name": TASKS}
+    _lengths: ClassVar[Mapping[str, int]] = {"takeoff_velocity": 2}
+    _bounds: ClassVar[Mapping[str, Bound]] = {
+        "t_f": POSITIVE, "max_torque": POSITIVE, "reset_noise_scale": NONNEGATIVE,
+        "joint_limit": Bound(0.0, math.pi, high_open=False),
+    }
+
+    def _check(self) -> None:
+        self._require("profile_amplitude", Bound(-self.joint_limit, self.joint_limit))
+
+    def reference(self, t: float, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The shape profile ``(φ_d, φ̇_d, φ̈_d)`` at ``t`` (s), each (2,) in rad, rad/s,
+        rad/s²: :func:`sine_squared_profile` of ``t_f`` and ``scale`` × ``profile_amplitude``
+        (the entry controller's fold is a ``scale`` in [0, 1])."""
+        return sine_squared_profile(t, self.t_f, tuple(scale * a for a in self.profile_amplitude))
+
+    def reference_values(self, t: float) -> tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...]]:
+        """:meth:`reference` (of scale 1) as tuples of floats, for the env's every step."""
+        return sine_squared_profile_values(t, self.t_f, self.profile_amplitude)
+
+    def takeoff_centre_velocity(self, params: "Params") -> tuple[float, float]:
+        """The centre of mass's take-off velocity (y, z), m/s: ``takeoff_velocity``, or
+        (0, g t_f/2) under ``params``."""
+        if self.takeoff_velocity is not None:
+            return self.takeoff_velocity
+        return (0.0, params.g * self.t_f / 2.0)
+
+
+def observation_layout(task: Task, clock_bound: float | None = None) -> ObservationLayout:
+    """``[t, θ, φ (2), θ̇, φ̇ (2), φ_d (2), φ̇_d (2)]``, and for ``"entry"`` the commanded
+    entry angle: the clock, the trunk angle, the joint angles, their rates and the profile.
+
+    Args:
+        task: the diver's task.
+        clock_bound: the largest time observed, s: the env's last step, ``t_f`` on its
+            control grid (the env passes it; the control period is no setting of the task).
+            Default ``t_f``.
+    """
+    amplitude, t_f = task.profile_amplitude, task.t_f
+    # φ̇_d = A (π/t_f) sin(2π t/t_f): one float32 step wider, for the rounding of 2 sin cos
+    rate = [np.float32(abs(a) * math.pi / t_f) for a in amplitude]
+    blocks = [
+        ObservationBlock("time", 1, "s", "t, time since take-off", 0.0, t_f if clock_bound is None else clock_bound),
+        ObservationBlock("theta", 1, "rad", "θ, trunk angle from the upward vertical (CCW, unwrapped)"),
+        ObservationBlock("joint_angles", 2, "rad", "φ₁ (hip), φ₃ (shoulder)"),
+        ObservationBlock("theta_dot", 1, "rad/s", "θ̇"),
+        ObservationBlock("joint_rates", 2, "rad/s", "φ̇₁, φ̇₃"),
+        ObservationBlock("reference_angles", 2, "rad", "φ_d,1, φ_d,3 = A sin²(π t/t_f)",
+                         tuple(min(a, 0.0) for a in amplitude), tuple(max(a, 0.0) for a in amplitude)),
+        ObservationBlock("reference_rates", 2, "rad/s", "φ̇_d,1, φ̇_d,3",
+                         tuple(float(np.nextafter(-r, np.float32(-np.inf))) for r in rate),
+                         tuple(float(np.nextafter(r, np.float32(np.inf))) for r in rate)),
+    ]
+    if task.name == "entry":  # constant over an episode; any angle (a reset may change it)
+        blocks.append(ObservationBlock("entry_angle", 1, "rad", "θ_entry, the commanded θ(t_f)"))
+    return layout(*blocks)
 
 
 # ---------------------------------------------------------------------- kinematics
@@ -415,7 +504,7 @@ def rotation_under_profile(
 
 
 __all__ = [
-    "Params", "TOUCH_ANGLE", "UNACTUATED", "ACTUATED", "direction", "link_angles", "link_centres",
+    "Params", "Task", "TASKS", "observation_layout", "TOUCH_ANGLE", "UNACTUATED", "ACTUATED", "direction", "link_angles", "link_centres",
     "link_jacobians", "link_velocities", "joint_positions", "feet_hands_gap", "centre_of_mass",
     "centre_of_mass_velocity", "angular_momentum", "mass_matrix", "bias", "mass_matrix_and_bias", "ClosedFormDynamics",
     "generalized_force",

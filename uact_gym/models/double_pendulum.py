@@ -22,14 +22,21 @@ The upright q = 0 is the unstable equilibrium the lecture stabilizes.
 from __future__ import annotations
 
 import dataclasses
+import math
+import warnings
 from typing import Callable, ClassVar, Mapping
 
 import numpy as np
 
-from uact_gym.models._params import Bound, ModelParams, NONNEGATIVE, POSITIVE
+from uact_gym.models._params import Bound, ModelParams, ModelTask, NONNEGATIVE, POSITIVE
+from uact_gym.models.interface import ObservationBlock, ObservationLayout, layout
 
 #: both coordinates are actuated
 ACTUATED = (0, 1)
+#: the task variants (``Task.name``, the env's ``task`` keyword argument)
+TASKS = ("stabilize", "track")
+#: former task names still accepted, with a DeprecationWarning naming the current one
+DEPRECATED_TASKS = {"stabilise": "stabilize"}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -54,6 +61,73 @@ class Params(ModelParams):
     def inertias(self) -> np.ndarray:
         """Central moments of inertia ``mᵢlᵢ²/12`` of the rods, kg·m²."""
         return np.array([self.m1 * self.l1**2, self.m2 * self.l2**2]) / 12.0
+
+
+# ---------------------------------------------------------------------------- task
+@dataclasses.dataclass(frozen=True)
+class Task(ModelTask):
+    """The task of ``UAct/DoublePendulum-v0``, shared by the env and its computed-torque
+    controller: hold the upright (``"stabilize"``) or follow the out-of-phase sinusoids
+    θ_d = A sin(Ω t + ψ) (``"track"``), with the start spread, the torque bound and the fall
+    angle. Every field is a keyword argument of the env (``name`` as ``task``); the deprecated
+    name ``"stabilise"`` becomes ``"stabilize"`` with a ``DeprecationWarning``."""
+
+    #: ``"stabilize"`` (the upright, θ_d = 0) or ``"track"`` (the sinusoids)
+    name: str = "stabilize"
+    #: A of the tracked sinusoids, rad (each inside (−fall_angle, fall_angle))
+    amplitude: tuple[float, ...] = (0.5, 0.5)
+    #: Ω of the tracked sinusoids, rad/s (period 2 s)
+    frequency: float = math.pi
+    #: ψ of the tracked sinusoids, rad (out of phase)
+    phase: tuple[float, ...] = (0.0, math.pi)
+    #: half-width of the uniform start spread of both angles, rad (in [0, fall_angle))
+    initial_angle: float = 0.1
+    #: bound of both joint torques, N·m
+    max_torque: float = 150.0
+    #: |θ₁| or |θ₂| beyond which the pendulum has fallen, rad
+    fall_angle: float = math.pi / 2
+
+    _choices: ClassVar[Mapping[str, tuple]] = {"name": TASKS}
+    _bounds: ClassVar[Mapping[str, Bound]] = {
+        "frequency": NONNEGATIVE, "max_torque": POSITIVE, "fall_angle": Bound(0.0, math.pi, high_open=False),
+    }
+
+    def __post_init__(self) -> None:
+        if isinstance(self.name, str) and self.name in DEPRECATED_TASKS:
+            current = DEPRECATED_TASKS[self.name]
+            warnings.warn(f"task={self.name!r} is deprecated; use task={current!r}", DeprecationWarning, stacklevel=4)
+            object.__setattr__(self, "name", current)
+        super().__post_init__()
+
+    def _check(self) -> None:
+        self._require("amplitude", Bound(-self.fall_angle, self.fall_angle))
+        self._require("initial_angle", Bound(0.0, self.fall_angle, low_open=False))
+
+    def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(θ_d, θ̇_d, θ̈_d)`` at time ``t`` (s), each (2,) in rad, rad/s, rad/s²: zero for
+        ``"stabilize"``, :func:`sinusoid_reference` for ``"track"``."""
+        if self.name == "stabilize":
+            return np.zeros(2), np.zeros(2), np.zeros(2)
+        return sinusoid_reference(t, self.amplitude, self.frequency, self.phase)
+
+
+def observation_layout(task: Task) -> ObservationLayout:
+    """``[t, θ (2), θ̇ (2), θ_d (2), θ̇_d (2)]``: the clock, the joint angles and rates, and
+    the reference (zero, so constant, for ``"stabilize"``; bounded by |A| and |A Ω| for
+    ``"track"``)."""
+    if task.name == "stabilize":
+        angle_bound = rate_bound = (0.0, 0.0)
+    else:
+        angle_bound = tuple(abs(a) for a in task.amplitude)  # θ_d = A sin(Ω t + ψ)
+        rate_bound = tuple(abs(a * task.frequency) for a in task.amplitude)  # θ̇_d = A Ω cos(Ω t + ψ)
+    return layout(
+        ObservationBlock("time", 1, "s", "t, time since the episode began", 0.0),
+        ObservationBlock("angles", 2, "rad", "θ₁ (link 1 from the upward vertical), θ₂ (link 2 relative to link 1), CCW"),
+        ObservationBlock("rates", 2, "rad/s", "θ̇₁, θ̇₂"),
+        ObservationBlock("reference_angles", 2, "rad", "θ_d,1, θ_d,2 (zero for 'stabilize')",
+                         tuple(-b for b in angle_bound), angle_bound),
+        ObservationBlock("reference_rates", 2, "rad/s", "θ̇_d,1, θ̇_d,2", tuple(-b for b in rate_bound), rate_bound),
+    )
 
 
 def direction(angle: float) -> np.ndarray:
@@ -148,5 +222,5 @@ def sinusoid_reference(t: float, amplitude: np.ndarray, frequency: float, phase:
     return A * np.sin(arg), A * frequency * np.cos(arg), -A * frequency**2 * np.sin(arg)
 
 
-__all__ = ["Params", "ACTUATED", "direction", "link_centres", "link_velocities", "elbow_and_tip",
+__all__ = ["Params", "Task", "TASKS", "DEPRECATED_TASKS", "observation_layout", "ACTUATED", "direction", "link_centres", "link_velocities", "elbow_and_tip",
            "mass_matrix_and_bias", "accelerations", "rhs", "energy", "body_torques", "sinusoid_reference"]
