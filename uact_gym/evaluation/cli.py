@@ -15,9 +15,9 @@ and one per sweep. Each run writes to a folder of its own: by default
 newest; or ``--out DIR``, which must be new or empty (``--overwrite`` replaces an earlier
 uact-eval run there, and only its files). It holds ``episodes.csv`` and
 ``episodes.json`` (one row per episode; the JSON rows also say what produced the episode:
-``env_id``, ``env_kwargs``, ``params``), ``summary.json`` (what was run — env kwargs,
-policies, seeds, sweeps, package version, git commit, backend and workers — the results and
-any failed units),
+``env_id``, ``env_kwargs``, ``params``, ``task`` and the observation ``layout``),
+``summary.json`` (what was run — env kwargs, policies, seeds, sweeps, package version, git
+commit, backend and workers — the results and any failed units),
 ``timeseries.png`` of a representative episode (median return), the env's own figures,
 ``sweep_<axis>.csv`` and ``.png`` per sweep, and with ``--video`` an MP4 (GIF without
 ffmpeg) of that episode.
