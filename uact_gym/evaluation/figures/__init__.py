@@ -2,8 +2,10 @@
 
 The system table (:data:`uact_gym.systems.SYSTEMS`) lists each env's figures: functions
 ``fn(episode: Episode) -> matplotlib Figure`` (or ``fn(episodes: list[Episode])`` with
-``many=True``) that rebuild what they draw (``Params``, task settings) from the episode's
-record; the evaluator saves each as ``<name>.png``. Their modules are imported on first use.
+``many=True``) that rebuild what they draw from the episode's record
+(``episode.model_params(Params)``, ``episode.task_settings(Task)``) and read its
+observations by block name (``episode.observed(name)``, through ``episode.layout``), never
+by position; the evaluator saves each as ``<name>.png``. Their modules are imported on first use.
 """
 
 from __future__ import annotations
