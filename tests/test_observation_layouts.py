@@ -33,7 +33,7 @@ def unicycle(env, state, t):
 
 
 def double_pendulum(env, state, t):
-    if env.task == "stabilize":
+    if env.task.name == "stabilize":
         ref, ref_dot = [0.0, 0.0], [0.0, 0.0]
     else:  # θ_d = A sin(Ω t + ψ)
         A, w, psi = np.array(env.amplitude), env.frequency, np.array(env.phase)
@@ -46,7 +46,7 @@ def diver(env, state, t):
     ref = A * np.sin(math.pi * t / t_f) ** 2                               # φ_d = A sin²(π t / t_f)
     ref_dot = A * (math.pi / t_f) * np.sin(2 * math.pi * t / t_f)           # its derivative
     obs = [t, state[2], state[3], state[4], state[7], state[8], state[9], *ref, *ref_dot]
-    return obs + [env.entry_angle] if env.task == "entry" else obs
+    return obs + [env.entry_angle] if env.task.name == "entry" else obs
 
 
 def whole_state(env, state, t):

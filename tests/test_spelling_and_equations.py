@@ -37,7 +37,7 @@ def rollout(task, seed=3, steps=150):
         chunks += [obs.tobytes(), np.float64(reward).tobytes(), bytes([terminated, truncated])]
         if terminated or truncated:
             break
-    return env.unwrapped.task, b"".join(chunks)
+    return env.unwrapped.task.name, b"".join(chunks)
 
 
 def test_former_task_name_warns_naming_the_new_one_and_gives_the_same_rollout():
@@ -54,7 +54,7 @@ def test_former_task_name_warns_naming_the_new_one_and_gives_the_same_rollout():
 def test_stabilize_is_the_documented_and_default_task():
     assert double_pendulum.TASKS == ("stabilize", "track")
     assert "stabilize" in two_k_pi.TASKS
-    assert gym.make("UAct/DoublePendulum-v0").unwrapped.task == "stabilize"
+    assert gym.make("UAct/DoublePendulum-v0").unwrapped.task.name == "stabilize"
     doc = double_pendulum.DoublePendulumEnv.__doc__
     assert '``task="stabilize"``' in doc and '``task="stabilise"``' not in doc
     with pytest.raises(ValueError, match="task"):
