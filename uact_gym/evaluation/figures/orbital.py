@@ -4,6 +4,9 @@
   slide-29 figure), and the orbit distance and synchronization error on a log scale;
 * spherical pendulum: ε₁ and ε₂ against time with the target amplitude, and the orbit
   distance and out-of-plane angle on a log scale.
+
+Everything drawn is rebuilt from the episode's record: the angles are the observation's
+blocks by name through ``episode.layout``, the target amplitude is the episode's ``Task``'s.
 """
 
 from __future__ import annotations
@@ -15,19 +18,16 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from uact_gym.evaluation.rollout import Episode  # noqa: E402
+from uact_gym.models import cart_pendulum, spherical_pendulum  # noqa: E402
 
 #: smallest value drawn on the log axes
 _LOG_FLOOR = 1e-9
 
 
-def _final_amplitude(episode: Episode) -> float | None:
-    """Final value of the ``amplitude`` metric (amplitude of the reduced-dynamics orbit
-    through the final state; it equals the target amplitude on the target orbit), drawn as
-    ±guide lines."""
-    amplitude = episode.metrics.get("amplitude")
-    if amplitude is None or not len(amplitude):
-        return None
-    return float(amplitude[-1])
+def _amplitude_guides(ax, amplitude: float) -> None:
+    """±``amplitude`` (the task's target, rad) as dotted lines."""
+    for sign in (1, -1):
+        ax.axhline(sign * amplitude, color="0.5", lw=0.8, ls=":")
 
 
 def _log_panel(ax, episode: Episode, names: tuple[str, ...], labels: tuple[str, ...]) -> None:
@@ -46,18 +46,15 @@ def _title(episode: Episode, extra: str) -> str:
 
 
 def cart_angles(episode: Episode) -> plt.Figure:
-    """θ_i(t) of every pendulum (slide 29 of the paper) over the orbit distance and the
-    synchronization error max|θ_i − θ_j| on a log scale."""
-    names = [n for n in episode.state_names if n.startswith("theta_") and not n.startswith("theta_dot")]
+    """θ_i(t) of every pendulum (slide 29 of the paper) with the task's ±amplitude, over the
+    orbit distance and the synchronization error max|θ_i − θ_j| on a log scale."""
+    angles = episode.observed("theta")
     fig, (ax_angles, ax_log) = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True, gridspec_kw={"height_ratios": [1.3, 1]})
-    for name in names:
-        ax_angles.plot(episode.times, episode.state(name), lw=1.2, label=f"θ{name.split('_')[1]}(t)")
-    target = _final_amplitude(episode)
-    if target is not None:
-        for sign in (1, -1):
-            ax_angles.axhline(sign * target, color="0.5", lw=0.8, ls=":")
+    for i, column in enumerate(angles.T, start=1):
+        ax_angles.plot(episode.times, column, lw=1.2, label=f"θ{i}(t)")
+    _amplitude_guides(ax_angles, episode.task_settings(cart_pendulum.Task).amplitude)
     ax_angles.set_ylabel("angle from upright [rad]")
-    ax_angles.legend(fontsize=8, loc="upper right", ncol=min(len(names), 5))
+    ax_angles.legend(fontsize=8, loc="upper right", ncol=min(angles.shape[1], 5))
     ax_angles.grid(alpha=0.3)
     _log_panel(ax_log, episode, ("orbit_distance", "sync_error"), ("orbit distance ‖x⊥‖", "sync error max|θi − θj| [rad]"))
     metrics = episode.metrics
@@ -69,14 +66,13 @@ def cart_angles(episode: Episode) -> plt.Figure:
 
 
 def spherical_angles(episode: Episode) -> plt.Figure:
-    """ε₁(t) (swing) and ε₂(t) (out of plane) over the orbit distance and |ε₂| on a log scale."""
+    """ε₁(t) (swing) and ε₂(t) (out of plane) with the task's ±amplitude, over the orbit
+    distance and |ε₂| on a log scale."""
+    swing, out_of_plane = episode.observed("angles").T
     fig, (ax_angles, ax_log) = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True, gridspec_kw={"height_ratios": [1.3, 1]})
-    ax_angles.plot(episode.times, episode.state("eps1"), lw=1.3, label="ε₁ (swing)")
-    ax_angles.plot(episode.times, episode.state("eps2"), lw=1.3, label="ε₂ (out of plane)")
-    target = _final_amplitude(episode)
-    if target is not None:
-        for sign in (1, -1):
-            ax_angles.axhline(sign * target, color="0.5", lw=0.8, ls=":")
+    ax_angles.plot(episode.times, swing, lw=1.3, label="ε₁ (swing)")
+    ax_angles.plot(episode.times, out_of_plane, lw=1.3, label="ε₂ (out of plane)")
+    _amplitude_guides(ax_angles, episode.task_settings(spherical_pendulum.Task).amplitude)
     ax_angles.set_ylabel("angle [rad]")
     ax_angles.legend(fontsize=8, loc="upper right")
     ax_angles.grid(alpha=0.3)
