@@ -49,14 +49,15 @@ class CartPendulumSyncEnv(OrbitTaskEnv, PymunkEnv):
 
     ## Observation Space
 
-    ``4 N`` float32 entries, the state: ``[x_1..x_N, θ_1..θ_N, ẋ_1..ẋ_N, θ̇_1..θ̇_N]``.
+    ``4 N`` float32 entries, the state: ``[x_1..x_N, θ_1..θ_N, ẋ_1..ẋ_N, θ̇_1..θ̇_N]``, in the
+    named blocks of ``models.cart_pendulum.observation_layout`` (``env.observation_layout``).
 
-    | Num | Observation | Unit |
-    |-----|-------------|------|
-    | 0..N−1 | cart positions x_i on their tracks | m |
-    | N..2N−1 | pendulum angles θ_i from the upward vertical | rad |
-    | 2N..3N−1 | cart velocities | m/s |
-    | 3N..4N−1 | pendulum rates | rad/s |
+    | Num | Block | Observation | Unit |
+    |-----|-------|-------------|------|
+    | 0..N−1 | ``x`` | cart positions x_i on their tracks | m |
+    | N..2N−1 | ``theta`` | pendulum angles θ_i from the upward vertical | rad |
+    | 2N..3N−1 | ``x_dot`` | cart velocities | m/s |
+    | 3N..4N−1 | ``theta_dot`` | pendulum rates | rad/s |
 
     ``info["state"]`` is the same vector in float64.
 
@@ -102,8 +103,13 @@ class CartPendulumSyncEnv(OrbitTaskEnv, PymunkEnv):
     | ``success_distance`` | 0.02 | orbit distance counted as success |
     | ``control_period`` | 0.01 | s |
     | ``substeps`` | 20 | pymunk steps per control period (0.5 ms: pymunk's first-order step leaves an orbit-distance floor ≈ 16·step/s, ≈ 8e-3) |
+    | ``solver_iterations`` | 30 | pymunk's constraint-solver iterations per step |
     | ``episode_time`` | 20.0 | s (four periods) |
     | physical parameters | see ``models.cart_pendulum.Params`` | ``M, m, l, g`` |
+
+    The task settings are the fields of ``models.cart_pendulum.Task`` (``env.task``); all
+    but ``n_carts`` (it sizes the spaces) may change for one episode:
+    ``reset(options={"task": {"amplitude": 0.15}})``.
 
     ``gymnasium.make("UAct/CartPendulumSync-v0", n_carts=5, amplitude=0.15, m=0.5)``
 

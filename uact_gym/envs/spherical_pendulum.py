@@ -47,12 +47,15 @@ class SphericalPendulumEnv(OrbitTaskEnv, MujocoSimEnv):
 
     ## Observation Space
 
-    | Num | Observation | Unit |
-    |-----|-------------|------|
-    | 0, 1 | puck position x₁, x₂ | m |
-    | 2   | ε₁, tilt towards +x (the swing angle) | rad |
-    | 3   | ε₂, tilt out of the swing plane (towards +y) | rad |
-    | 4..7 | their rates ẋ₁, ẋ₂, ε̇₁, ε̇₂ | m/s, rad/s |
+    The named blocks of ``models.spherical_pendulum.observation_layout``
+    (``env.observation_layout``):
+
+    | Num | Block | Observation | Unit |
+    |-----|-------|-------------|------|
+    | 0, 1 | ``puck_position`` | puck position x₁, x₂ | m |
+    | 2, 3 | ``angles`` | ε₁, tilt towards +x (the swing angle); ε₂, tilt out of the swing plane (towards +y) | rad |
+    | 4, 5 | ``puck_velocity`` | ẋ₁, ẋ₂ | m/s |
+    | 6, 7 | ``angle_rates`` | ε̇₁, ε̇₂ | rad/s |
 
     ``info["state"]``: the same 8 values in float64 (``q = [x₁, x₂, ε₁, ε₂]``, then ``q̇``).
 
@@ -96,6 +99,9 @@ class SphericalPendulumEnv(OrbitTaskEnv, MujocoSimEnv):
     | ``integrator`` | ``"RK4"`` | MuJoCo's integrator: ``"RK4"``, ``"implicitfast"``, ``"implicit"`` or ``"Euler"`` |
     | ``episode_time`` | 20.0 | s |
     | physical parameters | see ``models.spherical_pendulum.Params`` | ``M, m, l, g`` |
+
+    The task settings are the fields of ``models.spherical_pendulum.Task`` (``env.task``);
+    each may change for one episode: ``reset(options={"task": {"amplitude": 0.15}})``.
 
     ``gymnasium.make("UAct/SphericalPendulum-v0", amplitude=0.15, period=4.0, M=2.0)``
 
