@@ -32,7 +32,7 @@ def simulate(env, state, force, steps):
 
 
 def reference(env, state, force, duration):
-    system = cp.CartPendulums(env.params, env.n_carts)
+    system = cp.CartPendulums(env.params, env.task.n_carts)
     return solve_ivp(system.rhs, (0, duration), state, args=(force,), rtol=1e-10, atol=1e-12).y[:, -1]
 
 

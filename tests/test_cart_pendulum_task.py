@@ -1,8 +1,8 @@
 """``models.cart_pendulum.Task`` and ``observation_layout`` as the contract of
 ``UAct/CartPendulumSync-v0``: the layout names the env's observation entries, the task
 sizes the spaces and orbit and changes per episode where the spaces allow, and the
-reference controller is built from ``(Params, Task, ControlSpec)`` without an env and
-reads the state by block name."""
+reference controller is built from ``(Params, Task, ControlSpec)`` without an env (its
+reading of the state by block name: ``test_orbits_transverse.py``)."""
 
 import gymnasium as gym
 import numpy as np
@@ -72,27 +72,6 @@ def test_controller_built_without_an_env_acts_as_the_env_made_one():
     for t, obs in enumerate(observations):
         np.testing.assert_array_equal(alone.predict(obs, episode_start=t == 0)[0],
                                       made.predict(obs, episode_start=t == 0)[0])
-
-
-def test_controller_reads_the_state_by_block_name():
-    """A layout with the state's blocks in another order behind an extra block: on the
-    rearranged observation the controller acts as on the state itself."""
-    task = cp.Task(n_carts=3)
-    standard = cp.observation_layout(task)
-    shuffled = layout(ObservationBlock("time", 1, "s"),
-                      *(standard.block(name) for name in ("theta_dot", "x", "x_dot", "theta")))
-    bounds = -np.full(3, 10.0), np.full(3, 10.0)
-    plain = make_cart_pendulum_sync_controller(cp.Params(), task, ControlSpec(standard, *bounds, 0.01))
-    rearranged = make_cart_pendulum_sync_controller(cp.Params(), task, ControlSpec(shuffled, *bounds, 0.01))
-    orbit = task.target_orbit(cp.Params())
-    rng = np.random.default_rng(0)
-    for t in np.linspace(0.0, 4.0, 5):
-        state = orbit.state(t) + rng.normal(0.0, 0.02, 12)
-        blocks = standard.split(state)
-        obs = np.concatenate([[t], *(blocks[name] for name in shuffled.names[1:])])
-        action = rearranged.predict(obs)[0]
-        np.testing.assert_array_equal(action, plain.predict(state)[0])
-        assert np.abs(action).max() > 0.01  # off the orbit: a force
 
 
 def test_state_blocks_the_layout_lacks_raise_value_error():

@@ -2,7 +2,8 @@
 cases with known answers: the cart-pendulum's reduced dynamics (closed-form I), a
 nonlinear constraint with β ≠ 0 (I against the spec's quadrature formula and conserved
 along the reduced flow), the spec's analytic transverse linearization, and the closed
-loop's measured contraction against its Floquet multipliers. "The spec" is
+loop's measured contraction against its Floquet multipliers, and the stabilizer reading the
+state from an observation by block name. "The spec" is
 ``docs/reference/transverse_linearization.md`` and ``docs/reference/cart_pendulum_sync.md``.
 
 Orbits and designs are computed once per module (module-scoped fixtures; the library
@@ -18,6 +19,8 @@ from scipy.integrate import quad, solve_ivp
 from uact_gym.baselines import orbital_stabilization as stab
 from uact_gym.baselines import transverse
 from uact_gym.models import cart_pendulum as cp
+from uact_gym.models import spherical_pendulum as sp
+from uact_gym.models.interface import ControlSpec, ObservationBlock, layout
 from uact_gym.models.orbits import ReducedDynamics, VHCOrbit, VirtualConstraint
 
 PARAMS = cp.Params()
@@ -273,3 +276,27 @@ def test_measured_contraction_per_period_matches_largest_multiplier(orbit3, desi
         norms.append(np.linalg.norm(orbit3.transverse_coordinates(s)))
     ratios = np.array(norms[3:]) / np.array(norms[2:-1])
     assert np.all(np.abs(ratios / design3.spectral_radius - 1) < 0.1), (ratios, design3.spectral_radius)
+
+
+@pytest.mark.parametrize("model, factory, order", [
+    (cp, stab.make_cart_pendulum_sync_controller, ("theta_dot", "x", "x_dot", "theta")),
+    (sp, stab.make_spherical_pendulum_controller, ("angle_rates", "angles", "puck_velocity", "puck_position")),
+])
+def test_the_stabilizer_reads_the_state_by_block_name(model, factory, order):
+    """A layout with the state's blocks in another order behind an extra block: on the
+    rearranged observation the controller acts as on the state itself (and off the orbit)."""
+    task = model.Task()
+    standard = model.observation_layout(task)
+    shuffled = layout(ObservationBlock("time", 1, "s"), *(standard.block(name) for name in order))
+    orbit = task.target_orbit(model.Params())
+    n_act = orbit.system.input_matrix.shape[1]
+    bounds = -np.full(n_act, 10.0), np.full(n_act, 10.0)
+    plain = factory(model.Params(), task, ControlSpec(standard, *bounds, 0.01))
+    rearranged = factory(model.Params(), task, ControlSpec(shuffled, *bounds, 0.01))
+    rng = np.random.default_rng(0)
+    for t in np.linspace(0.0, 4.0, 5):
+        state = orbit.state(t) + rng.normal(0.0, 0.02, standard.size)
+        blocks = standard.split(state)
+        action = rearranged.predict(np.concatenate([[t], *(blocks[name] for name in order)]))[0]
+        np.testing.assert_array_equal(action, plain.predict(state)[0])
+        assert np.abs(action).max() > 0.01

@@ -1,7 +1,7 @@
 """``models.spherical_pendulum.Task`` and ``observation_layout`` as the contract of
 ``UAct/SphericalPendulum-v0``: the layout describes the env's observation, a task reset
 moves the orbit, and the reference controller is built from ``(Params, Task, ControlSpec)``
-without an env and reads the state by block name."""
+without an env (its reading of the state by block name: ``test_orbits_transverse.py``)."""
 
 import gymnasium as gym
 import numpy as np
@@ -11,7 +11,7 @@ import uact_gym  # noqa: F401  (registers the ids)
 from uact_gym import baselines
 from uact_gym.baselines.orbital_stabilization import make_spherical_pendulum_controller
 from uact_gym.models import spherical_pendulum as sp
-from uact_gym.models.interface import ControlSpec, ObservationBlock, layout
+from uact_gym.models.interface import ControlSpec
 
 BOUNDS = -np.full(2, 10.0), np.full(2, 10.0)
 
@@ -49,22 +49,3 @@ def test_controller_built_without_an_env_acts_as_the_env_made_one():
         np.testing.assert_array_equal(alone.predict(obs, episode_start=t == 0)[0], action)
         obs, _, terminated, truncated, _ = env.step(action)
         assert not (terminated or truncated)
-
-
-def test_controller_reads_the_state_by_block_name():
-    """The state's blocks in another order behind an extra block: the same actions."""
-    task = sp.Task()
-    standard = sp.observation_layout(task)
-    shuffled = layout(ObservationBlock("time", 1, "s"),
-                      *(standard.block(name) for name in ("angle_rates", "angles", "puck_velocity", "puck_position")))
-    plain = make_spherical_pendulum_controller(sp.Params(), task, ControlSpec(standard, *BOUNDS, 0.01))
-    rearranged = make_spherical_pendulum_controller(sp.Params(), task, ControlSpec(shuffled, *BOUNDS, 0.01))
-    orbit = task.target_orbit(sp.Params())
-    rng = np.random.default_rng(0)
-    for t in np.linspace(0.0, 4.0, 5):
-        state = orbit.state(t) + rng.normal(0.0, 0.02, 8)
-        blocks = standard.split(state)
-        obs = np.concatenate([[t], *(blocks[name] for name in shuffled.names[1:])])
-        action = rearranged.predict(obs)[0]
-        np.testing.assert_array_equal(action, plain.predict(state)[0])
-        assert np.abs(action).max() > 0.01
