@@ -137,3 +137,72 @@ def test_entry_task_reaches_the_commanded_angle_straight(entry_angle):
     # measured 2-3 mrad (the planner assumes perfect tracking)
     assert abs(final[2] - entry_angle) < 0.02
     assert np.all(np.abs(final[3:5]) < 0.02)
+
+
+# ---------------------------------------------------------------------- without an env
+def _spec(task, bound=400.0):
+    from uact_gym.models.interface import ControlSpec
+
+    return ControlSpec(model.observation_layout(task), -np.full(2, bound), np.full(2, bound), 0.01)
+
+
+def _reversed(layout, obs):
+    """The same observation under a layout with the blocks in reverse order."""
+    from uact_gym.models.interface import ObservationLayout
+
+    permuted = ObservationLayout(tuple(reversed(layout.blocks)))
+    return permuted, np.concatenate([obs[layout.slice(name)] for name in permuted.names])
+
+
+@pytest.mark.parametrize("task", [model.Task(), model.Task(name="entry", entry_angle=4.0, takeoff_spin=3.0)])
+def test_controller_reads_the_observation_by_block_name(task):
+    """Built from (Params, Task, ControlSpec) without an env, and again for a layout with
+    the blocks in reverse order: the same torques on the same (permuted) observation."""
+    from uact_gym.baselines.computed_torque import make_diver_controller
+
+    layout = model.observation_layout(task)
+    rng = np.random.default_rng(3)
+    blocks = {"time": [0.3], "theta": [0.4], "joint_angles": [1.0, 0.8], "theta_dot": [3.0],
+              "joint_rates": [0.5, -0.2], "reference_angles": [0.0, 0.0], "reference_rates": [0.0, 0.0],
+              "entry_angle": [task.entry_angle]}
+    for _ in range(3):
+        obs = np.concatenate([np.asarray(blocks[name]) + (0.0 if name == "entry_angle" else rng.normal(scale=0.1, size=len(blocks[name])))
+                              for name in layout.names])
+        plain = make_diver_controller(model.Params(), task, _spec(task))
+        permuted_layout, permuted_obs = _reversed(layout, obs)
+        permuted = make_diver_controller(model.Params(), task, _spec(task), layout=permuted_layout)
+        action = plain.predict(obs, episode_start=True)[0]
+        assert np.all(np.abs(action) > 0.0)
+        np.testing.assert_array_equal(permuted.predict(permuted_obs, episode_start=True)[0], action)
+
+
+def test_entry_plan_built_without_an_env_reaches_the_commanded_angle_under_perfect_tracking():
+    """The planned fold s, tracked exactly, turns the body from θ(0) to the entry angle
+    (the model's own rotation integral; the plan interpolates a 33-point table)."""
+    from uact_gym.baselines.computed_torque import DiverController
+
+    p, task = model.Params(), model.Task(name="entry", entry_angle=4.5)
+    layout = model.observation_layout(task)
+    controller = DiverController(p, task)
+    obs = np.zeros(layout.size)
+    obs[layout.index("theta_dot")] = task.takeoff_spin
+    obs[layout.index("theta")] = 0.1
+    obs[layout.index("entry_angle")] = task.entry_angle
+    s = controller.plan_entry(obs)
+    assert 0.0 < s < 1.0
+    H = model.rotational_mass_matrix(0.0, 0.0, p)[0, 0] * task.takeoff_spin
+    rotation = model.rotation_under_profile(H, task.t_f, s * np.asarray(task.profile_amplitude), p)
+    assert rotation == pytest.approx(task.entry_angle - 0.1, abs=5e-3)
+
+
+def test_env_made_controller_is_the_one_built_from_params_task_and_spec():
+    env = gym.make("UAct/Diver-v0", task="entry", entry_angle=4.0, t_f=1.2, m1=30.0)
+    obs, _ = env.reset(seed=2)
+    base = env.unwrapped
+    from uact_gym.baselines.computed_torque import make_diver_controller
+
+    standalone = make_diver_controller(base.params, model.Task(name="entry", entry_angle=4.0, t_f=1.2),
+                                       baselines.control_spec(env))
+    made = baselines.make(env)
+    np.testing.assert_array_equal(made.predict(obs, episode_start=True)[0], standalone.predict(obs, episode_start=True)[0])
+    assert made.scale == standalone.scale and 0.0 < made.scale < 1.0

@@ -101,3 +101,63 @@ def test_evaluator_figures_are_registered_and_draw():
         fig = fn(episode)
         assert len(fig.axes) >= 1
         plt.close(fig)
+
+
+def test_episode_time_defaults_to_the_flight_and_cannot_exceed_it():
+    assert DiverEnv(t_f=1.2).episode_time == 1.2
+    assert DiverEnv(t_f=1.2, episode_time=0.5).max_episode_steps == 50
+    with pytest.raises(ValueError, match=r"episode_time.*\(0, 1\.2\]"):
+        DiverEnv(t_f=1.2, episode_time=1.3)
+
+
+def test_clock_bound_is_the_flight_on_the_control_grid():
+    """t_f = 0.055 s at 10 ms: the flight ends at the 6th step, t = 0.06 s > t_f; the
+    observation space holds that last observation."""
+    env = DiverEnv(t_f=0.055)
+    layout = env.observation_layout
+    obs, _ = env.reset(seed=0)
+    truncated = False
+    while not truncated:
+        obs, _, terminated, truncated, _ = env.step(np.zeros(2))
+        assert not terminated
+    assert obs[layout.index("time")] == np.float32(0.06) > np.float32(0.055)
+    assert env.observation_space.contains(obs)
+    assert env.observation_space.high[layout.index("time")] == np.float32(0.06)
+
+
+def test_observation_blocks_are_named_and_the_entry_adds_its_angle():
+    profile, entry = DiverEnv().observation_layout, DiverEnv(task="entry").observation_layout
+    assert profile.names == ("time", "theta", "joint_angles", "theta_dot", "joint_rates", "reference_angles",
+                             "reference_rates")
+    assert entry.names == profile.names + ("entry_angle",) and entry.size == 12
+    assert DiverEnv(task="entry").task.name == "entry"
+
+
+def test_a_reset_may_change_the_entry_angle_but_not_the_flight():
+    env = DiverEnv(task="entry")
+    obs, _ = env.reset(seed=0, options={"task": {"entry_angle": 4.0}})
+    assert obs[env.observation_layout.index("entry_angle")] == np.float32(4.0) and env.task.entry_angle == 4.0
+    obs, _ = env.reset(seed=0)
+    assert obs[env.observation_layout.index("entry_angle")] == np.float32(np.pi)  # the constructor's again
+    with pytest.raises(ValueError, match="t_f.*observation space"):
+        env.reset(seed=0, options={"task": {"t_f": 1.0}})  # the clock's and the profile's bounds
+    with pytest.raises(ValueError, match="task"):
+        env.reset(seed=0, options={"task": "somersault"})
+
+
+def test_figure_draws_the_episodes_own_entry_angle():
+    """A reset's task override (entry angle 4 rad) is what the figure draws, not the
+    constructor's π."""
+    import matplotlib.pyplot as plt
+
+    from uact_gym import baselines
+    from uact_gym.evaluation.figures import diver as figures
+    from uact_gym.evaluation.rollout import run_episode
+
+    env = gym.make("UAct/Diver-v0", task="entry", t_f=0.3)
+    episode = run_episode(env, baselines.make(env), seed=0, reset_options={"task": {"entry_angle": 4.0}})
+    fig = figures.joint_angles(episode)
+    (line,) = [l for l in fig.axes[2].get_lines() if l.get_label().startswith("entry angle")]
+    theta0 = episode.state("theta")[0]
+    np.testing.assert_allclose(line.get_ydata(), (4.0 - theta0) / (2 * np.pi))
+    plt.close(fig)

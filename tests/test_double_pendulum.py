@@ -133,3 +133,82 @@ def test_reference_tracks_out_of_phase_sinusoids():
     theta1, theta2 = episode.state("theta1"), episode.state("theta2")
     late = episode.times >= 0.5
     assert np.corrcoef(theta1[late], theta2[late])[0, 1] < -0.99  # out of phase
+
+
+# ---------------------------------------------------------------------- task and controller without an env
+def test_the_former_task_name_is_the_current_task():
+    with pytest.warns(DeprecationWarning, match="'stabilize'"):
+        task = model.Task(name="stabilise")
+    assert task == model.Task() and task.name == "stabilize"
+    env = DoublePendulumEnv()
+    with pytest.warns(DeprecationWarning):
+        env.reset(seed=0, options={"task": "stabilise"})
+    assert env.task.name == "stabilize"
+    with pytest.raises(ValueError, match=r"\['task'\] change the observation space.*task='track'"):
+        env.reset(seed=0, options={"task": "track"})  # the reference's bounds
+    with pytest.raises(ValueError, match="parameter 'task' must be one of"):
+        model.Task(name="stabilse")
+
+
+def test_reference_is_the_tasks_for_env_and_controller():
+    """Zero for the upright; for tracking, θ_d = A sin(Ω t + ψ), observed by the env."""
+    task = model.Task(name="track", amplitude=(0.4, 0.3), frequency=2.0, phase=(0.2, 1.1))
+    theta_d, theta_d_dot, theta_d_ddot = task.reference(0.7)
+    np.testing.assert_allclose(theta_d, [0.4 * np.sin(1.6), 0.3 * np.sin(2.5)], rtol=1e-15)
+    np.testing.assert_allclose(theta_d_ddot, -4.0 * theta_d, rtol=1e-15)
+    assert all(np.all(r == 0.0) for r in model.Task().reference(0.7))
+    env = DoublePendulumEnv(**{k: v for k, v in task.as_dict().items() if k != "name"}, task="track")
+    env.reset(seed=0)
+    for _ in range(70):
+        obs, *_ = env.step(np.zeros(2))
+    layout = env.observation_layout
+    np.testing.assert_allclose(obs[layout.slice("reference_angles")], theta_d, rtol=1e-6)
+    np.testing.assert_allclose(obs[layout.slice("reference_rates")], theta_d_dot, rtol=1e-6)
+
+
+def test_controller_built_without_an_env_feeds_forward_the_reference_acceleration():
+    """On the reference (zero error), computed torque is the feedforward τ = M θ̈_d + h: the
+    model's accelerations under it are θ̈_d (built from Params, Task, ControlSpec)."""
+    from uact_gym.baselines.computed_torque import make_double_pendulum_controller
+    from uact_gym.models.interface import ControlSpec
+
+    p, task = UNEQUAL, model.Task(name="track")
+    layout = model.observation_layout(task)
+    controller = make_double_pendulum_controller(p, task, ControlSpec(layout, -np.full(2, 150.0), np.full(2, 150.0), 0.01))
+    t = 0.37
+    theta_d, theta_d_dot, theta_d_ddot = task.reference(t)
+    obs = np.zeros(layout.size)
+    obs[layout.index("time")] = t
+    obs[layout.slice("angles")], obs[layout.slice("rates")] = theta_d, theta_d_dot
+    tau = controller.act(obs)
+    np.testing.assert_allclose(model.accelerations(theta_d, theta_d_dot, tau, p), theta_d_ddot, atol=1e-9)
+
+
+def test_controller_reads_the_observation_by_block_name():
+    """A layout with the blocks in reverse order and the observation permuted to match:
+    the same torques."""
+    from uact_gym.baselines.computed_torque import DoublePendulumController
+    from uact_gym.models.interface import ObservationLayout
+
+    task = model.Task(name="track")
+    layout = model.observation_layout(task)
+    permuted = ObservationLayout(tuple(reversed(layout.blocks)))
+    rng = np.random.default_rng(5)
+    for _ in range(3):
+        obs = rng.uniform(-0.5, 0.5, layout.size)
+        obs[layout.index("time")] = rng.uniform(0.0, 2.0)
+        swapped = np.concatenate([obs[layout.slice(name)] for name in permuted.names])
+        action = DoublePendulumController(UNEQUAL, task).act(obs)
+        np.testing.assert_array_equal(DoublePendulumController(UNEQUAL, task, layout=permuted).act(swapped), action)
+
+
+def test_observation_space_is_the_layouts():
+    """``stabilize``: the reference entries are constant zeros, so left unbounded; ``track``:
+    bounded by |A| and |A Ω|; the clock from 0."""
+    track = DoublePendulumEnv(task="track", amplitude=(0.4, -0.3), frequency=2.0)
+    low, high = track.observation_space.low, track.observation_space.high
+    np.testing.assert_array_equal(high[5:9], np.float32([0.4, 0.3, 0.8, 0.6]))
+    np.testing.assert_array_equal(low[5:9], -high[5:9])
+    assert low[0] == 0.0 and np.isinf(high[0])
+    stabilize = DoublePendulumEnv().observation_space
+    assert np.all(np.isinf(stabilize.low[5:9])) and np.all(np.isinf(stabilize.high[5:9]))

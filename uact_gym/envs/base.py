@@ -472,9 +472,10 @@ class UActEnv(gym.Env, EzPickle):
             self.__dict__.update(saved)
         if layout != self.observation_layout or bound != self.action_space:
             what = "observation" if layout != self.observation_layout else "action"
+            kwargs = {"task" if k == "name" else k: overrides[k] for k in changed}  # a Task's name is the kwarg task
             raise ValueError(
-                f"task setting(s) {changed} change the {what} space and cannot change for one episode; "
-                f"pass them to the constructor: gymnasium.make(..., {', '.join(f'{k}={overrides[k]!r}' for k in changed)})")
+                f"task setting(s) {list(kwargs)} change the {what} space and cannot change for one episode; "
+                f"pass them to the constructor: gymnasium.make(..., {', '.join(f'{k}={v!r}' for k, v in kwargs.items())})")
         return task
 
     def _checked_state(self, state: Any, what: str = "state", finite: bool = False) -> np.ndarray:

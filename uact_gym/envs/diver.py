@@ -168,7 +168,7 @@ class DiverEnv(PymunkEnv):
     task_cls = model.Task
     layout_of = staticmethod(model.observation_layout)
     option_defaults = {"control_period": 0.01, "substeps": 10, "solver_iterations": 50}
-    state_names = ("y2", "z2", "theta", "phi1", "phi3", "y2_dot", "z2_dot", "theta_dot", "phi1_dot", "phi3_dot")
+    state_names = model.STATE_NAMES
     action_names = ("hip_torque", "shoulder_torque")
     reference_controller = "diver_computed_torque"
     #: the links ``apply_wrench`` (and the push wrappers) may push; the first is the default

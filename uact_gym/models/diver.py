@@ -43,6 +43,9 @@ _DEFAULT_LINK_MASS = 70.0 / 3.0
 TOUCH_ANGLE = 2.0 * np.pi / 3.0
 #: number of coordinates
 N_Q = 5
+#: the state vector ``(q, q̇)`` (the env's ``info["state"]``): link 2's centre (m), θ, φ₁, φ₃
+#: (rad), and their rates
+STATE_NAMES = ("y2", "z2", "theta", "phi1", "phi3", "y2_dot", "z2_dot", "theta_dot", "phi1_dot", "phi3_dot")
 #: indices of the unactuated (y₂, z₂, θ) and actuated (φ₁, φ₃) coordinates in q
 UNACTUATED = (0, 1, 2)
 ACTUATED = (3, 4)
@@ -504,7 +507,7 @@ def rotation_under_profile(
 
 
 __all__ = [
-    "Params", "Task", "TASKS", "observation_layout", "TOUCH_ANGLE", "UNACTUATED", "ACTUATED", "direction", "link_angles", "link_centres",
+    "Params", "Task", "TASKS", "observation_layout", "STATE_NAMES", "N_Q", "TOUCH_ANGLE", "UNACTUATED", "ACTUATED", "direction", "link_angles", "link_centres",
     "link_jacobians", "link_velocities", "joint_positions", "feet_hands_gap", "centre_of_mass",
     "centre_of_mass_velocity", "angular_momentum", "mass_matrix", "bias", "mass_matrix_and_bias", "ClosedFormDynamics",
     "generalized_force",

@@ -1,6 +1,8 @@
 """Figures of ``UAct/Diver-v0`` episodes: the joint angles against the task's target, and a
-strip of body snapshots (the manoeuvre at a glance), drawn with the episode's own
-``Params`` and task settings."""
+strip of body snapshots (the manoeuvre at a glance).
+
+Everything drawn is rebuilt from the episode's record: the states by name, the profile and
+the entry angle from its ``Task`` (``episode.task_settings``), the body from its ``Params``."""
 
 from __future__ import annotations
 
@@ -22,11 +24,9 @@ _ERROR_FLOOR = 1e-6
 
 
 def profile(episode: Episode) -> np.ndarray:
-    """The shape profile φ_d(t) the episode's env set, ``(T+1, 2)`` rad (hip, shoulder),
-    from its ``t_f`` and ``profile_amplitude``."""
-    t_f = float(episode.setting("t_f"))
-    amplitude = np.asarray(episode.setting("profile_amplitude"), dtype=np.float64)
-    return np.array([model.sine_squared_profile(t, t_f, amplitude)[0] for t in episode.times])
+    """The shape profile φ_d(t) of the episode's task, ``(T+1, 2)`` rad (hip, shoulder)."""
+    task = episode.task_settings(model.Task)
+    return np.array([task.reference(t)[0] for t in episode.times])
 
 
 def joint_angles(episode: Episode) -> plt.Figure:
@@ -35,7 +35,8 @@ def joint_angles(episode: Episode) -> plt.Figure:
     Task ``"profile"``: the target is the shape profile φ_d(t). Task ``"entry"``: a straight
     body (φ = 0) at the entry with θ(t_f) = ``entry_angle`` (the profile drawn as a hint)."""
     t = episode.times
-    entry = episode.setting("task") == "entry"
+    task = episode.task_settings(model.Task)
+    entry = task.name == "entry"
     reference = profile(episode)
     target = np.zeros_like(reference) if entry else reference
     fig, (ax_phi, ax_err, ax_rot) = plt.subplots(3, 1, figsize=(8, 7.5), sharex=True,
@@ -61,7 +62,7 @@ def joint_angles(episode: Episode) -> plt.Figure:
     ax_rot.text(t[-1], final / (2 * np.pi), f"{final:.3f} rad ", ha="right", va="bottom", fontsize=8)
     peak = episode.peak_effort.max() if len(episode.actions) else 0.0
     if entry:
-        entry_angle = float(episode.setting("entry_angle"))
+        entry_angle = task.entry_angle
         ax_rot.axhline((entry_angle - theta[0]) / (2 * np.pi), color="tab:red", lw=0.9, ls="--",
                        label=f"entry angle θ_entry = {entry_angle:.3f} rad")
         ax_rot.legend(fontsize=7, loc="upper left")
@@ -83,8 +84,9 @@ def snapshots(episode: Episode) -> plt.Figure:
     span = float(p.lengths.sum())
     indices = np.unique(np.linspace(0, len(episode.times) - 1, SNAPSHOTS).round().astype(int))
     fig, ax = plt.subplots(figsize=(1.3 * len(indices) + 0.6, 2.6))
+    coordinates = np.column_stack([episode.state(name) for name in model.STATE_NAMES[:model.N_Q]])  # q = (y₂, z₂, θ, φ₁, φ₃)
     for slot, index in enumerate(indices):
-        q = episode.states[index, :model.N_Q]
+        q = coordinates[index]
         shift = np.array([slot * 0.75 * span, 0.0]) - model.centre_of_mass(q, p)
         ends = model.joint_positions(q, p)
         chain = [ends["feet"], ends["hip"], ends["shoulder"], ends["hands"]]
