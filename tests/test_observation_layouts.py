@@ -110,7 +110,8 @@ def test_every_env_and_task_is_covered():
     tasks = {(env_id, kwargs.get("task")) for env_id, kwargs, _ in CASES}
     for env_id, module_tasks in [("UAct/DoublePendulum-v0", ("stabilize", "track")), ("UAct/Diver-v0", ("profile", "entry")),
                                  ("UAct/2kPi-v0", ("swingup", "stabilize", "cycle"))]:
-        default = gym.make(env_id).unwrapped.task
+        task = gym.make(env_id).unwrapped.task
+        default = getattr(task, "name", task)  # a migrated system's Task names its variant
         assert {t or default for e, t in tasks if e == env_id} == set(module_tasks)
     scenarios = {kwargs.get("scenario") for env_id, kwargs, _ in CASES if env_id == "UAct/Unicycle-v0"}
     assert scenarios == {None, 1, 2, 3}

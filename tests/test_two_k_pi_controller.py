@@ -117,3 +117,81 @@ def test_without_the_reference_feedforward_the_tracking_error_reaches_the_papers
 def test_swingup_also_works_at_the_robots_12_ms_manipulator_control_period():
     # the paper's manipulator control period (§6); measured: peak hold tilt 0.89°, |H − H^r| 6.1 cm
     assert_swings_up_and_holds(run(control_period=0.012))
+
+
+# ---------------------------------------------------------------------- built without an env
+def _spec(task, period=ROBOT_SENSING_PERIOD, layout=None):
+    from uact_gym.models import two_k_pi as model
+    from uact_gym.models.interface import ControlSpec
+
+    p = model.Params()
+    bound = np.full(3, p.max_joint_speed if task.actuation == "velocity" else p.max_joint_torque)
+    return ControlSpec(layout or model.observation_layout(task), -bound, bound, period)
+
+
+@pytest.mark.parametrize("task_kwargs", [{}, {"name": "stabilize"}, {"name": "cycle", "hold_time": 0.5},
+                                         {"actuation": "torque"}], ids=["swingup", "stabilize", "cycle", "torque"])
+def test_controller_from_params_task_and_spec_acts_as_the_env_made_one(task_kwargs):
+    """The factory needs no env: from (Params, Task, ControlSpec) it gives the actions of
+    ``baselines.make(env)`` along that env's own closed-loop episode (observations from the
+    simulator, bit for bit)."""
+    from uact_gym.baselines.flatness_tracking import make_two_k_pi_controller
+    from uact_gym.models import two_k_pi as model
+
+    task = model.Task(**task_kwargs)
+    alone = make_two_k_pi_controller(model.Params(), task, _spec(task))
+    kwargs = {("task" if k == "name" else k): v for k, v in task_kwargs.items()}
+    env = gym.make("UAct/2kPi-v0", control_period=ROBOT_SENSING_PERIOD, **kwargs).unwrapped
+    made = baselines.make(env)
+    obs, _ = env.reset(seed=3)
+    alone.reset()
+    made.reset()
+    for _ in range(300):
+        action = made.act(obs)
+        np.testing.assert_array_equal(alone.act(obs), action)
+        obs, _, terminated, truncated, _ = env.step(action)
+        assert not (terminated or truncated)
+
+
+def test_controller_reads_the_observation_by_block_name():
+    """A layout with the blocks in another order: the controller finds each block by its
+    name (the same actions on the correspondingly reordered observations)."""
+    from uact_gym.baselines.flatness_tracking import make_two_k_pi_controller
+    from uact_gym.models import two_k_pi as model
+    from uact_gym.models.interface import ObservationLayout
+
+    task = model.Task()
+    default = model.observation_layout(task)
+    shuffled = ObservationLayout(tuple(reversed(default.blocks)))
+    order = np.concatenate([np.arange(default.size)[default.slice(b.name)] for b in shuffled])
+    plain = make_two_k_pi_controller(model.Params(), task, _spec(task))
+    reordered = make_two_k_pi_controller(model.Params(), task, _spec(task, layout=shuffled))
+    env = gym.make("UAct/2kPi-v0", control_period=ROBOT_SENSING_PERIOD).unwrapped
+    obs, _ = env.reset(seed=1)
+    for _ in range(100):
+        action = plain.act(obs)
+        np.testing.assert_array_equal(reordered.act(obs[order]), action)
+        obs = env.step(action)[0]
+
+
+def test_torque_controller_closes_the_speed_loop_with_the_params_gains():
+    """Under torque actuation the factory's controller outputs τ = K(θ̇ˢᵖ − θ̇), θ̇ˢᵖ the
+    set-point the velocity-actuated controller outputs and K the servos' gains of its own
+    Params (a robot with heavier drives: larger gains)."""
+    from uact_gym.baselines.flatness_tracking import make_two_k_pi_controller
+    from uact_gym.models import two_k_pi as model
+
+    heavy = model.Params(drive_inertia=1.0)
+    gains = model.speed_loop_gains(heavy)
+    assert np.all(gains > model.speed_loop_gains(model.Params()) * 1.5)
+    velocity, torque = model.Task(), model.Task(actuation="torque")
+    set_points = make_two_k_pi_controller(heavy, velocity, _spec(velocity))
+    torques = make_two_k_pi_controller(heavy, torque, _spec(torque))
+    np.testing.assert_array_equal(torques.gains, gains)
+    obs, _ = gym.make("UAct/2kPi-v0", actuation="torque", drive_inertia=1.0).unwrapped.reset(seed=0)
+    rates = model.observation_layout(torque).slice("joint_rates")
+    obs = obs.copy()
+    obs[rates] += np.float32(0.5)  # the joints moving: a set-point error
+    tau = torques.act(obs)
+    assert np.abs(tau).min() > 0.1
+    np.testing.assert_allclose(tau, gains * (set_points.act(obs) - obs[rates].astype(np.float64)), rtol=1e-12)

@@ -50,6 +50,7 @@ import numpy as np
 
 from uact_gym.baselines.base import ReferenceController
 from uact_gym.models import two_k_pi as model
+from uact_gym.models.interface import ControlSpec, ObservationLayout
 
 #: the paper's time constants in real time at hover (§6), s
 PAPER_TAU1 = 0.150
@@ -57,12 +58,14 @@ PAPER_TAU2 = 0.225
 PAPER_TAU3 = 0.675
 #: reference samples beyond the episode kept in the table, s (the last segment rests)
 _TABLE_MARGIN = 1.0
-#: observation layout of ``UAct/2kPi-v0``: θ (0–2), θ̇ (3–5), u (6–8), u̇ (9–11), time (12)
-_T = 12
 
 
 class FlatnessTrackingController(ReferenceController):
-    """The paper's two-level tracking controller (see the module docstring).
+    """The paper's two-level tracking controller (see the module docstring), on observations
+    with the blocks ``joint_angles`` (θ, rad), ``joint_rates`` (θ̇, rad/s),
+    ``pendulum_direction`` (u), ``pendulum_direction_rate`` (u̇, 1/s) and ``time`` (s) of
+    ``models.two_k_pi.observation_layout``; actions joint speed set-points (rad/s) or
+    torques (N·m), ``(3,)``.
 
     Args:
         params: the controller's model of the robot (``l_H``, ``g``, geometry; the
@@ -81,6 +84,7 @@ class FlatnessTrackingController(ReferenceController):
         load_feedforward: add K⁻¹Jᵀ m(a_C^r − g), the pendulum's share of the reference torque.
         printed_lambda1, printed_position_sign: use the printed law's readings instead
             of the corrected ones (to show that they fail).
+        layout: the observation's layout (default: the model's).
     """
 
     def __init__(
@@ -101,8 +105,13 @@ class FlatnessTrackingController(ReferenceController):
         load_feedforward: bool = True,
         printed_lambda1: bool = False,
         printed_position_sign: bool = False,
+        layout: ObservationLayout | None = None,
     ):
-        super().__init__(13, action_low, action_high)
+        layout = model.observation_layout(model.Task()) if layout is None else layout
+        super().__init__(layout.size, action_low, action_high)
+        self._q, self._qd, self._u, self._u_dot = (layout.slice(name) for name in (
+            "joint_angles", "joint_rates", "pendulum_direction", "pendulum_direction_rate"))
+        self._t = layout.index("time")
         if actuation not in ("velocity", "torque"):
             raise ValueError(f"actuation must be 'velocity' or 'torque', got {actuation!r}")
         for name, value in (("tau1", tau1), ("tau2", tau2), ("tau3", tau3), ("control_period", control_period)):
@@ -159,14 +168,14 @@ class FlatnessTrackingController(ReferenceController):
         # several times the arithmetic (the per-call target is ≤ 50 µs)
         p, l_H, dt = self.params, self.l_H, self.dt
         o = np.asarray(observation, dtype=np.float64).tolist()
-        q, qd = o[0:3], o[3:6]
-        ux, uy, uz = o[6:9]
+        q, qd = o[self._q], o[self._qd]
+        ux, uy, uz = o[self._u]
         n = 1.0 / math.sqrt(ux * ux + uy * uy + uz * uz)       # float32 observations: renormalize
         ux, uy, uz = ux * n, uy * n, uz * n
-        dx, dy, dz = o[9:12]
+        dx, dy, dz = o[self._u_dot]
         along = dx * ux + dy * uy + dz * uz
         dx, dy, dz = dx - along * ux, dy - along * uy, dz - along * uz
-        k = min(max(int(round(o[_T] / dt)), 0), self._n - 1)
+        k = min(max(int(round(o[self._t] / dt)), 0), self._n - 1)
         (Hrx, Hry, Hrz, Vrx, Vry, Vrz, urx, ury, urz, wrx, wry, wrz, fx, fy, fz, Fx, Fy, Fz,
          lam1_sd, lam2_sd, pos_gain, s_dot) = self._rows[k]
         S, V_S, J, Jdqd = model.arm_kinematics(q, qd, p)
@@ -203,16 +212,19 @@ class FlatnessTrackingController(ReferenceController):
         return qd_sp
 
 
-def make_two_k_pi_controller(env: Any, params: model.Params, **overrides: Any) -> FlatnessTrackingController:
-    """Factory for ``UAct/2kPi-v0``: reads the env's ``task``, ``hold_time``,
-    ``control_period``, ``episode_time``, ``actuation`` and ``speed_loop_gains``."""
-    schedule = model.ReferenceSchedule.for_task(params, env.task, env.hold_time)
-    horizon = env.episode_time if math.isfinite(env.episode_time) else env.default_episode_time()  # table length
-    options = dict(control_period=env.control_period, horizon=horizon, actuation=env.actuation,
-                   speed_loop_gains=np.array(env.speed_loop_gains, dtype=np.float64))
+def make_two_k_pi_controller(params: model.Params, task: model.Task, spec: ControlSpec,
+                             **overrides: Any) -> FlatnessTrackingController:
+    """Factory for ``UAct/2kPi-v0`` (``uact_gym.baselines.make``): the reference of the task
+    (``task.schedule(params)``) tabulated at the control period over the task's default
+    episode (later times hold the last row, the final rest), the task's actuation, the
+    servos' gains ``models.two_k_pi.speed_loop_gains(params)`` and the spec's action bounds
+    and layout; ``overrides`` replace any of them."""
+    options: dict[str, Any] = dict(control_period=spec.control_period, horizon=task.default_episode_time(params),
+                                   actuation=task.actuation, speed_loop_gains=model.speed_loop_gains(params),
+                                   layout=spec.layout)
     options.update(overrides)
-    return FlatnessTrackingController(params, schedule, action_low=env.action_space.low,
-                                      action_high=env.action_space.high, **options)
+    return FlatnessTrackingController(params, task.schedule(params), action_low=spec.action_low,
+                                      action_high=spec.action_high, **options)
 
 
 __all__ = ["FlatnessTrackingController", "make_two_k_pi_controller", "PAPER_TAU1", "PAPER_TAU2", "PAPER_TAU3"]

@@ -9,28 +9,17 @@ from typing import Any, Mapping, NamedTuple
 import mujoco
 import numpy as np
 
-from uact_gym.envs.base import check_choice, per_state, split_params
+from uact_gym.envs.base import per_state
 from uact_gym.envs.mujoco_base import MujocoSimEnv, mjcf_vector
 from uact_gym.models import two_k_pi as model
-from uact_gym.models._params import Bound, NONNEGATIVE, POSITIVE, check_value, check_vector, unknown_names_message
+from uact_gym.models._params import NONNEGATIVE, POSITIVE, check_value, check_vector, unknown_names_message
+from uact_gym.models.two_k_pi import ACTUATIONS, ROD_AXIAL_INERTIA, TASKS  # noqa: F401  (the env's names for them)
 
-TASKS = ("swingup", "stabilize", "cycle")
-ACTUATIONS = ("velocity", "torque")
-#: default episode length per task, s: the swing-up (T ≈ 1.24 s) and ≈ 2.8 s of holding;
-#: the cycle's rise, ``hold_time`` upright, fall and 1.5 s of rest hanging
-_EPISODE_TIME = {"swingup": 4.0, "stabilize": 4.0}
-_CYCLE_REST = 1.5
 #: reward weights: uprightness, S near O, low effort; they sum to 1, each term is in
 #: [0, weight], so a step's reward lies in [0, 1]
 UPRIGHT_WEIGHT = 0.6
 POSITION_WEIGHT = 0.3
 EFFORT_WEIGHT = 0.1
-#: moment of inertia of the 1-D rod about its own axis, kg·m²: zero in the paper's model;
-#: MuJoCo needs a positive value. Through the Cardan coupling it perturbs the point
-#: pendulum by a relative O(1e-9 / I_S) ≈ 1e-7 (I_S ≈ 0.011 kg·m²)
-ROD_AXIAL_INERTIA = 1e-9
-#: transverse inertia of the arm links about their own axis (thin rods), kg·m² per kg·m²
-_LINK_AXIAL_FRACTION = 1e-3
 #: drawn radii, m (cosmetic: geoms carry no mass and never collide)
 _ROD_RADIUS = 0.006
 _TIP_RADIUS = 0.022
@@ -76,9 +65,9 @@ class TwoKPiEnv(MujocoSimEnv):
 
     The default actuation is the robot's own low level: MuJoCo ``velocity`` servos whose
     gains kᵥ = M_jj/``speed_loop_time`` (M_jj the joint's diagonal of the mass matrix at the
-    nominal pose, rotor inertia included) give each joint the 66 ms speed loop; the
-    gains are the attribute ``speed_loop_gains``. ``actuation="torque"`` hands the agent
-    the joint torques instead.
+    nominal pose, rotor inertia included: ``models.two_k_pi.speed_loop_gains(params)``) give
+    each joint the 66 ms speed loop; the gains are the attribute ``speed_loop_gains``.
+    ``actuation="torque"`` hands the agent the joint torques instead.
 
     ## Action Space
 
@@ -94,13 +83,13 @@ class TwoKPiEnv(MujocoSimEnv):
 
     ## Observation Space
 
-    | Num   | Observation                                        | Min  | Max | Unit  |
-    |-------|----------------------------------------------------|------|-----|-------|
-    | 0–2   | joint angles θ₁, θ₂, θ₃                            | -Inf | Inf | rad   |
-    | 3–5   | joint rates θ̇₁, θ̇₂, θ̇₃                            | -Inf | Inf | rad/s |
-    | 6–8   | pendulum direction u = SC/|SC| (world frame)       | -1   | 1   | 1     |
-    | 9–11  | its rate u̇                                         | -Inf | Inf | 1/s   |
-    | 12    | time since the start of the episode                | 0    | Inf | s     |
+    | Num   | Block (``observation_layout``) | Observation                                  | Min  | Max | Unit  |
+    |-------|--------------------------------|----------------------------------------------|------|-----|-------|
+    | 0–2   | ``joint_angles``               | joint angles θ₁, θ₂, θ₃                      | -Inf | Inf | rad   |
+    | 3–5   | ``joint_rates``                | joint rates θ̇₁, θ̇₂, θ̇₃                      | -Inf | Inf | rad/s |
+    | 6–8   | ``pendulum_direction``         | pendulum direction u = SC/|SC| (world frame) | -1   | 1   | 1     |
+    | 9–11  | ``pendulum_direction_rate``    | its rate u̇                                   | -Inf | Inf | 1/s   |
+    | 12    | ``time``                       | time since the start of the episode          | 0    | Inf | s     |
 
     ``info["state"]`` is the exact generalized state ``[θ₁, θ₂, θ₃, α, β, θ̇₁, θ̇₂, θ̇₃, α̇, β̇]``
     (rad, rad/s), α the Cardan angle about the forearm's lateral axis and β the second;
@@ -156,9 +145,11 @@ class TwoKPiEnv(MujocoSimEnv):
 
     ``gymnasium.make("UAct/2kPi-v0", task="cycle", actuation="torque", tip_mass=0.06)``
 
-    Public attributes the reference controller reads: ``task``, ``hold_time``,
-    ``actuation``, ``control_period``, ``episode_time``, ``speed_loop_gains`` (K, N·m·s/rad);
-    also ``schedule`` (the paper's reference for the task,
+    The task settings (the rows from ``task`` to ``success_distance``) are the fields of
+    ``models.two_k_pi.Task`` (``env.task``; ``task`` is its ``name``): a reset may change them
+    for one episode with ``reset(options={"task": {...}})`` (or ``{"task": "stabilize"}``),
+    except ``actuation``, which defines the action space. Public attributes:
+    ``speed_loop_gains`` (K, N·m·s/rad), ``schedule`` (the paper's reference for the task,
     ``models.two_k_pi.ReferenceSchedule``), ``hold_window`` ([start, end) of the upright
     hold, s), :meth:`start_state` and :meth:`target_direction`.
 
@@ -174,6 +165,9 @@ class TwoKPiEnv(MujocoSimEnv):
     """
 
     params_cls = model.Params
+    task_cls = model.Task
+    layout_of = staticmethod(model.observation_layout)
+    option_defaults = {"control_period": 0.004, "timestep": 0.001}
     state_names = ("theta1", "theta2", "theta3", "alpha", "beta",
                    "theta1_dot", "theta2_dot", "theta3_dot", "alpha_dot", "beta_dot")
     action_names = ("joint1", "joint2", "joint3")
@@ -186,69 +180,32 @@ class TwoKPiEnv(MujocoSimEnv):
     #: the tabulated reference is a cache, rebuilt on first use: a copy leaves it behind (it
     #: costs 10x more to copy than to rebuild)
     _transient_attributes = MujocoSimEnv._transient_attributes + ("_centre_table",)
+    _centre_table: tuple[model.ReferenceSchedule, list[tuple[float, float, float]]] | None = None
+    #: the reset option's push, checked (``None``: none this episode)
+    _push: Mapping[str, Any] | None = None
 
     _ARM_JOINTS = ("yaw", "shoulder", "elbow")
     _CARDAN_JOINTS = ("cardan_alpha", "cardan_beta")
 
-    def __init__(
-        self,
-        *,
-        task: str = "swingup",
-        actuation: str = "velocity",
-        hold_time: float = 2.0,
-        initial_tilt: float = 0.02,
-        workspace_radius: float = 0.35,
-        position_scale: float = 0.1,
-        success_tilt: float = 0.1,
-        success_distance: float = 0.05,
-        control_period: float = 0.004,
-        timestep: float = 0.001,
-        integrator: str = "RK4",
-        episode_time: float | None = None,
-        render_mode: str | None = None,
-        render_size: tuple[int, int] = (480, 360),
-        **params: Any,
-    ):
-        self.task = check_choice("task", task, TASKS)
-        self.actuation = check_choice("actuation", actuation, ACTUATIONS)
-        self.hold_time = check_value("hold_time", hold_time, NONNEGATIVE)
-        self.initial_tilt = check_value("initial_tilt", initial_tilt, Bound(0.0, 0.5, low_open=False))
-        self.workspace_radius = check_value("workspace_radius", workspace_radius, POSITIVE)
-        self.position_scale = check_value("position_scale", position_scale, POSITIVE)
-        self.success_tilt = check_value("success_tilt", success_tilt, Bound(0.0, math.pi))
-        self.success_distance = check_value("success_distance", success_distance, POSITIVE)
-        checked = split_params(model.Params, params)
-        self._push: Mapping[str, Any] | None = None
-        self._centre_table: tuple[model.ReferenceSchedule, list[tuple[float, float, float]]] | None = None
-        self.speed_loop_gains = np.zeros(3)
-        self._schedule_for(model.Params().replace(**checked))
-        self.time = 0.0
-        if episode_time is None:
-            episode_time = self.default_episode_time()
-        super().__init__(
-            timestep=timestep,
-            integrator=integrator,
-            control_period=control_period,
-            episode_time=episode_time,
-            render_mode=render_mode,
-            render_size=render_size,
-            params=checked,
-        )
-        self._build_sim()  # now, so that ``speed_loop_gains`` exist before the first reset
-
     # ------------------------------------------------------------------ task
-    def default_episode_time(self) -> float:
-        """``episode_time=None``'s value, s: 4 s (swingup, stabilize), 2T + hold_time + 1.5 s (cycle)."""
-        return _EPISODE_TIME.get(self.task, 2 * self.schedule.swing.T + self.hold_time + _CYCLE_REST)
-
-    def _schedule_for(self, params: model.Params) -> None:
-        self.schedule = model.ReferenceSchedule.for_task(params, self.task, self.hold_time)
-        T = self.schedule.swing.T
+    def _configure(self) -> None:
+        """The task's reference, its phases and the servos' gains under ``self.task`` and
+        ``self.params``."""
+        task, params = self.task, self.params
+        #: the paper's reference for the task (``models.two_k_pi.ReferenceSchedule``)
+        self.schedule = task.schedule(params)
         #: [start, end) of the phase where the pendulum is held upright, s
-        self.hold_window = {"swingup": (T, math.inf), "stabilize": (0.0, math.inf),
-                            "cycle": (T, T + self.hold_time)}[self.task]
-        #: time from which the target direction is −k (``cycle``), s
-        self.fall_start = T + self.hold_time if self.task == "cycle" else math.inf
+        self.hold_window = task.hold_window(self.schedule.swing.T)
+        #: time from which the target direction is −k: the hold's end (``cycle``; inf otherwise), s
+        self.fall_start = self.hold_window[1]
+        #: the velocity servos' gains K (3,), N·m·s/rad: M_jj/``speed_loop_time``
+        self.speed_loop_gains = model.speed_loop_gains(params)
+        self._l_H = params.l_H
+        self._joint_ranges = [tuple(limits) for limits in params.joint_ranges.tolist()]
+
+    def _default_episode_time(self) -> float:
+        """4 s (swingup, stabilize), 2T + hold_time + 1.5 s (cycle): ``Task.default_episode_time``."""
+        return self.task.default_episode_time(self.params)
 
     def target_direction(self, time: float | None = None) -> np.ndarray:
         """The task's target pendulum direction at ``time`` (default now): ±k."""
@@ -265,7 +222,7 @@ class TwoKPiEnv(MujocoSimEnv):
         dt = self.control_period
         table = self._centre_table
         if table is None or table[0] is not self.schedule:
-            horizon = self.episode_time if math.isfinite(self.episode_time) else self.default_episode_time()
+            horizon = self.episode_time if math.isfinite(self.episode_time) else self._default_episode_time()
             n = int(math.ceil(horizon / dt)) + 2
             table = self._centre_table = (self.schedule, [tuple(h) for h in self.schedule.on_grid(dt, n).H.tolist()])
         k = int(round(self.time / dt))
@@ -293,12 +250,12 @@ class TwoKPiEnv(MujocoSimEnv):
 
     def _action_bound(self) -> np.ndarray:
         p = self.params
-        bound = p.max_joint_speed if self.actuation == "velocity" else p.max_joint_torque
+        bound = p.max_joint_speed if self.task.actuation == "velocity" else p.max_joint_torque
         return np.full(3, bound)
 
     def fixed_params(self) -> tuple[str, ...]:
         # the action bound (and the servos' or motors' ctrlrange, and the effort reward's scale)
-        return ("max_joint_speed",) if self.actuation == "velocity" else ("max_joint_torque",)
+        return ("max_joint_speed",) if self.task.actuation == "velocity" else ("max_joint_torque",)
 
     def _check_params(self, params: model.Params) -> None:
         # MuJoCo's bodies are rigid: principal inertias obey A + B >= C. The pendulum's are
@@ -311,18 +268,13 @@ class TwoKPiEnv(MujocoSimEnv):
                 f"inertia about its centre of mass I_C = {params.I_C:.3g} kg·m² must be at least half the rod's "
                 f"axial inertia {ROD_AXIAL_INERTIA:g} kg·m² (rod_mass of order 1e-8 kg or more with the default tip)")
 
-    def _observation_bounds(self, obs_dim: int) -> tuple[np.ndarray, np.ndarray]:
-        low, high = super()._observation_bounds(obs_dim)
-        low[6:9], high[6:9] = -1.0, 1.0  # u, a unit vector
-        low[12] = 0.0  # time since the start of the episode
-        return low, high
-
     def _initial_state(self) -> np.ndarray:
         p = self.params
         q = p.nominal_arm_angles
-        up = self.task == "stabilize"
+        up = self.task.name == "stabilize"
         alpha0 = math.pi if up else 0.0
-        tilt = self.np_random.uniform(-self.initial_tilt, self.initial_tilt, size=2)
+        spread = self.task.initial_tilt
+        tilt = self.np_random.uniform(-spread, spread, size=2)
         state = np.zeros(len(self.state_names))
         state[:3] = q
         state[3] = alpha0 + tilt[0]
@@ -362,7 +314,7 @@ class TwoKPiEnv(MujocoSimEnv):
         r1, r2, r3 = (a / b for a, b in zip(action.tolist(), self.action_space.high.tolist()))
         terms = {
             "upright": UPRIGHT_WEIGHT * 0.5 * (1.0 + self._target_sign() * kin.u[2]),
-            "position": POSITION_WEIGHT * math.exp(-((kin.s_distance / self.position_scale) ** 2)),
+            "position": POSITION_WEIGHT * math.exp(-((kin.s_distance / self.task.position_scale) ** 2)),
             "effort": EFFORT_WEIGHT * (1.0 - (r1 * r1 + r2 * r2 + r3 * r3) / 3.0),
         }
         return float(sum(terms.values())), terms
@@ -388,14 +340,15 @@ class TwoKPiEnv(MujocoSimEnv):
         for angle, (low, high), name in zip(state[0:3].tolist(), self._joint_ranges, self._ARM_JOINTS):
             if not low < angle < high:
                 return f"joint limit {name}"
-        if self._kinematics(state).s_distance > self.workspace_radius:
+        if self._kinematics(state).s_distance > self.task.workspace_radius:
             return "left the workspace"
         return None
 
     def _is_success(self, state: np.ndarray) -> bool:
         kin = self._kinematics(state)
         angle = math.acos(max(-1.0, min(1.0, self._target_sign() * kin.u[2])))  # u·(±k)
-        return angle < self.success_tilt and kin.s_distance < self.success_distance
+        task = self.task
+        return angle < task.success_tilt and kin.s_distance < task.success_distance
 
     # ------------------------------------------------------------------ MuJoCo model
     @property
@@ -410,15 +363,8 @@ class TwoKPiEnv(MujocoSimEnv):
         ranges = p.joint_ranges
         floor = -p.shoulder_height
 
-
-        def rod_inertia(mass: float, length: float) -> str:
-            transverse = mass * length**2 / 12.0
-            return mjcf_vector((_LINK_AXIAL_FRACTION * transverse, transverse, transverse))
-
         base_h = p.shoulder_height
-        base_izz = 0.5 * p.base_mass * p.base_radius**2
-        base_ixx = p.base_mass * (3 * p.base_radius**2 + base_h**2) / 12.0
-        if self.actuation == "velocity":
+        if self.task.actuation == "velocity":
             actuators = "\n".join(
                 f'    <velocity name="{j}" joint="{j}" kv="1" ctrlrange="{-p.max_joint_speed:.17g} {p.max_joint_speed:.17g}" '
                 f'forcerange="{-p.max_joint_torque:.17g} {p.max_joint_torque:.17g}"/>' for j in self._ARM_JOINTS)
@@ -441,16 +387,16 @@ class TwoKPiEnv(MujocoSimEnv):
     <site name="O" pos="0 0 0" size="0.012" rgba="0.1 0.7 0.2 0.8"/>
     <body name="base" pos="{mjcf_vector((-p.shoulder_offset, 0, 0))}" gravcomp="1">
       <joint name="yaw" type="hinge" axis="0 0 1" range="{mjcf_vector(ranges[0])}" armature="{p.drive_inertia:.17g}"/>
-      <inertial pos="{mjcf_vector((0, 0, -base_h / 2))}" mass="{p.base_mass:.17g}" diaginertia="{mjcf_vector((base_ixx, base_ixx, base_izz))}"/>
+      <inertial pos="{mjcf_vector((0, 0, -base_h / 2))}" mass="{p.base_mass:.17g}" diaginertia="{mjcf_vector(model.base_inertia(p))}"/>
       <geom name="base" type="cylinder" fromto="{mjcf_vector((0, 0, floor, 0, 0, -0.04))}" size="{p.base_radius:.17g}" material="arm"/>
       <geom name="shoulder" type="sphere" size="0.042" material="joint"/>
       <body name="upper_arm" gravcomp="1">
         <joint name="shoulder" type="hinge" axis="0 -1 0" range="{mjcf_vector(ranges[1])}" armature="{p.drive_inertia:.17g}"/>
-        <inertial pos="{mjcf_vector((L2 / 2, 0, 0))}" mass="{p.upper_arm_mass:.17g}" diaginertia="{rod_inertia(p.upper_arm_mass, L2)}"/>
+        <inertial pos="{mjcf_vector((L2 / 2, 0, 0))}" mass="{p.upper_arm_mass:.17g}" diaginertia="{mjcf_vector(model.link_inertia(p.upper_arm_mass, L2))}"/>
         <geom name="upper_arm" type="capsule" fromto="{mjcf_vector((0, 0, 0, L2, 0, 0))}" size="{_LINK_RADIUS}" material="arm"/>
         <body name="forearm" pos="{mjcf_vector((L2, 0, 0))}" gravcomp="1">
           <joint name="elbow" type="hinge" axis="0 -1 0" range="{mjcf_vector(ranges[2])}" armature="{p.drive_inertia:.17g}"/>
-          <inertial pos="{mjcf_vector((L3 / 2, 0, 0))}" mass="{p.forearm_mass:.17g}" diaginertia="{rod_inertia(p.forearm_mass, L3)}"/>
+          <inertial pos="{mjcf_vector((L3 / 2, 0, 0))}" mass="{p.forearm_mass:.17g}" diaginertia="{mjcf_vector(model.link_inertia(p.forearm_mass, L3))}"/>
           <geom name="elbow" type="sphere" size="0.034" material="joint"/>
           <geom name="forearm" type="capsule" fromto="{mjcf_vector((0, 0, 0, L3, 0, 0))}" size="{0.8 * _LINK_RADIUS}" material="arm"/>
           <body name="pendulum" pos="{mjcf_vector((L3, 0, 0))}" axisangle="{mjcf_vector((0, 1, 0, pitch0))}">
@@ -480,23 +426,11 @@ class TwoKPiEnv(MujocoSimEnv):
         self._qpos = np.array([m.jnt_qposadr[m.joint(n).id] for n in self._ARM_JOINTS + self._CARDAN_JOINTS])
         self._qvel = np.array([m.jnt_dofadr[m.joint(n).id] for n in self._ARM_JOINTS + self._CARDAN_JOINTS])
         self._qpos_read, self._qvel_read = _as_slice(self._qpos), _as_slice(self._qvel)
-        self._schedule_for(self.params)
-        self._l_H = self.params.l_H
-        self._joint_ranges = [tuple(limits) for limits in self.params.joint_ranges.tolist()]
-        # speed-loop gains from the mass matrix at the nominal pose, pendulum hanging
-        d = self.data
-        d.qpos[self._qpos] = np.concatenate([self.params.nominal_arm_angles, [0.0, 0.0]])
-        mujoco.mj_forward(m, d)
-        full = np.zeros((m.nv, m.nv))
-        mujoco.mj_fullM(m, d, full)
-        inertia = np.diag(full)[self._qvel[:3]]
-        self.speed_loop_gains = inertia / self.params.speed_loop_time
-        if self.actuation == "velocity":
+        if self.task.actuation == "velocity":  # the servos: torque K (set-point − rate)
             for i, name in enumerate(self._ARM_JOINTS):
                 a = m.actuator(name).id
                 m.actuator_gainprm[a, 0] = self.speed_loop_gains[i]
                 m.actuator_biasprm[a, 2] = -self.speed_loop_gains[i]
-        mujoco.mj_resetData(m, d)
 
     def get_state(self) -> np.ndarray:
         return np.concatenate((self.data.qpos[self._qpos_read], self.data.qvel[self._qvel_read]))  # float64

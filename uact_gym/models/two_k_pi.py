@@ -22,6 +22,11 @@ World frame {O; i, j, k}, k upward, O the reference point where S rests at the s
   second (β) about the rod's own transverse axis; the base frame is the forearm's turned so
   that at the nominal pose (S at O) α = β = 0 is the hanging pendulum
   (:func:`cardan_direction`, :func:`cardan_angles`).
+* The drives: each joint's speed loop has the gain K_j = M_jj/``speed_loop_time``, M_jj the
+  joint's diagonal of the mass matrix at the nominal pose with the pendulum hanging, drive
+  inertia included (:func:`joint_inertias`, :func:`speed_loop_gains`).
+* The task (``UAct/2kPi``): :class:`Task` (``swingup``, ``stabilize`` or ``cycle``, the
+  actuation, thresholds) and :func:`observation_layout`, the named blocks of the observation.
 """
 
 from __future__ import annotations
@@ -35,7 +40,15 @@ import numpy as np
 from numpy.polynomial import Polynomial
 from scipy.optimize import brentq
 
-from uact_gym.models._params import Bound, ModelParams, NONNEGATIVE, POSITIVE
+from uact_gym.models._params import Bound, ModelParams, ModelTask, NONNEGATIVE, POSITIVE
+from uact_gym.models.interface import ObservationBlock, ObservationLayout, layout
+
+#: moment of inertia of the 1-D rod about its own axis, kg·m²: zero in the paper's model;
+#: MuJoCo needs a positive value. Through the Cardan coupling it perturbs the point
+#: pendulum by a relative O(1e-9 / I_S) ≈ 1e-7 (I_S ≈ 0.011 kg·m²)
+ROD_AXIAL_INERTIA = 1e-9
+#: inertia of an arm link about its own axis as a fraction of its transverse inertia (thin rods)
+LINK_AXIAL_FRACTION = 1e-3
 
 
 @dataclasses.dataclass(frozen=True)
@@ -292,6 +305,65 @@ def arm_inverse_position(S: np.ndarray, params: Params) -> np.ndarray:
     t3 = -math.acos(c3)
     t2 = math.atan2(z, rho) - math.atan2(L3 * math.sin(t3), L2 + L3 * math.cos(t3))
     return np.array([t1, t2, t3])
+
+
+# ---------------------------------------------------------------------- masses and drives
+def link_inertia(mass: float, length: float) -> tuple[float, float, float]:
+    """Principal inertias of an arm link, a thin uniform rod of ``mass`` (kg) and ``length``
+    (m), about its centre: (about its own axis, transverse, transverse), kg·m²."""
+    transverse = mass * length**2 / 12.0
+    return (LINK_AXIAL_FRACTION * transverse, transverse, transverse)
+
+
+def base_inertia(params: Params) -> tuple[float, float, float]:
+    """Principal inertias of the base, a vertical uniform cylinder of radius ``base_radius``
+    and height ``shoulder_height``, about its centre: (Ixx, Iyy, Izz), Izz about the yaw axis,
+    kg·m²."""
+    h, r = params.shoulder_height, params.base_radius
+    transverse = params.base_mass * (3 * r**2 + h**2) / 12.0
+    return (transverse, transverse, 0.5 * params.base_mass * r**2)
+
+
+def joint_inertias(params: Params) -> np.ndarray:
+    """M_jj (3,), kg·m²: the diagonal of the arm joints' mass matrix at the nominal pose (S
+    at O) with the pendulum hanging at rest, drive inertia included — the inertia each
+    drive moves alone. Every body beyond joint j counts with its inertia about its centre
+    (principal axes as :func:`link_inertia`, the pendulum's (I_C, I_C, ROD_AXIAL_INERTIA)
+    with its axis along u = −k) plus m·d², d its centre's distance from the joint's axis:
+
+    * yaw (the vertical through the shoulder): the base's Izz; each link's
+      m (x_c)² + I_axial sin²φ + I_transverse cos²φ, x_c the horizontal distance of its
+      centre, φ its elevation; the pendulum's m d² + ROD_AXIAL_INERTIA (C below O);
+    * shoulder and elbow (horizontal, ⟂ the swing plane): each body's m |centre − pivot|²
+      plus its transverse inertia (the pendulum's I_C).
+
+    MuJoCo's ``mj_fullM`` at that pose gives the same values (to a few units in the last
+    place; bit-identical with the default ``Params``: ``tests/test_two_k_pi_sim.py``)."""
+    _, t2, t3 = params.nominal_arm_angles.tolist()
+    L2, L3, d = params.upper_arm_length, params.forearm_length, params.shoulder_offset
+    c2, s2 = math.cos(t2), math.sin(t2)
+    c23, s23 = math.cos(t2 + t3), math.sin(t2 + t3)
+    m_u, m_f = params.upper_arm_mass, params.forearm_mass
+    upper_axial, upper, _ = link_inertia(m_u, L2)
+    fore_axial, fore, _ = link_inertia(m_f, L3)
+    m, l_C, I_C = params.pendulum_mass, params.l_C, params.I_C
+    # the forearm's centre relative to the shoulder (horizontal, vertical), m
+    x_f, z_f = L2 * c2 + L3 / 2 * c23, L2 * s2 + L3 / 2 * s23
+    upper_yaw = m_u * (L2 / 2 * c2) ** 2 + (upper_axial * s2**2 + upper * c2**2)
+    fore_yaw = m_f * x_f**2 + (fore_axial * s23**2 + fore * c23**2)
+    yaw = base_inertia(params)[2] + upper_yaw + fore_yaw + m * d**2 + ROD_AXIAL_INERTIA
+    shoulder = m_u * (L2 / 2) ** 2 + upper + m_f * (x_f**2 + z_f**2) + fore + m * (d**2 + l_C**2) + I_C
+    # the pendulum's centre relative to the elbow: S − elbow = L₃(cos, sin)(θ₂+θ₃), C = S − l_C k
+    x_e, z_e = L3 * c23, L3 * s23 - l_C
+    elbow = m_f * (L3 / 2) ** 2 + fore + m * (x_e**2 + z_e**2) + I_C
+    return np.array([yaw, shoulder, elbow]) + params.drive_inertia
+
+
+def speed_loop_gains(params: Params) -> np.ndarray:
+    """K (3,), N·m·s/rad: the gains K_j = M_jj/``speed_loop_time`` (:func:`joint_inertias`)
+    that give each joint's speed loop the time constant ``speed_loop_time`` — the env's
+    velocity servos' and the reference controller's (its own loop under torque actuation)."""
+    return joint_inertias(params) / params.speed_loop_time
 
 
 # ---------------------------------------------------------------------- the Cardan joint
@@ -587,7 +659,89 @@ class ReferenceSchedule:
         return ReferencePoint(s_dot=s_dot, **fields)
 
 
+# ---------------------------------------------------------------------- the task
+#: the task's variants (:class:`Task`'s ``name``; the env's ``task`` keyword argument)
+TASKS = ("swingup", "stabilize", "cycle")
+#: what the agent commands: joint speed set-points through the servos, or joint torques
+ACTUATIONS = ("velocity", "torque")
+#: default episode length per task, s: the swing-up (T ≈ 1.24 s) and ≈ 2.8 s of holding;
+#: the cycle's: its rise, ``hold_time`` upright, fall and this long at rest hanging
+_EPISODE_TIME = {"swingup": 4.0, "stabilize": 4.0}
+_CYCLE_REST = 1.5
+
+
+@dataclasses.dataclass(frozen=True)
+class Task(ModelTask):
+    """The task of ``UAct/2kPi`` (every field a keyword argument of the env; ``name`` is its
+    ``task``), shared by the env, the reference controller and the figures.
+
+    Attributes:
+        name: ``"swingup"`` (hanging → upright, hold), ``"stabilize"`` (start near upright,
+            hold) or ``"cycle"`` (rise, hold ``hold_time``, fall, rest hanging); it sets the
+            reference (:meth:`schedule`).
+        actuation: ``"velocity"`` (joint speed set-points, rad/s, through the servos of
+            :func:`speed_loop_gains`) or ``"torque"`` (joint torques, N·m); it defines the
+            action space.
+        hold_time: ``cycle``: time held upright between rise and fall, s.
+        initial_tilt: spread of the initial Cardan angles, U(±initial_tilt), rad.
+        workspace_radius: |S − O| beyond which the episode fails, m.
+        position_scale: |S − O| giving a position reward of 0.3 e⁻¹, m.
+        success_tilt: angle from the target direction below which a step may succeed, rad.
+        success_distance: |S − O| below which a step may succeed, m.
+    """
+
+    name: str = "swingup"
+    actuation: str = "velocity"
+    hold_time: float = 2.0
+    initial_tilt: float = 0.02
+    workspace_radius: float = 0.35
+    position_scale: float = 0.1
+    success_tilt: float = 0.1
+    success_distance: float = 0.05
+
+    _choices: ClassVar[Mapping[str, tuple]] = {"name": TASKS, "actuation": ACTUATIONS}
+    _bounds: ClassVar[Mapping[str, Bound]] = {
+        "hold_time": NONNEGATIVE, "initial_tilt": Bound(0.0, 0.5, low_open=False),
+        "workspace_radius": POSITIVE, "position_scale": POSITIVE,
+        "success_tilt": Bound(0.0, math.pi), "success_distance": POSITIVE,
+    }
+
+    def schedule(self, params: Params) -> ReferenceSchedule:
+        """The paper's reference for this task under ``params`` (:meth:`ReferenceSchedule.for_task`)."""
+        return ReferenceSchedule.for_task(params, self.name, self.hold_time)
+
+    def default_episode_time(self, params: Params) -> float:
+        """The episode length when none is given, s: 4 s (swingup, stabilize), 2T + hold_time
+        + 1.5 s (cycle; T the swing-up's duration under ``params``)."""
+        if self.name in _EPISODE_TIME:
+            return _EPISODE_TIME[self.name]
+        return 2 * SwingUpReference(params).T + self.hold_time + _CYCLE_REST
+
+    def hold_window(self, swing_time: float) -> tuple[float, float]:
+        """[start, end) of the phase where the pendulum is held upright, s, for a swing-up of
+        ``swing_time`` s (T): after the rise (swingup: for good), from the start (stabilize),
+        ``hold_time`` s after the rise (cycle, whose fall starts at the end)."""
+        T = swing_time
+        return {"swingup": (T, math.inf), "stabilize": (0.0, math.inf), "cycle": (T, T + self.hold_time)}[self.name]
+
+
+def observation_layout(task: Task) -> ObservationLayout:
+    """``[θ (3), θ̇ (3), u (3), u̇ (3), t]``: the arm's joint angles and rates, the pendulum's
+    direction u = SC/|SC| and its rate (world frame), and the time since the start of the
+    episode (the reference's clock). The same for every task."""
+    return layout(
+        ObservationBlock("joint_angles", 3, "rad", "θ₁, θ₂, θ₃: base yaw, shoulder elevation, elbow"),
+        ObservationBlock("joint_rates", 3, "rad/s", "θ̇₁, θ̇₂, θ̇₃"),
+        ObservationBlock("pendulum_direction", 3, "1", "u = SC/|SC|, the pendulum's unit direction, world frame",
+                         -1.0, 1.0),
+        ObservationBlock("pendulum_direction_rate", 3, "1/s", "u̇, world frame"),
+        ObservationBlock("time", 1, "s", "time since the start of the episode", 0.0),
+    )
+
+
 __all__ = [
+    "Task", "TASKS", "ACTUATIONS", "observation_layout", "ROD_AXIAL_INERTIA", "LINK_AXIAL_FRACTION",
+    "link_inertia", "base_inertia", "joint_inertias", "speed_loop_gains",
     "Params", "oscillation_centre", "gravity_vector", "direction_from_centre", "point_from_centre",
     "point_pendulum_acceleration", "point_pendulum_rhs", "shoulder_position", "arm_forward", "arm_jacobian",
     "arm_jacobian_dot_qdot", "arm_kinematics", "arm_inverse_velocity", "arm_inverse_position", "cardan_direction",

@@ -3,8 +3,9 @@
 paper's reference (its figure 2). :func:`reference_paths` draws that figure from the
 reference alone (``python -m uact_gym.evaluation.figures.two_k_pi out.png``).
 
-An episode's figures use its own ``Params`` (the arm's geometry, l_H, g) and task
-(``task``, ``hold_time``: the reference schedule), rebuilt from the episode's record.
+An episode's figures use its own ``Params`` (the arm's geometry, l_H, g) and ``Task``
+(``name``, ``hold_time``: the reference schedule), rebuilt from the episode's record, and
+read its observations by block name through the layout it records.
 """
 
 from __future__ import annotations
@@ -20,22 +21,34 @@ import numpy as np  # noqa: E402
 from uact_gym.evaluation.rollout import Episode  # noqa: E402
 from uact_gym.models import two_k_pi as model  # noqa: E402
 
-#: observation columns (see TwoKPiEnv's Observation Space)
-_Q, _U = slice(0, 3), slice(6, 9)
 #: instants (fractions of T) at which figure 2 draws the pendulum
 _SNAPSHOTS = np.linspace(0.0, 1.0, 13)
+
+
+def _task(episode: Episode) -> model.Task:
+    """The episode's ``Task``: as recorded, or (an episode recorded before tasks were) from
+    its settings."""
+    if episode.task:
+        return episode.task_settings(model.Task)
+    return model.Task(name=episode.setting("task"), hold_time=float(episode.setting("hold_time")))
 
 
 def _model(episode: Episode) -> tuple[model.Params, model.ReferenceSchedule]:
     """The episode's ``Params`` and its task's reference schedule."""
     params = episode.model_params(model.Params)
-    schedule = model.ReferenceSchedule.for_task(params, episode.setting("task"), float(episode.setting("hold_time")))
-    return params, schedule
+    return params, _task(episode).schedule(params)
+
+
+def _observed(episode: Episode, name: str) -> np.ndarray:
+    """Block ``name`` of the episode's observations, ``(T+1, size)``: through the layout the
+    episode records (or, recorded before layouts were, its task's)."""
+    layout = episode.layout if episode.layout_data is not None else model.observation_layout(_task(episode))
+    return layout.get(episode.observations, name)
 
 
 def _paths(episode: Episode, params: model.Params) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """S, H and the tip (T+1, 3) of a recorded episode, m."""
-    q, u = episode.observations[:, _Q], episode.observations[:, _U]
+    q, u = _observed(episode, "joint_angles"), _observed(episode, "pendulum_direction")
     u = u / np.linalg.norm(u, axis=1, keepdims=True)
     S = np.array([model.arm_forward(qi, params) for qi in q])
     return S, S + params.l_H * u, S + params.rod_length * u
@@ -109,7 +122,7 @@ def tilt_and_distance(episode: Episode) -> plt.Figure:
     if "tilt" in episode.metrics:
         tilt = episode.metrics["tilt"]
     else:
-        u = episode.observations[:, _U]
+        u = _observed(episode, "pendulum_direction")
         tilt = np.arccos(np.clip(u[:, 2] / np.linalg.norm(u, axis=1), -1.0, 1.0))
     S, H, _ = _paths(episode, params)
     s_dist = episode.metrics.get("s_distance", np.linalg.norm(S, axis=1))
