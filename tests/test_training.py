@@ -59,6 +59,9 @@ def test_ship_copies_the_best_checkpoint_with_its_own_score(tmp_path, tiny_run, 
     record = json.loads((shipped.parent / "meta.json").read_text())
     assert record["shipped"] == "best evaluation checkpoint"
     assert record["shipped_step"] in (1024, 2048)
+    # the observation trained on, from the env (loading compares it with the env's)
+    assert record["observation_layout"] == zoo.training_layout({"env_id": "UAct/Unicycle-v0", "env_kwargs": {"episode_time": 2.0}})
+    assert [b["name"] for b in record["observation_layout"]["blocks"]][0] == "lean"
     assert f"shipped the best evaluation checkpoint (step {record['shipped_step']:,} of 2,048" in capsys.readouterr().out
     assert shipped.read_bytes() == (out / "eval" / "best_model.zip").read_bytes()
     card = (shipped.parent / "README.md").read_text()  # --ship writes the model card and rl-zoo3 files
