@@ -10,13 +10,16 @@ eliminate the unactuated accelerations with the full mass matrix,
 ``q̈_u = −M_uu⁻¹ (M_ua v + h_u)``, and apply ``τ = M_au q̈_u + M_aa v + h_a``.
 
 :class:`ComputedTorqueController` is that law for any model given as a ``(q, q̇) -> (M, h)``
-callable and a reference; the factories below configure it for each env.
+callable and a reference; :class:`DiverController` and :class:`DoublePendulumController`
+configure it from a system's ``(Params, Task)`` and observation layout, and the factories
+build them from a :class:`~uact_gym.models.interface.ControlSpec`.
 """
 
 from __future__ import annotations
 
 import functools
-from typing import Any, Callable, NamedTuple
+from types import ModuleType
+from typing import Any, Callable, ClassVar, NamedTuple
 
 import numpy as np
 
@@ -133,24 +136,70 @@ class ComputedTorqueController(ReferenceController):
         return computed_torque(M, h, self.actuated, v)
 
 
-# ---------------------------------------------------------------------- the diver
+# ---------------------------------------------------------------------- the lecture's two systems
+class LectureController(ComputedTorqueController):
+    """Computed torque for one of the lecture's systems, configured from its model module
+    (``model``: ``Task``, ``observation_layout``, ``ACTUATED``) and built from
+    ``(Params, Task)``; subclasses read the observation's blocks in :meth:`_read_layout`
+    and give the dynamics, the decoding and the reference.
+
+    Args:
+        params: the controller's model (may differ from the plant's).
+        task: the task (default the model's ``Task()``).
+        zeta, omega: damping ratio and natural frequency (rad/s) of the error dynamics.
+        action_bound: bound of the joint torques, N·m (a number or one per joint; default
+            the task's ``max_torque``).
+        layout: the observation's layout (default: the model's for ``task``).
+    """
+
+    model: ClassVar[ModuleType]
+
+    def __init__(self, params: Any, task: Any = None, *, zeta: float = DEFAULT_ZETA, omega: float = DEFAULT_OMEGA,
+                 action_bound: Any = None, layout: ObservationLayout | None = None):
+        model = self.model
+        task = model.Task() if task is None else task
+        layout = model.observation_layout(task) if layout is None else layout
+        self.params, self.task = params, task
+        self._read_layout(layout)
+        bound = np.broadcast_to(np.asarray(task.max_torque if action_bound is None else action_bound,
+                                           dtype=np.float64), (len(model.ACTUATED),))
+        if not (np.all(np.isfinite(bound)) and np.all(bound > 0.0)):
+            raise ValueError(f"action_bound must be positive and finite (N·m), got {action_bound!r}")
+        super().__init__(dynamics=self._dynamics(params), actuated=model.ACTUATED, decode=self._decode,
+                         reference=self._reference, zeta=zeta, omega=omega, observation_dim=layout.size,
+                         action_low=-bound, action_high=bound.copy())
+
+    @classmethod
+    def from_spec(cls, params: Any, task: Any, spec: ControlSpec, **overrides: Any) -> "LectureController":
+        """The controller of ``spec``'s torque bound and layout (``overrides``: the other
+        arguments): what ``uact_gym.baselines.make`` builds."""
+        kwargs: dict[str, Any] = dict(action_bound=spec.action_high, layout=spec.layout)
+        kwargs.update(overrides)
+        return cls(params, task, **kwargs)
+
+    def _read_layout(self, layout: ObservationLayout) -> None:
+        """Keep the positions of the blocks :meth:`_decode` reads."""
+        raise NotImplementedError
+
+    def _dynamics(self, params: Any) -> Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]:
+        raise NotImplementedError
+
+    def _decode(self, obs: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+        raise NotImplementedError
+
+    def _reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return self.task.reference(t)
+
+
 #: samples of the fold scale on which the entry planner tabulates the rotation
 _ENTRY_PLAN_SAMPLES = 33
 
 
-def _symmetric_bound(action_bound: Any, default: float) -> np.ndarray:
-    """``(low, high)`` of both joint torques from a bound (a number or two, N·m)."""
-    bound = np.broadcast_to(np.asarray(default if action_bound is None else action_bound, dtype=np.float64), (2,))
-    if not (np.all(np.isfinite(bound)) and np.all(bound > 0.0)):
-        raise ValueError(f"action_bound must be positive and finite (N·m), got {action_bound!r}")
-    return -bound, bound.copy()
-
-
-class DiverController(ComputedTorqueController):
+class DiverController(LectureController):
     """Computed torque for ``UAct/Diver-v0`` on the full 5×5 mass matrix, on observations
     with the blocks ``time``, ``theta``, ``joint_angles``, ``theta_dot``, ``joint_rates``
     (and, task ``"entry"``, ``entry_angle``) of ``models.diver.observation_layout``; actions
-    the hip and shoulder torques, N·m.
+    the hip and shoulder torques, N·m. Arguments as :class:`LectureController`.
 
     Task ``"profile"``: track the task's profile ``A sin²(π t/t_f)`` (``Task.reference``).
     Task ``"entry"``: at the first call of an episode, read the angular momentum about the
@@ -158,26 +207,14 @@ class DiverController(ComputedTorqueController):
     ``s A`` (0 ≤ s ≤ 1) whose perfectly tracked rotation
     (``models.diver.rotation_under_profile`` on the controller's Params) ends at the entry
     angle; then track it (s clipped to [0, 1] when the angle is out of reach).
-
-    Args:
-        params: the controller's model (may differ from the plant's).
-        task: the task (default ``Task()``).
-        zeta, omega: damping ratio and natural frequency (rad/s) of the error dynamics.
-        action_bound: torque bound, N·m (a number or one per joint; default the task's
-            ``max_torque``).
-        layout: the observation's layout (default: the model's for ``task``).
     """
 
-    def __init__(self, params: diver_model.Params, task: diver_model.Task | None = None, *,
-                 zeta: float = DEFAULT_ZETA, omega: float = DEFAULT_OMEGA, action_bound: Any = None,
-                 layout: ObservationLayout | None = None):
-        task = diver_model.Task() if task is None else task
-        layout = diver_model.observation_layout(task) if layout is None else layout
-        self.params, self.task = params, task
-        self._time, self._theta, self._theta_dot = (layout.index(n) for n in ("time", "theta", "theta_dot"))
-        self._phi, self._phi_dot = layout.slice("joint_angles"), layout.slice("joint_rates")
+    model = diver_model
+
+    def __init__(self, params: diver_model.Params, task: diver_model.Task | None = None, **kwargs: Any):
+        super().__init__(params, task, **kwargs)
+        task = self.task
         entry = task.name == "entry"
-        self._entry_angle = layout.index("entry_angle") if entry else None
         self.scale: float | None = None if entry else 1.0
         if entry:
             # rotation(s; H) = H a(s) − b(s): tabulate a, b once (the law is linear in H)
@@ -186,12 +223,14 @@ class DiverController(ComputedTorqueController):
             zero = np.array([diver_model.rotation_under_profile(0.0, t_f, s * amplitude, params) for s in self._scales])
             unit = np.array([diver_model.rotation_under_profile(1.0, t_f, s * amplitude, params) for s in self._scales])
             self._per_momentum, self._offset = unit - zero, -zero
-        low, high = _symmetric_bound(action_bound, task.max_torque)
-        super().__init__(
-            dynamics=diver_model.ClosedFormDynamics(params).mass_matrix_and_bias,  # the constants once per Params
-            actuated=diver_model.ACTUATED, decode=self._decode, reference=self._reference, zeta=zeta, omega=omega,
-            observation_dim=layout.size, action_low=low, action_high=high,
-        )
+
+    def _read_layout(self, layout: ObservationLayout) -> None:
+        self._time, self._theta, self._theta_dot = (layout.index(n) for n in ("time", "theta", "theta_dot"))
+        self._phi, self._phi_dot = layout.slice("joint_angles"), layout.slice("joint_rates")
+        self._entry_angle = layout.index("entry_angle") if self.task.name == "entry" else None
+
+    def _dynamics(self, params: diver_model.Params):
+        return diver_model.ClosedFormDynamics(params).mass_matrix_and_bias  # the constants once per Params
 
     def _decode(self, obs: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
         # M and h do not depend on the position or the velocity of link 2's centre (the
@@ -228,59 +267,38 @@ class DiverController(ComputedTorqueController):
         return super().act(observation)
 
 
-def make_diver_controller(params: diver_model.Params, task: diver_model.Task, spec: ControlSpec,
-                          **overrides: Any) -> DiverController:
-    """Factory for ``uact_gym.baselines.make``: the lecture's computed torque for
-    ``UAct/Diver-v0`` with the spec's torque bound and layout; ``overrides``: ``zeta``,
-    ``omega`` (—, rad/s) and the other arguments of :class:`DiverController`."""
-    kwargs: dict[str, Any] = dict(action_bound=spec.action_high, layout=spec.layout)
-    kwargs.update(overrides)
-    return DiverController(params, task, **kwargs)
-
-
-# ---------------------------------------------------------------------- the double pendulum
-class DoublePendulumController(ComputedTorqueController):
+class DoublePendulumController(LectureController):
     """The lecture's computed torque for ``UAct/DoublePendulum-v0``: both angles actuated,
     so ``τ = M v + h``, tracking the task's reference (``Task.reference``: the upright, or
     the out-of-phase sinusoids), on observations with the blocks ``time``, ``angles`` and
     ``rates`` of ``models.double_pendulum.observation_layout``; actions τ₁, τ₂ in N·m.
+    Arguments as :class:`LectureController`."""
 
-    Args:
-        params: the controller's model (may differ from the plant's).
-        task: the task (default ``Task()``).
-        zeta, omega: damping ratio and natural frequency (rad/s) of the error dynamics.
-        action_bound: torque bound, N·m (a number or one per joint; default the task's
-            ``max_torque``).
-        layout: the observation's layout (default: the model's for ``task``).
-    """
+    model = pendulum_model
 
-    def __init__(self, params: pendulum_model.Params, task: pendulum_model.Task | None = None, *,
-                 zeta: float = DEFAULT_ZETA, omega: float = DEFAULT_OMEGA, action_bound: Any = None,
-                 layout: ObservationLayout | None = None):
-        task = pendulum_model.Task() if task is None else task
-        layout = pendulum_model.observation_layout(task) if layout is None else layout
-        self.params, self.task = params, task
+    def _read_layout(self, layout: ObservationLayout) -> None:
         self._time, self._angles, self._rates = layout.index("time"), layout.slice("angles"), layout.slice("rates")
-        low, high = _symmetric_bound(action_bound, task.max_torque)
-        super().__init__(
-            dynamics=functools.partial(pendulum_model.mass_matrix_and_bias, p=params),
-            actuated=pendulum_model.ACTUATED, decode=self._decode, reference=task.reference, zeta=zeta, omega=omega,
-            observation_dim=layout.size, action_low=low, action_high=high,
-        )
+
+    def _dynamics(self, params: pendulum_model.Params):
+        return functools.partial(pendulum_model.mass_matrix_and_bias, p=params)
 
     def _decode(self, obs: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
         return float(obs[self._time]), np.asarray(obs[self._angles], dtype=np.float64), np.asarray(obs[self._rates], dtype=np.float64)
 
 
+def make_diver_controller(params: diver_model.Params, task: diver_model.Task, spec: ControlSpec,
+                          **overrides: Any) -> DiverController:
+    """Factory for ``uact_gym.baselines.make``: the lecture's computed torque for
+    ``UAct/Diver-v0`` (``overrides``: ``zeta``, ``omega`` and the other arguments)."""
+    return DiverController.from_spec(params, task, spec, **overrides)
+
+
 def make_double_pendulum_controller(params: pendulum_model.Params, task: pendulum_model.Task, spec: ControlSpec,
                                     **overrides: Any) -> DoublePendulumController:
-    """Factory for ``uact_gym.baselines.make``: :class:`DoublePendulumController` with the
-    spec's torque bound and layout; ``overrides``: ``zeta``, ``omega`` (—, rad/s) and the
-    other arguments of the class."""
-    kwargs: dict[str, Any] = dict(action_bound=spec.action_high, layout=spec.layout)
-    kwargs.update(overrides)
-    return DoublePendulumController(params, task, **kwargs)
+    """Factory for ``uact_gym.baselines.make``: the lecture's computed torque for
+    ``UAct/DoublePendulum-v0`` (``overrides``: ``zeta``, ``omega`` and the other arguments)."""
+    return DoublePendulumController.from_spec(params, task, spec, **overrides)
 
 
-__all__ = ["outer_loop", "computed_torque", "ComputedTorqueController", "DiverController", "make_diver_controller",
-           "DoublePendulumController", "make_double_pendulum_controller"]
+__all__ = ["outer_loop", "computed_torque", "ComputedTorqueController", "LectureController", "DiverController",
+           "DoublePendulumController", "make_diver_controller", "make_double_pendulum_controller"]
