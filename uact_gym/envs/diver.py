@@ -101,6 +101,11 @@ class DiverEnv(PymunkEnv):
     | 10  | reference φ̇_d,3(t)                            | rad/s |
     | 11  | (task ``"entry"`` only) commanded entry angle | rad   |
 
+    By block (``env.observation_layout``, ``models.diver.observation_layout``): ``time``,
+    ``theta``, ``joint_angles``, ``theta_dot``, ``joint_rates``, ``reference_angles``,
+    ``reference_rates`` and (``"entry"``) ``entry_angle``. The clock's bound is ``t_f`` on the
+    control grid (the time of the last step).
+
     The position and velocity of the centre of mass do not affect the task and are not
     observed. ``info["state"]`` is ``q, q̇`` with ``q = (y₂, z₂, θ, φ₁, φ₃)`` (link 2's
     centre in m, angles in rad; rates in m/s, rad/s).

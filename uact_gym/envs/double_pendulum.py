@@ -59,6 +59,9 @@ class DoublePendulumEnv(PymunkEnv):
     | 5–6 | reference θ_d,1, θ_d,2 (zero for ``"stabilize"``)  | rad   |
     | 7–8 | reference θ̇_d,1, θ̇_d,2                             | rad/s |
 
+    By block (``env.observation_layout``, ``models.double_pendulum.observation_layout``):
+    ``time``, ``angles``, ``rates``, ``reference_angles``, ``reference_rates``.
+
     ``info["state"]`` is ``[θ₁, θ₂, θ̇₁, θ̇₂]`` (rad, rad/s).
 
     ## Rewards
