@@ -144,11 +144,11 @@ class DoublePendulumEnv(PymunkEnv):
         return np.concatenate([theta_d + offset, theta_d_dot])
 
     def _observation(self, state: np.ndarray) -> np.ndarray:
-        theta_d, theta_d_dot, _ = self.reference()
+        theta_d, theta_d_dot, _ = self.task.reference(self.time)
         return np.array([self.time, *state, *theta_d, *theta_d_dot], dtype=np.float32)
 
     def _errors(self, state: np.ndarray) -> np.ndarray:
-        return state[:2] - self.reference()[0]
+        return state[:2] - self.task.reference(self.time)[0]
 
     def _reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
         error2 = float(np.sum(self._errors(state) ** 2))
