@@ -14,6 +14,9 @@ pieces:
 ``figures``            the env's figures for ``uact-eval`` (:class:`Figure`)
 ``no_hyperparams``     ``(algorithm, why)`` for an algorithm of ``train/hyperparams/`` with
                        no entry for this id (rl-zoo3 keys the entries by env id)
+``benchmark``          the system's benchmark spec, ``"module:NAME"`` (a
+                       ``uact_gym.benchmark.specs.BenchmarkSpec``: task error,
+                       normalizers, push range, encoder blocks)
 ``description``        one line
 =====================  ==================================================================
 
@@ -78,6 +81,7 @@ class System:
     description: str
     figures: tuple[Figure, ...] = ()
     no_hyperparams: tuple[tuple[str, str], ...] = ()
+    benchmark: str | None = None
     #: the later versions of ``env_id`` (the row's id is its first version, ``-v0``)
     versions: tuple[Version, ...] = ()
 
@@ -121,6 +125,7 @@ class System:
 
 
 _FIGURES = "uact_gym.evaluation.figures"
+_SPECS = "uact_gym.benchmark.specs"
 
 #: every system, in the order the README lists them
 SYSTEMS: tuple[System, ...] = (
@@ -128,11 +133,13 @@ SYSTEMS: tuple[System, ...] = (
         "UAct/Unicycle-v0", "uact_gym.envs.unicycle:UnicycleEnv",
         "uact_gym.baselines.sliding_mode:make_unicycle_controller", 1000,
         "electric unicycle (Kuo), sliding-mode control, pymunk",
+        benchmark=f"{_SPECS}:UNICYCLE",
     ),
     System(
         "UAct/HeavyTop-v0", "uact_gym.envs.heavy_top:HeavyTopEnv",
         "uact_gym.baselines.controlled_lagrangian:make_heavy_top_controller", 1000,
         "heavy top with two internal rotors (Chang & Marsden 2000), controlled Lagrangian, MuJoCo",
+        benchmark=f"{_SPECS}:HEAVY_TOP",
         figures=(Figure("tilt_and_gamma", f"{_FIGURES}.heavy_top:tilt_and_gamma"),
                  Figure("tilt_many", f"{_FIGURES}.heavy_top:tilt_many", many=True)),
         versions=(Version(1, (("success", "held"), ("success_tilt", 0.1)),
@@ -142,6 +149,7 @@ SYSTEMS: tuple[System, ...] = (
         "UAct/Diver-v0", "uact_gym.envs.diver:DiverEnv",
         "uact_gym.baselines.computed_torque:make_diver_controller", 150,
         "three-link diver in free flight (Gans), computed-torque shape tracking, pymunk",
+        benchmark=f"{_SPECS}:DIVER",
         figures=(Figure("joint_angles", f"{_FIGURES}.diver:joint_angles"),
                  Figure("snapshots", f"{_FIGURES}.diver:snapshots")),
     ),
@@ -149,11 +157,13 @@ SYSTEMS: tuple[System, ...] = (
         "UAct/DoublePendulum-v0", "uact_gym.envs.double_pendulum:DoublePendulumEnv",
         "uact_gym.baselines.computed_torque:make_double_pendulum_controller", 500,
         "planar inverted double pendulum (Gans), computed torque, pymunk",
+        benchmark=f"{_SPECS}:DOUBLE_PENDULUM",
     ),
     System(
         "UAct/2kPi-v0", "uact_gym.envs.two_k_pi:TwoKPiEnv",
         "uact_gym.baselines.flatness_tracking:make_two_k_pi_controller", 1000,
         "2kπ robot swinging up a Cardan pendulum (Lenoir, Martin, Rouchon 1998), flatness tracking, MuJoCo",
+        benchmark=f"{_SPECS}:TWO_K_PI",
         figures=(Figure("paths", f"{_FIGURES}.two_k_pi:paths"),
                  Figure("tilt_and_distance", f"{_FIGURES}.two_k_pi:tilt_and_distance")),
     ),
@@ -161,12 +171,14 @@ SYSTEMS: tuple[System, ...] = (
         "UAct/CartPendulumSync-v0", "uact_gym.envs.cart_pendulum_sync:CartPendulumSyncEnv",
         "uact_gym.baselines.orbital_stabilization:make_cart_pendulum_sync_controller", 2000,
         "N cart-pendulums oscillating in synchrony (Shiriaev et al. 2009), transverse linearization, pymunk",
+        benchmark=f"{_SPECS}:CART_PENDULUM_SYNC",
         figures=(Figure("angles_and_orbit_distance", f"{_FIGURES}.orbital:cart_angles"),),
     ),
     System(
         "UAct/SphericalPendulum-v0", "uact_gym.envs.spherical_pendulum:SphericalPendulumEnv",
         "uact_gym.baselines.orbital_stabilization:make_spherical_pendulum_controller", 2000,
         "spherical pendulum on a puck brought to planar oscillations (Shiriaev et al. 2009), MuJoCo",
+        benchmark=f"{_SPECS}:SPHERICAL_PENDULUM",
         figures=(Figure("angles_and_orbit_distance", f"{_FIGURES}.orbital:spherical_angles"),),
     ),
 )

@@ -4,6 +4,12 @@
     uact-eval UAct/Unicycle-v0 --env-kwarg scenario=3 --env-kwarg episode_time=30 --video
     uact-eval UAct/Unicycle-v0 --policy analytic --policy ppo --sweep param:M=0.8,1,1.2
     uact-eval UAct/Unicycle-v0 --episodes 100 --workers 2 --backend ray --address auto
+    uact-eval UAct/Unicycle-v0 --benchmark --policy analytic --policy ppo --workers 2
+
+``--benchmark`` runs the benchmark protocol instead (every robustness axis at its fixed
+levels; ``--levels reduced`` for a quick check) and writes ``scorecard.json``,
+``scorecard.md`` and ``scorecard.png`` with ``summary.json`` (``uact_gym.benchmark.command``;
+the protocol: docs/benchmark.md).
 
 A policy is ``analytic`` (the env's published controller), the algorithm of an agent
 shipped for the env (``ppo``, ``sac``, ...: see ``uact_gym.agents``) or a path to an SB3
@@ -70,7 +76,7 @@ DEFAULT_ROOT = Path("runs") / "eval"
 RESERVED_KWARGS = {"render_mode": "--video renders the representative episode"}
 #: what an earlier run may have written (its files, when its summary.json does not list them)
 _OUTPUT_PATTERNS = ("episodes.csv", "episodes.json", "summary.json", "*.png", "episode_*.mp4", "episode_*.gif",
-                    "sweep_*.csv")
+                    "sweep_*.csv", "scorecard.json", "scorecard.md")
 
 
 class UsageError(ValueError):
@@ -97,6 +103,8 @@ class RunConfig:
     backend: str = "loky"
     workers: int | None = 1  # processes (loky) or tasks in flight (Ray; None: no cap)
     address: str | None = None  # Ray only, as given (None: RAY_ADDRESS or a local Ray)
+    benchmark: bool = False  # run the benchmark protocol (uact_gym.benchmark) instead
+    level_set: str = "full"  # the benchmark's levels: "full" or "reduced"
 
     @property
     def seeds(self) -> list[int]:
@@ -139,7 +147,9 @@ def build_parser() -> argparse.ArgumentParser:
                              "or a path to an SB3 .zip; repeat to compare several on the same seeds")
     parser.add_argument("--algo", default=None,
                         help="SB3 algorithm of a .zip policy (default: read from the file)")
-    parser.add_argument("--episodes", type=_count(1), default=10, help="episodes per policy (and per sweep value)")
+    parser.add_argument("--episodes", type=_count(1), default=None,
+                        help="episodes per policy (and per sweep value; with --benchmark per level, default the "
+                             "system's benchmark spec) (default: 10)")
     parser.add_argument("--seed", type=_count(0), default=0, help="episode i uses seed SEED + i (paired across policies)")
     parser.add_argument("--env-kwarg", action="append", default=[], metavar="KEY=VALUE",
                         help="gymnasium.make kwarg (VALUE read as a Python literal, else a string); repeatable")
@@ -152,6 +162,12 @@ def build_parser() -> argparse.ArgumentParser:
                         help="robustness sweep, e.g. param:M=0.8,1,1.2 | obs_noise=0,0.01 | act_noise=0,0.05 | "
                              "delay=0,1,2 | push=0,10,20 (repeatable; see uact_gym.evaluation.sweep)")
     parser.add_argument("--no-plots", action="store_true", help="write no figures")
+    parser.add_argument("--benchmark", action="store_true",
+                        help="run the benchmark protocol (every robustness axis at its fixed levels) and write "
+                             "scorecard.json, scorecard.md and scorecard.png (see docs/benchmark.md)")
+    parser.add_argument("--levels", choices=("full", "reduced"), default="full",
+                        help="--benchmark levels: full (the protocol) or reduced (each axis's nominal and last "
+                             "level: a quick check, not a score)")
     parser.add_argument("--workers", type=_count(1), default=None, metavar="N",
                         help=f"local processes (default: the usable cores, {default_workers()} here; 1: in this "
                              "process); with --backend ray, the most Ray tasks in flight (default: no cap)")
@@ -225,12 +241,34 @@ def parse_args(argv: Sequence[str] | None = None) -> RunConfig:
             load_policy(name, probe, algo=args.algo)
         except (PolicyLoadError, ValueError, TypeError) as error:
             raise UsageError(f"--policy {name}: {error}") from None
+    episodes = args.episodes
+    if args.benchmark:
+        episodes = _check_benchmark(args, env_kwargs)
+    elif args.levels != "full":
+        raise UsageError("--levels chooses the levels of --benchmark")
     probe.close()
     backend, workers = _check_backend(args.backend, args.workers, args.address)
     return RunConfig(env_id=args.env_id, env_kwargs=env_kwargs, policies=policies, labels=unique_labels(policies),
-                     algo=args.algo, episodes=args.episodes, seed=args.seed, sweeps=sweeps, out=args.out,
+                     algo=args.algo, episodes=episodes or 10, seed=args.seed, sweeps=sweeps, out=args.out,
                      overwrite=args.overwrite, video=args.video, plots=not args.no_plots, argv=argv,
-                     backend=backend, workers=workers, address=args.address)
+                     backend=backend, workers=workers, address=args.address, benchmark=args.benchmark,
+                     level_set=args.levels)
+
+
+def _check_benchmark(args: argparse.Namespace, env_kwargs: dict[str, Any]) -> int:
+    """The episodes per level of a ``--benchmark`` run (``--episodes`` or the spec's);
+    ``UsageError`` for what the benchmark does not take or an env without a spec."""
+    from uact_gym.benchmark.protocol import probe
+
+    if args.sweep:
+        raise UsageError("--benchmark runs its own axes; it takes no --sweep")
+    if args.video:
+        raise UsageError("--benchmark records no video; run without --benchmark for one")
+    try:
+        spec = probe(args.env_id, env_kwargs)[0]
+    except ValueError as error:
+        raise UsageError(f"--benchmark: {_one_line(error)}") from None
+    return args.episodes or spec.episodes
 
 
 def _check_backend(backend: str | None, workers: int | None, address: str | None) -> tuple[str, int | None]:
@@ -691,6 +729,10 @@ def _main(argv: Sequence[str] | None, created: Callable[[Path], None]) -> int:
         print(f"uact-eval: {_one_line(error)}", file=sys.stderr)
         return 2
     created(out)
+    if config.benchmark:
+        from uact_gym.benchmark import command
+
+        return command.run(config, out)
     units = plan_units(config)
     try:
         report = run_plan(config, units)

@@ -1,0 +1,210 @@
+"""Per-system benchmark data: the task error, the score's normalizers, the push axis's
+largest impulse, the encoder's blocks and resolutions, episodes per level.
+
+Each system's row in ``uact_gym.systems`` names its spec (``benchmark=
+"uact_gym.benchmark.specs:HEAVY_TOP"``), so adding a system touches one table; a spec's
+``why`` says where each number comes from, and the scorecard repeats it.
+
+The normalizers follow one rule, so that scores compare across systems:
+
+* ``task_error``: the task's tolerance on that metric (an episode ending at the edge of the
+  tolerance pays tanh(1) ≈ 0.76 on it);
+* ``time_to_success``: half the episode (reaching the task at mid-episode pays tanh(1));
+* ``effort`` and ``smoothness``: twice the reference controller's nominal mean (measured
+  with ``python -m uact_gym.benchmark.calibrate ENV``, rounded to one figure): the
+  reference pays tanh(0.5) ≈ 0.46 on each, a policy at half its cost tanh(0.25) ≈ 0.24;
+* ``peak``: the bound (an action that saturates pays tanh(1)).
+
+``push_max`` (N·s, the largest impulse of the ``push`` axis) is where the reference
+controller's success falls below 50 % (``calibrate --push``), so the axis spans its
+working range and one level beyond.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any
+
+#: the 2kπ robot's encoder: 10 000 counts per turn, rad
+ENCODER_RESOLUTION = 2 * math.pi / 10_000
+
+#: the ``encoder`` axis's levels: 0 (exact angles and rates, the nominal) and multiples of
+#: :data:`ENCODER_RESOLUTION` up to 200 counts (0.126 rad)
+ENCODER_RESOLUTIONS = tuple(k * ENCODER_RESOLUTION for k in (0, 1, 2, 5, 10, 20, 50, 100, 200))
+
+#: pushes per second on the ``push`` axis (a Poisson process, as ``RandomPushes``)
+PUSH_RATE = 0.5
+
+
+@dataclasses.dataclass(frozen=True)
+class Normalizers:
+    """The nᵢ of the performance score (see the module docstring for the rule).
+
+    Attributes:
+        task_error: the task-error metric's units.  time_to_success: s.  effort: s.
+        peak: fraction of the bound.  smoothness: fraction of the bound per control period.
+    """
+
+    task_error: float
+    time_to_success: float
+    effort: float
+    smoothness: float
+    peak: float = 1.0
+
+    def __post_init__(self) -> None:
+        for field in dataclasses.fields(self):
+            value = getattr(self, field.name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (value > 0 and math.isfinite(value)):
+                raise ValueError(f"normalizer {field.name!r} must be a positive, finite number, got {value!r}")
+
+    def as_dict(self) -> dict[str, float]:
+        return {field.name: float(getattr(self, field.name)) for field in dataclasses.fields(self)}
+
+
+@dataclasses.dataclass(frozen=True)
+class BenchmarkSpec:
+    """What the protocol needs to know about one system.
+
+    Attributes:
+        task_error: the ``info["metrics"]`` name whose final |value| is the task error.
+        normalizers: the performance score's nᵢ.
+        push_max: largest impulse of the ``push`` axis, N·s (``None``: the axis does not
+            apply, e.g. a system that cannot be pushed).
+        push_rate: pushes per second on the ``push`` axis.
+        encoder: ``(angle block, its rate block or None)`` pairs of the observation layout
+            that an encoder would measure (empty: the ``encoder`` axis does not apply).
+        encoder_resolutions: the ``encoder`` axis's levels, rad per count (0 first).
+        episodes: seeded episodes per level (and per parameter on the ``model`` axis).
+        model_exclude: ``(parameter, why)`` pairs kept off the ``model`` axes (limits of
+            the task's envelope rather than the plant's dynamics, ...).
+        why: where the numbers come from (one paragraph, repeated in the scorecard).
+    """
+
+    task_error: str
+    normalizers: Normalizers
+    push_max: float | None
+    why: str
+    push_rate: float = PUSH_RATE
+    encoder: tuple[tuple[str, str | None], ...] = ()
+    encoder_resolutions: tuple[float, ...] = ENCODER_RESOLUTIONS
+    episodes: int = 10
+    model_exclude: tuple[tuple[str, str], ...] = ()
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.task_error, str) or not self.task_error:
+            raise ValueError(f"task_error must name a metric, got {self.task_error!r}")
+        if self.push_max is not None and not (self.push_max > 0 and math.isfinite(self.push_max)):
+            raise ValueError(f"push_max must be a positive number of N·s or None, got {self.push_max!r}")
+        if not (self.push_rate > 0 and math.isfinite(self.push_rate)):
+            raise ValueError(f"push_rate must be a positive number of pushes per second, got {self.push_rate!r}")
+        resolutions = self.encoder_resolutions
+        if not resolutions or resolutions[0] != 0 or any(b <= a for a, b in zip(resolutions, resolutions[1:])):
+            raise ValueError(f"encoder_resolutions must start at 0 and increase, got {resolutions!r}")
+        if isinstance(self.episodes, bool) or not isinstance(self.episodes, int) or self.episodes < 1:
+            raise ValueError(f"episodes must be a positive integer, got {self.episodes!r}")
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"task_error": self.task_error, "normalizers": self.normalizers.as_dict(), "push_max": self.push_max,
+                "push_rate": self.push_rate, "encoder": [list(pair) for pair in self.encoder],
+                "encoder_resolutions": list(self.encoder_resolutions), "episodes": self.episodes,
+                "model_exclude": dict(self.model_exclude), "why": self.why}
+
+
+def spec_for(env_id: str) -> BenchmarkSpec:
+    """The spec of ``env_id`` (any version) from its row in ``uact_gym.systems``;
+    ``ValueError`` if the row names none."""
+    from uact_gym import systems
+
+    row = systems.get(env_id)
+    reference = getattr(row, "benchmark", None)
+    if not reference:
+        raise ValueError(f"{env_id} has no benchmark spec (its row in uact_gym.systems names none)")
+    spec = systems.resolve(reference)
+    if not isinstance(spec, BenchmarkSpec):
+        raise ValueError(f"{reference} is not a BenchmarkSpec")
+    return spec
+
+
+# ---------------------------------------------------------------------------- the systems
+UNICYCLE = BenchmarkSpec(
+    task_error="lean",
+    normalizers=Normalizers(task_error=0.05, time_to_success=5.0, effort=0.4, smoothness=0.003),
+    push_max=40.0,
+    encoder=(("lean", "lean_rate"),),
+    why="Task error: |lean| at the end, normalized by the 0.05 rad upright tolerance. Time: half the 10 s "
+        "episode. Effort 0.4 s and smoothness 0.003 per period: twice the sliding-mode controller's nominal "
+        "0.18 s and 0.0016. Encoder: the lean angle and its rate (the wheel's angle is not observed). Push "
+        "max 40 N·s on the 100 kg rider-and-frame.",
+)
+
+HEAVY_TOP = BenchmarkSpec(
+    task_error="tilt",
+    normalizers=Normalizers(task_error=0.1, time_to_success=5.0, effort=0.1, smoothness=0.002),
+    push_max=0.4,
+    why="Task error: the final tilt, normalized by the 0.1 rad held tolerance of the -v1 task. Time: half the "
+        "10 s episode. Effort 0.1 s and smoothness 0.002 per period: twice the controlled-Lagrangian "
+        "controller's nominal 0.06 s and 0.001. No encoder axis: the observation holds rates and the body "
+        "vertical, no angle an encoder would measure. Push max 0.4 N·s on the 1 kg top.",
+)
+
+DIVER = BenchmarkSpec(
+    task_error="entry_error",
+    normalizers=Normalizers(task_error=math.radians(3.0), time_to_success=0.75, effort=0.25, smoothness=0.006),
+    push_max=20.0,
+    push_rate=2.0,
+    encoder=(("theta", "theta_dot"), ("joint_angles", "joint_rates")),
+    why="Task error: the entry-angle error at t_f, normalized by a 3° entry tolerance. Time: half the 1.5 s "
+        "flight. Effort 0.25 s and smoothness 0.006 per period: twice the computed-torque controller's nominal "
+        "0.125 s and 0.003. Pushes: 2 per second (a 1.5 s flight would see one push in 1.3 episodes at the "
+        "default 0.5/s). Encoder: the trunk angle and the two joint angles with their rates.",
+)
+
+DOUBLE_PENDULUM = BenchmarkSpec(
+    task_error="tracking_error",
+    normalizers=Normalizers(task_error=0.05, time_to_success=2.5, effort=0.5, smoothness=0.01),
+    push_max=10.0,
+    encoder=(("angles", "rates"),),
+    why="Task error: the final tracking error, normalized by a 0.05 rad tolerance. Time: half the 5 s episode. "
+        "Effort and smoothness: provisional, to be set from `calibrate` (twice the computed-torque "
+        "controller's nominal). Encoder: both joint angles and their rates.",
+)
+
+TWO_K_PI = BenchmarkSpec(
+    task_error="tilt",
+    normalizers=Normalizers(task_error=0.05, time_to_success=2.0, effort=0.5, smoothness=0.01),
+    push_max=0.2,
+    encoder=(("joint_angles", "joint_rates"),),
+    model_exclude=(("yaw_limit", "a joint limit of the task's envelope, not the plant's dynamics"),
+                   ("shoulder_min", "a joint limit of the task's envelope"),
+                   ("shoulder_max", "a joint limit of the task's envelope"),
+                   ("elbow_min", "a joint limit of the task's envelope"),
+                   ("elbow_max", "a joint limit of the task's envelope"),
+                   ("max_joint_torque", "an actuator limit: the actuator axis covers the drives' strength")),
+    why="Task error: the final tilt from the target vertical, normalized by a 0.05 rad tolerance. Time: half "
+        "the 4 s episode. Effort and smoothness: provisional, to be set from `calibrate`. Encoder: the three "
+        "joint angles and rates (the robot's 10 000-count encoders, read every 4 ms as in the paper).",
+)
+
+CART_PENDULUM_SYNC = BenchmarkSpec(
+    task_error="sync_error",
+    normalizers=Normalizers(task_error=0.02, time_to_success=10.0, effort=2.0, smoothness=0.01),
+    push_max=2.0,
+    encoder=(("theta", "theta_dot"),),
+    why="Task error: the final synchronization error, normalized by its 0.02 rad tolerance. Time: half the "
+        "20 s episode. Effort and smoothness: provisional, to be set from `calibrate`. Encoder: the pendulum "
+        "angles and rates (the carts' positions are linear, not angles).",
+)
+
+SPHERICAL_PENDULUM = BenchmarkSpec(
+    task_error="out_of_plane",
+    normalizers=Normalizers(task_error=0.02, time_to_success=10.0, effort=2.0, smoothness=0.01),
+    push_max=2.0,
+    encoder=(("angles", "angle_rates"),),
+    why="Task error: the final out-of-plane angle, normalized by a 0.02 rad tolerance. Time: half the 20 s "
+        "episode. Effort and smoothness: provisional, to be set from `calibrate`. Encoder: the two pendulum "
+        "angles and rates.",
+)
+
+__all__ = ["BenchmarkSpec", "ENCODER_RESOLUTION", "ENCODER_RESOLUTIONS", "Normalizers", "PUSH_RATE", "spec_for",
+           "CART_PENDULUM_SYNC", "DIVER", "DOUBLE_PENDULUM", "HEAVY_TOP", "SPHERICAL_PENDULUM", "TWO_K_PI", "UNICYCLE"]
