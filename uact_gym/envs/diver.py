@@ -160,6 +160,12 @@ class DiverEnv(PymunkEnv):
 
     ``gymnasium.make("UAct/Diver-v0", takeoff_spin=4.0, task="entry", entry_angle=3 * math.pi, m1=20.0)``
 
+    The task settings (``task`` to ``reset_noise_scale``) are the fields of
+    ``models.diver.Task`` (``env.task``; ``task`` is its ``name``): a reset may change them
+    for one episode with ``reset(options={"task": {...}})`` where the spaces stay the same
+    (``takeoff_spin``, ``takeoff_velocity``, ``entry_angle``, ``joint_limit``,
+    ``reset_noise_scale``; not ``task``, ``t_f``, ``profile_amplitude`` or ``max_torque``).
+
     ## Version History
 
     * v0: initial version.

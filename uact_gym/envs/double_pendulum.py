@@ -101,6 +101,12 @@ class DoublePendulumEnv(PymunkEnv):
 
     ``gymnasium.make("UAct/DoublePendulum-v0", task="track", frequency=2.0, m2=0.5)``
 
+    The task settings (``task`` to ``fall_angle``) are the fields of
+    ``models.double_pendulum.Task`` (``env.task``; ``task`` is its ``name``): a reset may
+    change ``phase``, ``initial_angle`` and ``fall_angle`` for one episode with
+    ``reset(options={"task": {...}})``; ``task``, ``max_torque`` and (``"track"``)
+    ``amplitude`` and ``frequency`` define a space and cannot.
+
     ## Version History
 
     * v0: initial version (its task ``"stabilise"`` since renamed ``"stabilize"``, as 2kPi's;
