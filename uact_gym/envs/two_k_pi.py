@@ -162,6 +162,12 @@ class TwoKPiEnv(MujocoSimEnv):
       observation ending the episode instead of leaving the env, uniform ``info`` keys).
     * v0, revised: an impulse (``apply_impulse``, ``RandomPushes``) during an active ``push``
       reset option adds to the push instead of cancelling it.
+    * v0, revised: the task settings are a ``models.two_k_pi.Task`` (``env.task``; the task's
+      variant is ``env.task.name``, where ``env.task`` used to be that string) and a reset may
+      change them for one episode; the servo gains are a closed form of the Params
+      (``models.two_k_pi.speed_loop_gains``), so the constructor builds no simulator. With the
+      default Params the same episodes bit for bit; with others the gains may differ from
+      MuJoCo's mass matrix in the last bit, and the episodes by as little.
     """
 
     params_cls = model.Params
