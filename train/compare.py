@@ -20,6 +20,15 @@ replaces the full one), and the exit status is 1.
 
     python train/compare.py --episodes 10 --workers 2
     python train/compare.py --episodes 10 --backend ray --address auto
+
+The benchmark leaderboard (``--scorecards DIR``): instead of running anything, reads every
+``scorecard.json`` under DIR (written by ``uact-eval ENV --benchmark``; per env the newest
+full-protocol one) and writes ``docs/benchmark/leaderboard.md`` with each env's figure
+copied next to it as ``docs/benchmark/<env>.png``; with ``--readme`` the table also
+replaces the one between the leaderboard markers in ``README.md``
+(``uact_gym.benchmark.leaderboard``; the protocol: docs/benchmark.md).
+
+    python train/compare.py --scorecards runs/eval --readme
 """
 
 from __future__ import annotations
@@ -41,6 +50,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PARAM_SPREAD = (0.9, 1.1)
 ACTION_NOISE = 0.05
 MARKERS = ("<!-- comparison:start -->", "<!-- comparison:end -->")
+LEADERBOARD_MARKERS = ("<!-- leaderboard:start -->", "<!-- leaderboard:end -->")
 
 
 def randomized_params(env: gym.Env) -> dict:
@@ -145,7 +155,12 @@ def main(argv=None) -> str:
                         help="loky (default), serial or ray (the default when --address is given)")
     parser.add_argument("--address", default=None,
                         help="Ray address: auto, ray://HOST:PORT or HOST:PORT (default: RAY_ADDRESS, else a local Ray)")
+    parser.add_argument("--scorecards", default=None, metavar="DIR",
+                        help="build the benchmark leaderboard from the scorecards under DIR (runs nothing); "
+                             "with --readme also into README.md")
     args = parser.parse_args(argv)
+    if args.scorecards is not None:
+        return leaderboard_main(parser, args)
     if args.workers is not None and args.workers < 1:
         parser.error(f"--workers must be at least 1, got {args.workers}")
     backend = args.backend or ("ray" if args.address is not None else "loky")
@@ -189,6 +204,38 @@ def main(argv=None) -> str:
         start, end = readme.index(MARKERS[0]) + len(MARKERS[0]), readme.index(MARKERS[1])
         files.write_text(ROOT / "README.md", readme[:start] + "\n" + table + note + readme[end:])
     print(table + note)
+    return table
+
+
+def replace_between(text: str, markers: tuple[str, str], body: str, name: str) -> str:
+    """``text`` with what lies between the two markers replaced by ``body``; ``ValueError``
+    naming the markers if ``text`` lacks them."""
+    if markers[0] not in text or markers[1] not in text:
+        raise ValueError(f"{name} has no {markers[0]} ... {markers[1]} markers to put the table between")
+    start, end = text.index(markers[0]) + len(markers[0]), text.index(markers[1])
+    return text[:start] + "\n" + body + text[end:]
+
+
+def leaderboard_main(parser: argparse.ArgumentParser, args: argparse.Namespace) -> str:
+    """``--scorecards DIR``: the leaderboard into ``OUT/benchmark/leaderboard.md`` (and README.md)."""
+    from uact_gym.benchmark import leaderboard
+
+    folder = Path(args.out) / "benchmark"
+    try:
+        chosen, notes = leaderboard.collect(Path(args.scorecards), folder)
+        table = leaderboard.table(chosen)
+        readme = None
+        if args.readme:
+            readme = replace_between((ROOT / "README.md").read_text(), LEADERBOARD_MARKERS,
+                                     leaderboard.table(chosen, "docs/benchmark/"), "README.md")
+    except ValueError as error:
+        parser.exit(2, f"{parser.prog}: {' '.join(str(error).split())}\n")
+    for note in notes:
+        print(f"{parser.prog}: {note}", file=sys.stderr)
+    files.write_text(folder / "leaderboard.md", "# Benchmark leaderboard\n\n" + table)
+    if readme is not None:
+        files.write_text(ROOT / "README.md", readme)
+    print(table)
     return table
 
 
