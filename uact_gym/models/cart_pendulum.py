@@ -67,7 +67,7 @@ class Task(OrbitTask):
     #: half-length of each track, m: |x_i| beyond it ends the episode
     track_half_length: float = 4.0
 
-    _bounds: ClassVar[Mapping[str, Bound]] = {**OrbitTask._bounds, "n_carts": Bound(low=1, low_open=False)}
+    _bounds: ClassVar[Mapping[str, Bound]] = {"n_carts": Bound(low=1, low_open=False)}  # with OrbitTask's
     _fall_limit: ClassVar[str] = "max_angle"
     _workspace: ClassVar[str] = "track_half_length"
 
