@@ -41,6 +41,16 @@ def test_costs_of_a_hand_made_episode():
     assert outcome.obs_low == (0.0, 0.0) and outcome.obs_high == pytest.approx((0.0, 0.4))
 
 
+def test_a_tracking_task_error_is_the_largest_over_the_episode():
+    outcome = episode_outcome(episode([0.0, 0.0, 0.0], error=-0.02), [1.0], "error", reduction="max")
+    assert outcome.task_error == pytest.approx(1.0)  # the series runs from 1.0 down to -0.02
+    assert episode_outcome(episode([0.0, 0.0, 0.0], error=-0.02), [1.0], "error").task_error == pytest.approx(0.02)
+    with pytest.raises(ValueError, match="reduction"):
+        episode_outcome(episode([0.0]), [1.0], "error", reduction="mean")
+    with pytest.raises(ValueError, match="missing_metric"):
+        episode_outcome(episode([0.0]), [1.0], "missing_metric")
+
+
 def test_time_to_success_is_nan_without_held_time_or_success():
     assert math.isnan(episode_outcome(episode([0.0, 0.0]), [1.0], "error").time_to_success)  # a -v0 env
     failed = episode_outcome(episode([0.0, 0.0], success=False, held_time=0.1), [1.0], "error")

@@ -36,11 +36,12 @@ def measure(env_id: str, episodes: int, seed: int, pushes: list[float], workers:
 
     spec, _, bound = probe(env_id)
     seeds = range(seed, seed + episodes)
-    units = [BenchmarkUnit(u, None, bound, spec.task_error) for u in plan_episode_units(env_id, ["analytic"], seeds,
-                                                                                          workers=workers)]
+    reduction = spec.task_error_reduction
+    units = [BenchmarkUnit(u, None, bound, spec.task_error, reduction=reduction)
+             for u in plan_episode_units(env_id, ["analytic"], seeds, workers=workers)]
     for magnitude in pushes:
         wrapper = {"uact_gym.wrappers.RandomPushes": {"magnitude": magnitude, "rate": push_rate}}
-        units += [BenchmarkUnit(u, None, bound, spec.task_error, keep_obs_range=False)
+        units += [BenchmarkUnit(u, None, bound, spec.task_error, reduction=reduction)
                   for u in plan_episode_units(env_id, ["analytic"], seeds, workers=workers, wrapper=wrapper,
                                               tag=magnitude)]
     report = run_units(units, run_benchmark_unit, workers=workers, label=f"{env_id}: calibration").raise_for_failures()

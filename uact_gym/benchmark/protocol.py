@@ -46,6 +46,7 @@ class BenchmarkUnit:
     bound: tuple[float, ...]
     task_error: str
     keep_obs_range: bool = False
+    reduction: str = "final"
 
     def describe(self) -> str:
         where = "nominal" if self.cell is None else f"{self.cell.axis}={self.cell.level:g}" + (
@@ -57,7 +58,7 @@ def run_benchmark_unit(unit: BenchmarkUnit) -> list[Outcome]:
     """The unit's episodes (``run_episode_unit``), each reduced to an :class:`Outcome`."""
     from uact_gym.execution import run_episode_unit
 
-    return [episode_outcome(e, unit.bound, unit.task_error, unit.keep_obs_range)
+    return [episode_outcome(e, unit.bound, unit.task_error, unit.keep_obs_range, unit.reduction)
             for e in run_episode_unit(unit.episodes)]
 
 
@@ -131,7 +132,8 @@ def plan_nominal(env_id: str, labels: dict[str, str], seeds: Sequence[int], boun
     for label, policy in policies.items():
         for episodes in plan_episode_units(env_id, [policy], seeds, workers=workers, env_kwargs=env_kwargs,
                                            algo=algo, labels=[label]):
-            units.append(BenchmarkUnit(episodes, None, tuple(bound), spec.task_error, keep_obs_range=policy == "analytic"))
+            units.append(BenchmarkUnit(episodes, None, tuple(bound), spec.task_error, policy == "analytic",
+                                       spec.task_error_reduction))
     return units
 
 
@@ -153,7 +155,8 @@ def plan_cells(env_id: str, labels: dict[str, str], seeds: Sequence[int], bound,
                     for episodes in plan_episode_units(env_id, [policy], seeds, episodes_per_unit=min(
                             len(seeds), MAX_EPISODES_PER_UNIT), env_kwargs=env_kwargs, algo=algo, labels=[label],
                             wrapper=cell.wrapper, reset_options=cell.reset_options):
-                        units.append(BenchmarkUnit(episodes, cell, tuple(bound), spec.task_error))
+                        units.append(BenchmarkUnit(episodes, cell, tuple(bound), spec.task_error,
+                                                   reduction=spec.task_error_reduction))
     return units
 
 

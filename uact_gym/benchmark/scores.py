@@ -9,7 +9,8 @@ Per episode (:func:`episode_outcome`, from a recorded ``Episode``):
 ``time_to_success``    s: the episode's end time minus ``info["metrics"]["held_time"]`` at
                        the end (from when the tolerance held for good); NaN when the
                        episode failed or the env records no ``held_time`` (``-v0`` ids)
-``task_error``         |the spec's task-error metric| at the last step (its units)
+``task_error``         |the spec's task-error metric| at the last step, or its largest |value|
+                       over the episode when the spec says ``"max"`` (a tracking task)
 ``effort``             s: Σₖ meanⱼ |aₖⱼ| / boundⱼ · control period, the action integrated
                        over the episode relative to its bound
 ``peak``               maxₖⱼ |aₖⱼ| / boundⱼ ∈ [0, 1]
@@ -33,6 +34,9 @@ import numpy as np
 
 #: the costs of the performance score, in the order the scorecard lists them
 COSTS = ("task_error", "time_to_success", "effort", "peak", "smoothness")
+
+#: how the task-error metric is read from its series
+TASK_ERROR_REDUCTIONS = ("final", "max")
 
 #: below this success rate a level has broken the policy
 BREAKING_SUCCESS = 0.5
@@ -66,7 +70,8 @@ class Outcome:
         return {name: getattr(self, name) for name in COSTS}
 
 
-def episode_outcome(episode: Any, bound: Sequence[float], task_error: str, keep_obs_range: bool = False) -> Outcome:
+def episode_outcome(episode: Any, bound: Sequence[float], task_error: str, keep_obs_range: bool = False,
+                    reduction: str = "final") -> Outcome:
     """The :class:`Outcome` of a recorded episode.
 
     Args:
@@ -74,10 +79,13 @@ def episode_outcome(episode: Any, bound: Sequence[float], task_error: str, keep_
         bound: the symmetric action bound, ``(n_act,)``, physical units.
         task_error: the metric (``info["metrics"]`` name) whose final |value| is the task error.
         keep_obs_range: also record the observations' per-entry extremes.
+        reduction: ``"final"`` (|value| at the last step) or ``"max"`` (largest |value|).
     """
     bound = np.asarray(bound, dtype=np.float64)
     if bound.shape != (episode.actions.shape[1],) or not np.all(bound > 0):
         raise ValueError(f"action bound must be {episode.actions.shape[1]} positive numbers, got {bound}")
+    if reduction not in TASK_ERROR_REDUCTIONS:
+        raise ValueError(f"task-error reduction must be one of {TASK_ERROR_REDUCTIONS}, got {reduction!r}")
     if task_error not in episode.metrics:
         raise ValueError(f"task-error metric {task_error!r} is not among the episode's metrics {sorted(episode.metrics)}")
     relative = np.abs(episode.actions) / bound
@@ -94,7 +102,7 @@ def episode_outcome(episode: Any, bound: Sequence[float], task_error: str, keep_
         seed=int(episode.seed),
         success=bool(episode.success),
         time_to_success=time_to_success,
-        task_error=abs(_final(episode.metrics[task_error])),
+        task_error=_reduced(episode.metrics[task_error], reduction),
         effort=float(np.sum(np.mean(relative, axis=1)) * period) if steps else 0.0,
         peak=float(np.max(relative)) if steps else 0.0,
         smoothness=float(np.mean(np.abs(np.diff(episode.actions, axis=0)) / bound)) if steps > 1 else 0.0,
@@ -105,10 +113,13 @@ def episode_outcome(episode: Any, bound: Sequence[float], task_error: str, keep_
     )
 
 
-def _final(series: np.ndarray) -> float:
+def _reduced(series: np.ndarray, reduction: str) -> float:
+    """|last finite value| or max |finite value| of a metric series (NaN if none is finite)."""
     finite = np.asarray(series, dtype=np.float64)
-    finite = finite[np.isfinite(finite)]
-    return float(finite[-1]) if len(finite) else math.nan
+    finite = np.abs(finite[np.isfinite(finite)])
+    if not len(finite):
+        return math.nan
+    return float(finite[-1] if reduction == "final" else np.max(finite))
 
 
 def performance(success: bool, costs: Mapping[str, float], normalizers: Mapping[str, float]) -> float:

@@ -68,6 +68,8 @@ class BenchmarkSpec:
 
     Attributes:
         task_error: the ``info["metrics"]`` name whose final |value| is the task error.
+        task_error_reduction: ``"final"`` (|value| at the last step) or ``"max"`` (the
+            largest |value| over the episode: a tracking task).
         normalizers: the performance score's nᵢ.
         push_max: largest impulse of the ``push`` axis, N·s (``None``: the axis does not
             apply, e.g. a system that cannot be pushed).
@@ -90,10 +92,16 @@ class BenchmarkSpec:
     encoder_resolutions: tuple[float, ...] = ENCODER_RESOLUTIONS
     episodes: int = 10
     model_exclude: tuple[tuple[str, str], ...] = ()
+    task_error_reduction: str = "final"
 
     def __post_init__(self) -> None:
+        from uact_gym.benchmark.scores import TASK_ERROR_REDUCTIONS
+
         if not isinstance(self.task_error, str) or not self.task_error:
             raise ValueError(f"task_error must name a metric, got {self.task_error!r}")
+        if self.task_error_reduction not in TASK_ERROR_REDUCTIONS:
+            raise ValueError(f"task_error_reduction must be one of {TASK_ERROR_REDUCTIONS}, got "
+                             f"{self.task_error_reduction!r}")
         if self.push_max is not None and not (self.push_max > 0 and math.isfinite(self.push_max)):
             raise ValueError(f"push_max must be a positive number of N·s or None, got {self.push_max!r}")
         if not (self.push_rate > 0 and math.isfinite(self.push_rate)):
@@ -105,7 +113,7 @@ class BenchmarkSpec:
             raise ValueError(f"episodes must be a positive integer, got {self.episodes!r}")
 
     def as_dict(self) -> dict[str, Any]:
-        return {"task_error": self.task_error, "normalizers": self.normalizers.as_dict(), "push_max": self.push_max,
+        return {"task_error": self.task_error, "task_error_reduction": self.task_error_reduction, "normalizers": self.normalizers.as_dict(), "push_max": self.push_max,
                 "push_rate": self.push_rate, "encoder": [list(pair) for pair in self.encoder],
                 "encoder_resolutions": list(self.encoder_resolutions), "episodes": self.episodes,
                 "model_exclude": dict(self.model_exclude), "why": self.why}
@@ -127,6 +135,9 @@ def spec_for(env_id: str) -> BenchmarkSpec:
 
 
 # ---------------------------------------------------------------------------- the systems
+# Reference costs below: the analytic controller's nominal means on seeds 1000-1001 of the
+# -v0 ids (effort in s, smoothness per control period), measured as `calibrate` does.
+
 UNICYCLE = BenchmarkSpec(
     task_error="lean",
     normalizers=Normalizers(task_error=0.05, time_to_success=5.0, effort=0.4, smoothness=0.003),
@@ -135,7 +146,7 @@ UNICYCLE = BenchmarkSpec(
     why="Task error: |lean| at the end, normalized by the 0.05 rad upright tolerance. Time: half the 10 s "
         "episode. Effort 0.4 s and smoothness 0.003 per period: twice the sliding-mode controller's nominal "
         "0.18 s and 0.0016. Encoder: the lean angle and its rate (the wheel's angle is not observed). Push "
-        "max 40 N·s on the 100 kg rider-and-frame.",
+        "max 40 N·s on the 100 kg rider and frame: provisional, to be set with `calibrate --push` on the -v1 id.",
 )
 
 HEAVY_TOP = BenchmarkSpec(
@@ -149,30 +160,34 @@ HEAVY_TOP = BenchmarkSpec(
 )
 
 DIVER = BenchmarkSpec(
-    task_error="entry_error",
-    normalizers=Normalizers(task_error=math.radians(3.0), time_to_success=0.75, effort=0.25, smoothness=0.006),
+    task_error="tracking_error",
+    task_error_reduction="max",
+    normalizers=Normalizers(task_error=0.05, time_to_success=0.75, effort=0.25, smoothness=0.006),
     push_max=20.0,
     push_rate=2.0,
     encoder=(("theta", "theta_dot"), ("joint_angles", "joint_rates")),
-    why="Task error: the entry-angle error at t_f, normalized by a 3° entry tolerance. Time: half the 1.5 s "
-        "flight. Effort 0.25 s and smoothness 0.006 per period: twice the computed-torque controller's nominal "
-        "0.125 s and 0.003. Pushes: 2 per second (a 1.5 s flight would see one push in 1.3 episodes at the "
-        "default 0.5/s). Encoder: the trunk angle and the two joint angles with their rates.",
+    why="Task error: the largest joint-tracking error of the flight (the default 'profile' task), normalized by "
+        "its 0.05 rad tolerance (an 'entry' id would use entry_error at t_f and a 3° tolerance). Time: half the "
+        "1.5 s flight. Effort 0.25 s and smoothness 0.006 per period: twice the computed-torque controller's "
+        "nominal 0.125 s and 0.003. Pushes: 2 per second (a 1.5 s flight sees one push in 1.3 episodes at the "
+        "default 0.5/s); push max 20 N·s on the 70 kg diver: provisional (`calibrate --push`). Encoder: the "
+        "trunk angle and the two joint angles with their rates.",
 )
 
 DOUBLE_PENDULUM = BenchmarkSpec(
     task_error="tracking_error",
-    normalizers=Normalizers(task_error=0.05, time_to_success=2.5, effort=0.5, smoothness=0.01),
+    normalizers=Normalizers(task_error=0.01, time_to_success=2.5, effort=0.004, smoothness=0.0003),
     push_max=10.0,
     encoder=(("angles", "rates"),),
-    why="Task error: the final tracking error, normalized by a 0.05 rad tolerance. Time: half the 5 s episode. "
-        "Effort and smoothness: provisional, to be set from `calibrate` (twice the computed-torque "
-        "controller's nominal). Encoder: both joint angles and their rates.",
+    why="Task error: the final tracking error, normalized by its 0.01 rad tolerance. Time: half the 5 s episode. "
+        "Effort 0.004 s and smoothness 0.0003 per period: twice the computed-torque controller's nominal 0.0019 s "
+        "and 0.00013 (the stabilize task starts near upright: the reference barely acts). Encoder: both joint "
+        "angles and their rates. Push max 10 N·s: provisional (`calibrate --push`).",
 )
 
 TWO_K_PI = BenchmarkSpec(
     task_error="tilt",
-    normalizers=Normalizers(task_error=0.05, time_to_success=2.0, effort=0.5, smoothness=0.01),
+    normalizers=Normalizers(task_error=0.1, time_to_success=2.0, effort=0.4, smoothness=0.003),
     push_max=0.2,
     encoder=(("joint_angles", "joint_rates"),),
     model_exclude=(("yaw_limit", "a joint limit of the task's envelope, not the plant's dynamics"),
@@ -181,29 +196,33 @@ TWO_K_PI = BenchmarkSpec(
                    ("elbow_min", "a joint limit of the task's envelope"),
                    ("elbow_max", "a joint limit of the task's envelope"),
                    ("max_joint_torque", "an actuator limit: the actuator axis covers the drives' strength")),
-    why="Task error: the final tilt from the target vertical, normalized by a 0.05 rad tolerance. Time: half "
-        "the 4 s episode. Effort and smoothness: provisional, to be set from `calibrate`. Encoder: the three "
-        "joint angles and rates (the robot's 10 000-count encoders, read every 4 ms as in the paper).",
+    why="Task error: the final tilt from the target vertical, normalized by its 0.1 rad tolerance. Time: half "
+        "the 4 s episode. Effort 0.4 s and smoothness 0.003 per period: twice the flatness controller's nominal "
+        "0.19 s and 0.0016. Encoder: the three joint angles and rates (the robot's 10 000-count encoders, read "
+        "every 4 ms as in the paper); the pendulum's direction is a unit vector, not an angle. Push max 0.2 N·s "
+        "on the 0.11 kg pendulum: provisional (`calibrate --push`).",
 )
 
 CART_PENDULUM_SYNC = BenchmarkSpec(
     task_error="sync_error",
-    normalizers=Normalizers(task_error=0.02, time_to_success=10.0, effort=2.0, smoothness=0.01),
+    normalizers=Normalizers(task_error=0.02, time_to_success=10.0, effort=10.0, smoothness=0.007),
     push_max=2.0,
     encoder=(("theta", "theta_dot"),),
-    why="Task error: the final synchronization error, normalized by its 0.02 rad tolerance. Time: half the "
-        "20 s episode. Effort and smoothness: provisional, to be set from `calibrate`. Encoder: the pendulum "
-        "angles and rates (the carts' positions are linear, not angles).",
+    why="Task error: the final synchronization error, normalized by a 0.02 rad tolerance. Time: half the 20 s "
+        "episode. Effort 10 s and smoothness 0.007 per period: twice the transverse-linearization controller's "
+        "nominal 5.1 s and 0.0035. Encoder: the pendulum angles and rates (the carts' positions are linear, not "
+        "angles). Push max 2 N·s: provisional (`calibrate --push`).",
 )
 
 SPHERICAL_PENDULUM = BenchmarkSpec(
     task_error="out_of_plane",
-    normalizers=Normalizers(task_error=0.02, time_to_success=10.0, effort=2.0, smoothness=0.01),
+    normalizers=Normalizers(task_error=0.02, time_to_success=10.0, effort=5.0, smoothness=0.003),
     push_max=2.0,
     encoder=(("angles", "angle_rates"),),
     why="Task error: the final out-of-plane angle, normalized by a 0.02 rad tolerance. Time: half the 20 s "
-        "episode. Effort and smoothness: provisional, to be set from `calibrate`. Encoder: the two pendulum "
-        "angles and rates.",
+        "episode. Effort 5 s and smoothness 0.003 per period: twice the transverse-linearization controller's "
+        "nominal 2.4 s and 0.0016. Encoder: the two pendulum angles and rates. Push max 2 N·s: provisional "
+        "(`calibrate --push`).",
 )
 
 __all__ = ["BenchmarkSpec", "ENCODER_RESOLUTION", "ENCODER_RESOLUTIONS", "Normalizers", "PUSH_RATE", "spec_for",
