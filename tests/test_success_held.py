@@ -24,8 +24,16 @@ def heavy_top(env, info):
     return info["metrics"]["tilt"] < env.task.success_tilt
 
 
+def unicycle(env, info):
+    # v1: |θ| < 0.1 rad and |φ̇ − φ̇_d| < 0.75 rad/s + 10 % of |φ̇_d|
+    lean, speed_error = info["metrics"]["lean"], info["metrics"]["speed_error"]
+    command = info["state"][3] - speed_error
+    return abs(lean) < 0.1 and abs(speed_error) < 0.75 + 0.1 * abs(command)
+
+
 #: id -> the tolerance at one step, from info (each system's documented v1 criterion)
 TOLERANCE = {
+    "UAct/Unicycle-v1": unicycle,
     "UAct/HeavyTop-v1": heavy_top,
 }
 

@@ -134,6 +134,10 @@ SYSTEMS: tuple[System, ...] = (
         "uact_gym.baselines.sliding_mode:make_unicycle_controller", 1000,
         "electric unicycle (Kuo), sliding-mode control, pymunk",
         benchmark=f"{_SPECS}:UNICYCLE",
+        versions=(Version(1, (("success", "held"), ("success_lean", 0.1), ("success_speed", 0.75),
+                              ("success_speed_fraction", 0.1)),
+                          "success: |lean| below 0.1 rad and |wheel speed - command| below "
+                          "0.75 rad/s + 10 % of |command|, held for the last 1 s"),),
     ),
     System(
         "UAct/HeavyTop-v0", "uact_gym.envs.heavy_top:HeavyTopEnv",

@@ -70,8 +70,10 @@ class UnicycleEnv(PymunkEnv):
     ## Episode End
 
     Terminated when |θ| > ``fall_angle`` (``info["failure"] = "fell"``) or the simulation
-    diverges; truncated after ``episode_time`` seconds. ``info["is_success"]``: |θ| < 0.05 rad
-    and |φ̇ − φ̇_d| < 0.2 rad/s at that step.
+    diverges; truncated after ``episode_time`` seconds. ``info["is_success"]``: |θ| <
+    ``success_lean`` and |φ̇ − φ̇_d| < ``success_speed`` + ``success_speed_fraction`` · |φ̇_d|
+    (``Task.on_task``; by default 0.05 rad and 0.2 rad/s) at that step; ``info["metrics"]``:
+    ``lean`` θ (rad) and ``speed_error`` φ̇ − φ̇_d (rad/s).
 
     ## Arguments
 
@@ -84,12 +86,15 @@ class UnicycleEnv(PymunkEnv):
     | ``fall_angle`` | 0.5 | |θ| beyond which the rider has fallen, rad |
     | ``initial_lean``, ``initial_rate`` | 0.17453, 0.1 | start spread (RL task), rad, rad/s |
     | ``speed_scale`` | 1.0 | speed error giving reward e⁻¹, rad/s |
+    | ``success_lean`` | 0.05 | |θ| below which a step may succeed, rad |
+    | ``success_speed``, ``success_speed_fraction`` | 0.2, 0.0 | speed error allowed for success: ``success_speed`` + ``success_speed_fraction`` · |φ̇_d|, rad/s |
+    | ``success``, ``success_window`` | ``"step"``, ``None`` | success at the step, or the tolerance held for the last window (1 s) |
     | ``control_period`` | 0.01 | s |
     | ``substeps`` | 10 | pymunk steps per control period |
     | ``episode_time`` | 10.0 | s |
     | physical parameters | see ``models.unicycle.Params`` | ``M, m, r, l, I_M, I_m, g, mu_theta, mu_phi, c_theta, c_phi, bearing_reaction`` |
 
-    The task settings (``scenario`` to ``speed_scale``) are the fields of
+    The task settings (``scenario`` to ``success_window``) are the fields of
     ``models.unicycle.Task`` (``env.task``); ``reset(options={"task": {...}})`` changes them
     for one episode where the spaces stay the same.
 
@@ -102,6 +107,27 @@ class UnicycleEnv(PymunkEnv):
       same seeds and actions; only inputs that used to fail late or silently changed (checked
       types, finite observation bounds, copies that continue the episode, a non-finite
       observation ending the episode instead of leaving the env, uniform ``info`` keys).
+    * v1: ``info["is_success"]`` is the task held: upright, |θ| < ``success_lean`` = 0.1 rad
+      (5.7°), and tracking, |φ̇ − φ̇_d| < ``success_speed`` + ``success_speed_fraction`` · |φ̇_d|
+      = 0.75 rad/s + 10 % of |φ̇_d|, without a break for the last ``success_window`` = 1 s
+      (``success="held"``; ``info["metrics"]["held_time"]`` says for how long). Why: 0.1 rad
+      is a rider standing up (the fall is at 0.5 rad) and leaves room for the lean that
+      rolling against friction needs (0.03 rad at 5 rad/s, 0.05 rad at 10 rad/s,
+      ``models.unicycle.steady_lean``), which v0's 0.05 rad would fail. The speed bound is
+      0.19 m/s of ground speed at a standstill command and grows by 10 % of the command:
+      the sliding-mode controller keeps θ_d = 0, so it rolls with a steady error of about
+      ten times the steady lean (0.3 rad/s at 5 rad/s, 0.6 rad/s at 10 rad/s), and 5 %
+      action noise (σ = 7.5 N·m) shakes the wheel speed by up to 0.42 rad/s at a zero
+      command and 0.8 rad/s at 5 rad/s, a controller visibly doing its job; v0's 0.2 rad/s at
+      the last step measured that jitter and the steady error (80 % under noise on the default
+      task, 0–10 % in the slides' scenario 3 and at a 5 rad/s command). Measured over 10
+      seeds, the reference holds this to the end in every episode of the default task,
+      scenarios 1–3 and a 5 rad/s command, nominal, under 5 % action noise and with ±10 % on
+      ``M, m, r, I_m`` and the four friction coefficients. The window: from the 10° start it
+      settles within about 2.5 s, after a 4 rad/s change of command within about 3 s. Zero or
+      random torques let the rider fall within 0.5 s, never a success; a balancing
+      controller that ignores the command misses it by the command. Observations, actions,
+      rewards and episode ends are those of v0.
     """
 
     params_cls = model.Params
@@ -159,7 +185,14 @@ class UnicycleEnv(PymunkEnv):
         return "fell" if abs(state[0]) > self.task.fall_angle else None
 
     def _is_success(self, state: np.ndarray) -> bool:
-        return abs(state[0]) < 0.05 and abs(state[3] - self.task.commanded_speed(self.time)) < 0.2
+        return self._on_task(state)
+
+    def _task_held(self, state: np.ndarray) -> bool:
+        return self._on_task(state)
+
+    def _on_task(self, state: np.ndarray) -> bool:
+        command = self.task.commanded_speed(self.time)
+        return self.task.on_task(state[0], state[3] - command, command)
 
     # ------------------------------------------------------------------ pymunk scene
     def _build_space(self, space: pymunk.Space) -> None:

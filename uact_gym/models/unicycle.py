@@ -131,15 +131,23 @@ class Task(ModelTask):
     initial_rate: float = 0.1
     #: speed error giving a speed reward of 0.5 e⁻¹, rad/s
     speed_scale: float = 1.0
+    #: |θ| below which the rider counts as upright for success, rad (in (0, fall_angle))
+    success_lean: float = 0.05
+    #: speed error allowed for success at a zero command, rad/s (see :meth:`speed_tolerance`)
+    success_speed: float = 0.2
+    #: part of |φ̇_d| added to ``success_speed`` (0.1: a further 10 % of the command)
+    success_speed_fraction: float = 0.0
 
     _bounds: ClassVar[Mapping[str, Bound]] = {
         "max_torque": POSITIVE, "fall_angle": Bound(0.0, math.pi / 2, high_open=False),
         "initial_rate": NONNEGATIVE, "speed_scale": POSITIVE,
+        "success_speed": POSITIVE, "success_speed_fraction": NONNEGATIVE,
     }
     _choices: ClassVar[Mapping[str, tuple]] = {"scenario": (None, *SCENARIOS)}
 
     def _check(self) -> None:
         self._require("initial_lean", Bound(0.0, self.fall_angle, low_open=False))
+        self._require("success_lean", Bound(0.0, self.fall_angle))
         if self.speed_schedule is not None:
             object.__setattr__(self, "speed_schedule", _checked_schedule(self.speed_schedule))
 
@@ -172,6 +180,17 @@ class Task(ModelTask):
             if time >= start - 1e-12:
                 command = speed
         return command
+
+
+    def speed_tolerance(self, command: float) -> float:
+        """The speed error (rad/s) allowed for success under the command ``command``
+        (rad/s): ``success_speed + success_speed_fraction · |command|``."""
+        return self.success_speed + self.success_speed_fraction * abs(command)
+
+    def on_task(self, lean: float, speed_error: float, command: float) -> bool:
+        """Whether a step meets the task's tolerance: upright, |θ| < ``success_lean``, and
+        tracking, |φ̇ − φ̇_d| < :meth:`speed_tolerance` of the command (rad, rad/s, rad/s)."""
+        return abs(lean) < self.success_lean and abs(speed_error) < self.speed_tolerance(command)
 
 
 def _checked_schedule(schedule: Any) -> tuple[tuple[float, float], ...]:
