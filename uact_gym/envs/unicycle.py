@@ -118,13 +118,15 @@ class UnicycleEnv(PymunkEnv):
       the sliding-mode controller keeps θ_d = 0, so it rolls with a steady error of about
       ten times the steady lean (0.3 rad/s at 5 rad/s, 0.6 rad/s at 10 rad/s), and 5 %
       action noise (σ = 7.5 N·m) shakes the wheel speed by up to 0.42 rad/s at a zero
-      command and 0.8 rad/s at 5 rad/s, a controller visibly doing its job; v0's 0.2 rad/s at
-      the last step measured that jitter and the steady error (80 % under noise on the default
-      task, 0–10 % in the slides' scenario 3 and at a 5 rad/s command). Measured over 10
-      seeds, the reference holds this to the end in every episode of the default task,
-      scenarios 1–3 and a 5 rad/s command, nominal, under 5 % action noise and with ±10 % on
-      ``M, m, r, I_m`` and the four friction coefficients. The window: from the 10° start it
-      settles within about 2.5 s, after a 4 rad/s change of command within about 3 s. Zero or
+      command and 0.8 rad/s at ±5 rad/s, a controller visibly doing its job. v0's 0.2 rad/s
+      at the last step measured that jitter and the steady error: 80 % under noise on the
+      default task, 0 % (nominal) in the slides' scenario 3, 10 % at a 5 rad/s command.
+      Measured over 10 seeds, the reference holds v1's tolerance to the end in every
+      episode of the default task, scenarios 1–3, a 5 rad/s command and a 2 → −2 rad/s
+      schedule, nominal, under 5 % action noise and with ±10 % on ``M, m, r, I_m`` and the
+      four friction coefficients. The window: the nominal tolerance holds from 1.3 s on at
+      the latest in the default task, 2.6 s when rolling up to 5 rad/s and 3.2 s after a
+      4 rad/s change of command, so the last 1 s of a 10 s episode is settled. Zero or
       random torques let the rider fall within 0.5 s, never a success; a balancing
       controller that ignores the command misses it by the command. Observations, actions,
       rewards and episode ends are those of v0.
