@@ -437,9 +437,10 @@ def test_docstring_says_how_to_train_with_stock_sb3_and_checker_warns_only_of_th
 
     doc = env_class(env_id).__doc__
     assert "RescaleAction(gymnasium.make(env_id), -1.0, 1.0)" in doc and "max_episode_steps" in doc
+    env = gym.make(env_id).unwrapped  # (made outside: an earlier version's id warns that a later one exists)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        check_env(gym.make(env_id).unwrapped, skip_render_check=True)
+        check_env(env, skip_render_check=True)
     messages = {re.sub(r"\x1b\[\d+m", "", str(w.message)) for w in caught}
     allowed = ("symmetric and normalized space", "is infinity", "is -infinity")
     assert all(any(a in m for a in allowed) for m in messages), messages
