@@ -56,10 +56,7 @@ def make(env: Any, params: Any = None, **overrides: Any) -> ReferenceController:
                          f"reference controller; the table's envs: {sorted(s.env for s in systems.SYSTEMS)}")
     factory = system.controller_factory()
     model_params = base.params if params is None else params
-    if base.task_cls is None:  # a system that has not declared its Task yet
-        controller = factory(base, model_params, **overrides)
-    else:
-        controller = factory(model_params, base.task, control_spec(base), **overrides)
+    controller = factory(model_params, base.task, control_spec(base), **overrides)
     controller.action_transforms = transforms
     return controller
 

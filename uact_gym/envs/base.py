@@ -17,7 +17,6 @@ specific to it:
 ``_metrics(state)``        task metrics for ``info`` (floats)
 ``_failure(state)``        ``None`` or a short reason (leaving the documented envelope)
 ``_is_success(state)``     the task's success criterion at the current step
-``_observation_bounds(n)`` optional: finite observation bounds where physically bounded
 ``fixed_params()``         optional: Params fields that define a space (not per episode)
 ``_check_params(params)``  optional: the simulator's constraints beyond the model's
 ``disturbance_bodies``     optional: the bodies :meth:`UActEnv.apply_wrench` may push
@@ -46,7 +45,6 @@ delivers the sum of the active ones on every physics step.
 from __future__ import annotations
 
 import functools
-import inspect
 import math
 import numbers
 from typing import Any, Callable, ClassVar, Mapping
@@ -108,7 +106,7 @@ class UActEnv(gym.Env, EzPickle):
 
     params_cls: ClassVar[type[ModelParams]]
     #: the system's ``Task`` (``models/<system>.py``); its fields are constructor kwargs
-    task_cls: ClassVar[type[ModelTask] | None] = None
+    task_cls: ClassVar[type[ModelTask]]
     #: ``observation_layout(task) -> ObservationLayout`` of the system's model module
     layout_of: ClassVar[Callable[[Any], ObservationLayout]]
     #: the system's defaults of the base's and the engine's options (``control_period``,
@@ -178,9 +176,6 @@ class UActEnv(gym.Env, EzPickle):
         ``name`` where it has one) and of ``params_cls`` (physical parameters), with the
         system's ``option_defaults``. Every value is checked; an unknown name lists the
         accepted ones."""
-        if type(self).task_cls is None:  # a system that still declares its own constructor
-            self._init_legacy(**kwargs)
-            return
         cls = type(self)
         unknown = set(kwargs) - set(cls.accepted_kwargs())
         if unknown:
@@ -265,47 +260,12 @@ class UActEnv(gym.Env, EzPickle):
                 return getattr(task, name)
         raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
-    def _init_legacy(
-        self,
-        *,
-        control_period: float,
-        episode_time: float,
-        render_mode: str | None = None,
-        render_size: tuple[int, int] = (480, 360),
-        params: Mapping[str, Any] | None = None,
-    ):
-        self.control_period = check_value("control_period", control_period, POSITIVE)
-        self.episode_time = check_value("episode_time", episode_time, POSITIVE, allow_inf=True)
-        self.render_mode = None if render_mode is None else check_choice(
-            "render_mode", render_mode, tuple(self.metadata["render_modes"]))
-        self.render_size = check_render_size(render_size)
-        self.metadata = dict(self.metadata, render_fps=max(1, int(round(1.0 / self.control_period))))
-        self.time = 0.0
-        self._steps = 0
-        #: the env's own truncation, in steps (``None``: none); see :meth:`set_max_episode_steps`
-        self.max_episode_steps = self.steps_for(self.episode_time)
-        if params is not None and not isinstance(params, Mapping):
-            raise ValueError(f"params must be a mapping (field -> value), got {params!r}")
-        self.nominal_params = self.params_cls().replace(**dict(params or {}))
-        self._check_params(self.nominal_params)
-        self.params = self.nominal_params
-        bound = np.asarray(self._action_bound(), dtype=np.float64)
-        if bound.shape != (len(self.action_names),):
-            raise TypeError(f"{type(self).__name__}._action_bound() must have shape ({len(self.action_names)},)")
-        self.action_space = gym.spaces.Box(-bound.astype(np.float32), bound.astype(np.float32), dtype=np.float32)
-        obs_dim = self._observation(np.zeros(len(self.state_names))).shape[0]
-        low, high = (b.astype(np.float32) for b in self._observation_bounds(obs_dim))
-        constant = low == high  # left unbounded: Gymnasium's checker warns on equal bounds
-        low[constant], high[constant] = -np.inf, np.inf
-        self.observation_space = gym.spaces.Box(low, high, dtype=np.float32)
-        self._last_obs = np.zeros(obs_dim, dtype=np.float32)
-
     @classmethod
     def accepted_kwargs(cls) -> tuple[str, ...]:
-        """Every keyword argument the constructor accepts: its named arguments, then the
-        physical parameters (fields of ``params_cls``) when it takes them as ``**params``."""
+        """Every keyword argument the constructor accepts: the base's and the engine's
+        options, the Task's settings (its ``name`` as ``task``), the physical parameters."""
         cached = cls.__dict__.get("_accepted_kwargs")
-        if cached is None and cls.task_cls is not None:
+        if cached is None:
             task_fields = cls.task_cls.field_names()
             names = [*BASE_OPTIONS, *cls.engine_options, *cls.option_defaults, *task_fields]
             if "name" in task_fields:
@@ -313,12 +273,6 @@ class UActEnv(gym.Env, EzPickle):
                 names.remove("name")
             names += cls.params_cls.field_names()
             cached = tuple(dict.fromkeys(names))
-            cls._accepted_kwargs = cached
-        elif cached is None:
-            parameters = inspect.signature(cls.__init__).parameters.values()
-            named = [p.name for p in parameters if p.name != "self" and p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD)]
-            physical = list(cls.params_cls.field_names()) if any(p.kind is p.VAR_KEYWORD for p in parameters) else []
-            cached = tuple(named + [f for f in physical if f not in named])
             cls._accepted_kwargs = cached
         return cached
 
@@ -328,19 +282,12 @@ class UActEnv(gym.Env, EzPickle):
         an option's or a physical parameter's default); ``ValueError`` for an unknown name."""
         if name not in cls.accepted_kwargs():
             raise ValueError(unknown_names_message(f"keyword argument of {cls.__name__}", [name], cls.accepted_kwargs()))
-        if cls.task_cls is not None:
-            task_fields = cls.task_cls.field_names()
-            if name in task_fields or (name == "task" and "name" in task_fields):
-                return getattr(cls.task_cls(), "name" if name == "task" else name)
-            if name in cls.params_cls.field_names():
-                return getattr(cls.params_cls(), name)
-            return {**BASE_OPTIONS, **cls.engine_options, **cls.option_defaults}[name]
-        parameter = inspect.signature(cls.__init__).parameters.get(name)
-        if parameter is not None and parameter.default is not inspect.Parameter.empty:
-            return parameter.default
+        task_fields = cls.task_cls.field_names()
+        if name in task_fields or (name == "task" and "name" in task_fields):
+            return getattr(cls.task_cls(), "name" if name == "task" else name)
         if name in cls.params_cls.field_names():
             return getattr(cls.params_cls(), name)
-        raise ValueError(f"{cls.__name__}'s keyword argument {name!r} has no default")
+        return {**BASE_OPTIONS, **cls.engine_options, **cls.option_defaults}[name]
 
     @property
     def dt(self) -> float:
@@ -401,11 +348,6 @@ class UActEnv(gym.Env, EzPickle):
         self._check_params(params)
         return params
 
-    def _observation_bounds(self, obs_dim: int) -> tuple[np.ndarray, np.ndarray]:
-        """``(low, high)`` of the observation space, float64 ``(obs_dim,)``: ±inf where an
-        entry is not physically bounded (the default), finite where it is."""
-        return np.full(obs_dim, -np.inf), np.full(obs_dim, np.inf)
-
     # ------------------------------------------------------------------ Gymnasium API
     def reset(self, *, seed: int | None = None, options: Mapping[str, Any] | None = None):
         """Start an episode. Every option is checked before anything changes, and a reset that
@@ -413,7 +355,7 @@ class UActEnv(gym.Env, EzPickle):
         whose observation is not finite) leaves the env as it was: params, simulator, time,
         episode and random generator; ``step`` continues the old episode."""
         options, task, params, state = self._checked_reset_options(options)
-        backup = self._backup(in_place=self._sim_built() and params == self.params and task == self.__dict__.get("task"))
+        backup = self._backup(in_place=self._sim_built() and params == self.params and task == self.task)
         try:
             obs, info = self._start_episode(seed, options, task, params, state)
         except BaseException:
@@ -438,9 +380,7 @@ class UActEnv(gym.Env, EzPickle):
         if overrides is not None and not isinstance(overrides, Mapping):
             raise ValueError(f"reset option 'params' must be a mapping (field -> value), got {type(overrides).__name__}")
         params = self.episode_params(overrides or {})
-        task = self.__dict__.get("task")
-        if self.task_cls is not None:
-            task = self.episode_task(options.get("task"), params)
+        task = self.episode_task(options.get("task"), params)
         state = options.get("state")
         if state is not None:
             state = self._checked_state(state, "reset option 'state'", finite=True)
@@ -495,15 +435,12 @@ class UActEnv(gym.Env, EzPickle):
     def _start_episode(self, seed: int | None, options: dict[str, Any], task: Any, params: ModelParams,
                        state: np.ndarray | None) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
-        task_changed = self.task_cls is not None and task != self.task
-        if params != self.params or task_changed or not self._sim_built():
-            if self.task_cls is not None:
-                self.task = task
-                if task_changed or params != self.params:
-                    self.params = params
-                    self._configure()
-                    self._configure_success()
-            self.params = params
+        if task != self.task or params != self.params:
+            self.task, self.params = task, params
+            self._configure()
+            self._configure_success()
+            self._build_sim()
+        elif not self._sim_built():
             self._build_sim()
         else:
             self._reset_sim()
@@ -794,7 +731,7 @@ class UActEnv(gym.Env, EzPickle):
         self._restore_sim(sim, abandoned)
 
     def _reset_option_names(self) -> tuple[str, ...]:
-        return ("params", "state") if self.task_cls is None else ("params", "task", "state")
+        return ("params", "task", "state")
 
     def _on_reset(self, options: Mapping[str, Any]) -> None:
         """Hook for task-specific reset options (after params, before the state is set)."""
@@ -908,14 +845,6 @@ def per_state(method: Callable[[Any, np.ndarray], Any]) -> Callable[[Any, np.nda
     return cached
 
 
-def split_params(params_cls: type[ModelParams], kwargs: Mapping[str, Any]) -> dict[str, Any]:
-    """Validate that every kwarg names a field of ``params_cls``; return them as a dict."""
-    unknown = set(kwargs) - set(params_cls.field_names())
-    if unknown:
-        raise UnknownArgumentError(unknown_names_message("physical parameter(s)", unknown, params_cls.field_names()))
-    return dict(kwargs)
-
-
 def check_render_size(value: Any) -> tuple[int, int]:
     """``(width, height)`` in pixels: two integers in [1, MAX_RENDER_SIDE], else ``ValueError``."""
     if isinstance(value, (str, bytes, Mapping)) or np.ndim(value) != 1 or len(value) != 2:
@@ -924,4 +853,4 @@ def check_render_size(value: Any) -> tuple[int, int]:
     return check_int("render_size", value[0], side), check_int("render_size", value[1], side)
 
 
-__all__ = ["UActEnv", "per_state", "split_params", "check_choice", "check_value", "Bound", "POSITIVE"]
+__all__ = ["UActEnv", "per_state", "check_choice", "check_value", "Bound", "POSITIVE"]

@@ -72,22 +72,10 @@ class MujocoSimEnv(UActEnv):
     #: MuJoCo's physics step (s; ``control_period`` must be a whole multiple) and integrator
     engine_options = {"timestep": 0.002, "integrator": "RK4"}
 
-    def __init__(self, **kwargs: Any):
-        if type(self).task_cls is not None:
-            super().__init__(**kwargs)  # the base calls _configure_engine
-            return
-        timestep = kwargs.pop("timestep")
-        integrator = kwargs.pop("integrator", "RK4")
-        self._configure_mujoco(timestep, integrator, kwargs["control_period"], kwargs.get("render_mode"))
-        super().__init__(**kwargs)
-
     def _configure_engine(self, *, timestep: float, integrator: str) -> None:
-        self._configure_mujoco(timestep, integrator, self.control_period, self.render_mode)
-
-    def _configure_mujoco(self, timestep: float, integrator: str, control_period: float, render_mode: str | None) -> None:
         self.timestep = check_value("timestep", timestep, POSITIVE)
         self.integrator = check_choice("integrator", integrator, INTEGRATORS)
-        if render_mode == "human":
+        if self.render_mode == "human":
             check_display()
         self.model: mujoco.MjModel | None = None
         self.data: mujoco.MjData | None = None
@@ -97,7 +85,7 @@ class MujocoSimEnv(UActEnv):
         #: ``xfrc_applied`` rows written by the last physics step (zeroed before the next)
         self._forced_rows: list[int] = []
         self._diverged = False
-        control_period = check_value("control_period", control_period, POSITIVE)
+        control_period = self.control_period
         ratio = control_period / self.timestep
         if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-6:
             raise ValueError(

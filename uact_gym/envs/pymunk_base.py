@@ -74,19 +74,6 @@ class PymunkEnv(UActEnv):
     #: Chipmunk steps per control period, solver iterations per step
     engine_options = {"substeps": 10, "solver_iterations": 30}
 
-    def __init__(self, **kwargs: Any):
-        if type(self).task_cls is not None:
-            super().__init__(**kwargs)  # the base calls _configure_engine
-            return
-        substeps = kwargs.pop("substeps")
-        solver_iterations = kwargs.pop("solver_iterations", 30)
-        self.substeps = check_int("substeps", substeps, Bound(low=1, low_open=False))
-        self.solver_iterations = check_int("solver_iterations", solver_iterations, Bound(low=1, low_open=False))
-        self.space: pymunk.Space | None = None
-        self._figure = None
-        super().__init__(**kwargs)
-        self.physics_dt = self.control_period / self.substeps
-
     def _configure_engine(self, *, substeps: int, solver_iterations: int) -> None:
         self.substeps = check_int("substeps", substeps, Bound(low=1, low_open=False))
         self.solver_iterations = check_int("solver_iterations", solver_iterations, Bound(low=1, low_open=False))
