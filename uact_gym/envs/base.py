@@ -1,32 +1,45 @@
 """Engine-independent plumbing shared by every uact_gym environment.
 
 A system module subclasses an engine base (:class:`~uact_gym.envs.pymunk_base.PymunkEnv`
-or :class:`~uact_gym.envs.mujoco_base.MujocoSimEnv`) and implements only what is
-specific to it:
+or :class:`~uact_gym.envs.mujoco_base.MujocoSimEnv`), declares no constructor, and
+implements only what is specific to it. Its contract is declared as data in its model
+module (``models/<system>.py``): ``Params`` (physics), ``Task`` (the task's settings) and
+``observation_layout(task)`` (the observation's named blocks). The base builds the env from
+the keyword arguments: base options (:data:`BASE_OPTIONS`), engine options
+(``engine_options``), Task fields and Params fields, each checked.
 
-=========================  ==============================================================
-``params_cls``             the model's frozen ``Params`` dataclass
-``state_names``            names of the generalized state vector (``info["state"]``)
-``action_names``           names (and so the count) of the action components
-``_action_bound()``        symmetric bound of the action, float64 ``(n_act,)``
-``_initial_state()``       draw the start state from ``self.np_random``
-``get_state()``            simulator -> exact generalized state (float64)
-``set_state(state)``       generalized state -> simulator
-``_observation(state)``    float32 observation
-``_reward(state, action)`` ``(reward, {term: value})``
-``_metrics(state)``        task metrics for ``info`` (floats)
-``_failure(state)``        ``None`` or a short reason (leaving the documented envelope)
-``_is_success(state)``     the task's success criterion at the current step
-``fixed_params()``         optional: Params fields that define a space (not per episode)
-``_check_params(params)``  optional: the simulator's constraints beyond the model's
-``disturbance_bodies``     optional: the bodies :meth:`UActEnv.apply_wrench` may push
-=========================  ==============================================================
+=============================  ===========================================================
+``params_cls``, ``task_cls``   the model's frozen ``Params`` and ``Task`` dataclasses
+``layout_of``                  the model's ``observation_layout(task)`` (sizes the space)
+``option_defaults``            the system's ``control_period``, ``episode_time``, engine options
+``state_names``                names of the generalized state vector (``info["state"]``)
+``action_names``               names (and so the count) of the action components
+``_configure()``               optional: derive what depends on ``self.task`` and
+                               ``self.params`` (orbits, schedules, sizes), before any build
+``_default_episode_time()``    optional: ``episode_time`` when the task decides it
+``_action_bound()``            symmetric bound of the action, float64 ``(n_act,)``
+``_initial_state()``           draw the start state from ``self.np_random``
+``get_state()``                simulator -> exact generalized state (float64)
+``set_state(state)``           generalized state -> simulator
+``_observation(state)``        float32 observation, ordered as the layout
+``_reward(state, action)``     ``(reward, {term: value})``
+``_metrics(state)``            task metrics for ``info`` (floats)
+``_failure(state)``            ``None`` or a short reason (leaving the documented envelope)
+``_is_success(state)``         the task's criterion at the current step (``success="step"``)
+``_task_held(state)``          optional: the task's tolerance at this step (``success="held"``,
+                               the ``-v1`` ids: success = held for the last ``success_window``)
+``fixed_params()``             optional: Params fields that define a space (not per episode)
+``_check_params(params)``      optional: the simulator's constraints beyond the model's
+``disturbance_bodies``         optional: the bodies :meth:`UActEnv.apply_wrench` may push
+=============================  ===========================================================
 
 The hooks of one step all receive the same state: a method deriving what several of them
 need (a direction, a distance) is decorated with :func:`per_state` and computed once.
 
-Conventions (see docs/design.md): physical parameters are constructor kwargs and may be
-replaced for one episode with ``reset(options={"params": {...}})``; actions are clipped to
+Conventions (see docs/design.md and docs/architecture.md): physical parameters and task
+settings are constructor kwargs and may be replaced for one episode with
+``reset(options={"params": {...}, "task": {...}})`` (a task setting that changes a space
+cannot); actions are clipped to
 their bounds, while NaN/inf, a shape other than ``(n,)`` or a non-real dtype raise
 ``ValueError``; a diverging simulation (or a float32-overflowing observation) terminates
 with ``info["failure"]`` and never hands out a non-finite observation or reward; ``info``
