@@ -31,8 +31,63 @@ def unicycle(env, info):
     return abs(lean) < 0.1 and abs(speed_error) < 0.75 + 0.1 * abs(command)
 
 
+class OrbitSwing:
+    """The orbital envs' v1 tolerance, replayed from the episode's infos in order (a new
+    episode at time 0): every swing angle's last amplitude (half its last maximum minus its
+    last minimum) and last period (between its last two maxima, or minima) within the
+    task's relative ``success_amplitude`` and ``success_period``, its last turn at most
+    0.75 periods old, and the shape error below the task's tolerance. A turn is the extreme
+    sample since the previous turn, counted once the angle is back from it by a quarter of
+    the amplitude; the first one after the start is not counted."""
+
+    def __init__(self, angles, shape_error, shape_field):
+        self.angles, self.shape_error, self.shape_field = angles, shape_error, shape_field
+
+    def __call__(self, env, info):
+        task, t, state = env.task, info["time"], info["state"]
+        theta = self.angles(state)
+        if t == 0.0:
+            self.since = [[(t, a)] for a in theta]  # samples since the last turn (or the start)
+            self.seeking = [0] * len(theta)  # +1 a maximum, -1 a minimum, 0 either (before the first turn)
+            self.turns = [{1: [], -1: []} for _ in theta]
+        back = task.amplitude / 4
+        on_task = self.shape_error(state) < getattr(task, self.shape_field)
+        for i, a in enumerate(theta):
+            if t > 0.0:
+                self.since[i].append((t, a))
+            values = [v for _, v in self.since[i]]
+            top, bottom = max(values), min(values)
+            kind = self.seeking[i]
+            if kind == 0 and (top - a >= back or a - bottom >= back):
+                self.seeking[i] = -1 if top - a >= back else 1
+                self.since[i] = [(t, a)]
+            elif kind == 1 and top - a >= back or kind == -1 and a - bottom >= back:
+                extreme = top if kind == 1 else bottom
+                self.turns[i][kind].append(self.since[i][values.index(extreme)])
+                self.seeking[i] = -kind
+                self.since[i] = [(t, a)]
+            maxima, minima = self.turns[i][1], self.turns[i][-1]
+            if not (maxima and minima) or max(len(maxima), len(minima)) < 2:
+                on_task = False
+                continue
+            newer = maxima if maxima[-1][0] > minima[-1][0] else minima  # turns alternate: it has two
+            period = newer[-1][0] - newer[-2][0]
+            amplitude = 0.5 * (maxima[-1][1] - minima[-1][1])
+            on_task = (on_task and t - newer[-1][0] <= 0.75 * task.period
+                       and abs(amplitude - task.amplitude) <= task.success_amplitude * task.amplitude
+                       and abs(period - task.period) <= task.success_period * task.period)
+        return on_task
+
+
+def _cart_angles(state):
+    n = len(state) // 4
+    return list(state[n : 2 * n])
+
+
 #: id -> the tolerance at one step, from info (each system's documented v1 criterion)
 TOLERANCE = {
+    "UAct/CartPendulumSync-v1": OrbitSwing(_cart_angles, lambda s: max(_cart_angles(s)) - min(_cart_angles(s)), "success_sync"),
+    "UAct/SphericalPendulum-v1": OrbitSwing(lambda s: [s[2]], lambda s: abs(s[3]), "success_out_of_plane"),
     "UAct/Unicycle-v1": unicycle,
     "UAct/HeavyTop-v1": heavy_top,
 }

@@ -170,6 +170,12 @@ SYSTEMS: tuple[System, ...] = (
         benchmark=f"{_SPECS}:TWO_K_PI",
         figures=(Figure("paths", f"{_FIGURES}.two_k_pi:paths"),
                  Figure("tilt_and_distance", f"{_FIGURES}.two_k_pi:tilt_and_distance")),
+        versions=(Version(1, (("success", "held"), ("success_tilt", 0.05), ("success_distance", 0.05),
+                              ("reward", "upright_gated")),
+                          "success: the pendulum within 0.05 rad of its target and |S - O| below 0.05 m, held "
+                          "for the last 1 s (cycle: the upright hold's last 1 s, then the last 0.5 s hanging); "
+                          "reward: the position and effort terms multiplied by the uprightness factor "
+                          "(hanging earns 0)"),),
     ),
     System(
         "UAct/CartPendulumSync-v0", "uact_gym.envs.cart_pendulum_sync:CartPendulumSyncEnv",
@@ -177,6 +183,9 @@ SYSTEMS: tuple[System, ...] = (
         "N cart-pendulums oscillating in synchrony (Shiriaev et al. 2009), transverse linearization, pymunk",
         benchmark=f"{_SPECS}:CART_PENDULUM_SYNC",
         figures=(Figure("angles_and_orbit_distance", f"{_FIGURES}.orbital:cart_angles"),),
+        versions=(Version(1, (("success", "held"), ("success_amplitude", 0.2), ("success_period", 0.15), ("success_sync", 0.04)),
+                          "success: every pendulum's amplitude within 20 % and period within 15 % of the task's, "
+                          "synchronised to 0.04 rad, held for the last period (measured from the swing, not the orbit)"),),
     ),
     System(
         "UAct/SphericalPendulum-v0", "uact_gym.envs.spherical_pendulum:SphericalPendulumEnv",
@@ -184,6 +193,10 @@ SYSTEMS: tuple[System, ...] = (
         "spherical pendulum on a puck brought to planar oscillations (Shiriaev et al. 2009), MuJoCo",
         benchmark=f"{_SPECS}:SPHERICAL_PENDULUM",
         figures=(Figure("angles_and_orbit_distance", f"{_FIGURES}.orbital:spherical_angles"),),
+        versions=(Version(1, (("success", "held"), ("success_amplitude", 0.2), ("success_period", 0.15),
+                              ("success_out_of_plane", 0.04)),
+                          "success: the swing's amplitude within 20 % and period within 15 % of the task's, "
+                          "out of plane below 0.04 rad, held for the last period (measured from the swing, not the orbit)"),),
     ),
 )
 

@@ -85,7 +85,8 @@ class CartPendulumSyncEnv(OrbitTaskEnv, PymunkEnv):
     Terminated when a pendulum leans beyond ``max_angle`` (``info["failure"] =
     "pendulum fell"``), a cart leaves its track |x_i| > ``track_half_length`` ("cart left
     its track") or the simulation diverges. Truncated after ``episode_time``.
-    ``info["is_success"]``: orbit distance below ``success_distance``.
+    ``info["is_success"]``: orbit distance below ``success_distance`` (v0); the requested
+    synchronous swing held for one period (v1, see the Version History).
 
     ## Arguments
 
@@ -100,7 +101,9 @@ class CartPendulumSyncEnv(OrbitTaskEnv, PymunkEnv):
     | ``track_half_length`` | 4.0 | m |
     | ``distance_scale`` | 0.1 | orbit distance giving reward e⁻¹ |
     | ``force_cost`` | 0.05 | weight of the force term |
-    | ``success_distance`` | 0.02 | orbit distance counted as success |
+    | ``success_distance`` | 0.02 | orbit distance counted as success (v0) |
+    | ``success_amplitude``, ``success_period`` | 0.2, 0.15 | relative errors of each swing's measured amplitude and period counted as on task (v1) |
+    | ``success_sync`` | 0.04 | spread max θ_i − min θ_i counted as synchronised, rad (v1) |
     | ``control_period`` | 0.01 | s |
     | ``substeps`` | 20 | pymunk steps per control period (0.5 ms: pymunk's first-order step leaves an orbit-distance floor ≈ 16·step/s, ≈ 8e-3) |
     | ``solver_iterations`` | 30 | pymunk's constraint-solver iterations per step |
@@ -120,6 +123,31 @@ class CartPendulumSyncEnv(OrbitTaskEnv, PymunkEnv):
       same seeds and actions; only inputs that used to fail late or silently changed (checked
       types, finite observation bounds, copies that continue the episode, a non-finite
       observation ending the episode instead of leaving the env, uniform ``info`` keys).
+    * v1: ``info["is_success"]`` is the task, measured from the swing and held for one
+      period (``success="held"``, window ``period`` = 5 s; ``info["metrics"]["held_time"]``
+      says for how long): at every step of the last period each pendulum's last amplitude
+      (half the distance between its last maximum and minimum; a turn counts once θ_i is
+      back by a quarter of ``amplitude``) is within ``success_amplitude`` = 20 % of
+      ``amplitude``, its last period (between its last two maxima, or minima) within
+      ``success_period`` = 15 % of ``period``, its last turn at most 0.75 periods old, and
+      the spread max θ_i − min θ_i below ``success_sync`` = 0.04 rad. Why the swing and not
+      the orbit distance: the paper's transverse-linearization controller stabilises the
+      orbit of its own (nominal) model; the distance is measured from the true model's
+      orbit, which under a model error is another one that no controller built on the
+      nominal model aims at. So v0 scored 0/10 under ±10 % on any parameter, even where
+      the requested swing was kept (l ±10 %: 0.18/0.22 rad at 4.93/5.06 s, synchronised
+      to 0.014 rad; v1: 10/10). Why these numbers (reference controller, seeds 0–9): nominal
+      it holds the amplitude within 0.1 %, the period within 0.2 % and the spread below
+      1e-4 rad; under 5 % action noise (σ = 0.5 N) the swing wanders — amplitude within
+      19 %, period within 11 %, spread up to 0.035 rad — visibly the requested synchronous
+      swing: v1 10/10 (v0 0/10). 0.04 rad is a fifth of the amplitude, a lag of about 3 %
+      of a period (a quarter-period lag spreads the angles by ≈ 0.28 rad). What does not
+      count: with M or m −10 % the closed loop settles on a swing of 0.11–0.13 rad, with
+      M or m +10 % on 0.31–0.38 rad, with g −10 % on 0.08 rad (periods 4.4–5.7 s), and
+      with g +10 % a cart leaves its track: the controller's feed-forward and gains are
+      the nominal model's, so these are real misses of the task and count 0/10 under v1 as
+      under v0; zero or random forces let a pendulum fall within a second. Observations,
+      actions, rewards and episode ends are those of v0.
     """
 
     params_cls = model.Params
@@ -166,6 +194,14 @@ class CartPendulumSyncEnv(OrbitTaskEnv, PymunkEnv):
             "sync_error": max(theta) - min(theta),
             "amplitude": sum(self.orbit.amplitudes_of(theta, state[3 * n :])) / n,
         }
+
+    def _swing_angles(self, state: np.ndarray) -> list[float]:
+        n = self.task.n_carts
+        return state[n : 2 * n].tolist()
+
+    def _shape_error(self, state: np.ndarray) -> float:
+        theta = self._swing_angles(state)
+        return max(theta) - min(theta)
 
     def _tilt_fraction(self, state: np.ndarray) -> float:
         n = self.task.n_carts

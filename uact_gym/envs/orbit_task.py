@@ -3,8 +3,18 @@ reach and stay on a periodic target orbit ``self.orbit`` (a ``models.orbits.VHCO
 
 A mixin for an engine base whose ``task_cls`` is a ``models.orbits.OrbitTask``: it derives
 ``self.orbit`` from the task and params in :meth:`OrbitTaskEnv._configure`; the env
-implements :meth:`OrbitTaskEnv._tilt_fraction` and adds its own metrics to
+implements :meth:`OrbitTaskEnv._tilt_fraction`, :meth:`OrbitTaskEnv._swing_angles` and
+:meth:`OrbitTaskEnv._shape_error` and adds its own metrics to
 :meth:`OrbitTaskEnv._orbit_metrics`.
+
+Under ``success="held"`` (the ``-v1`` ids) the task is measured from the trajectory, not
+from the orbit: :class:`SwingMeter` records the turning points of each swing angle, and a
+step is on task while every swing's last amplitude and period are within the task's
+tolerances of the requested ones and the orbit's shape holds (:meth:`OrbitTaskEnv._task_held`),
+for one period. Why not the orbit distance: the paper's controller stabilises the orbit of
+its own (nominal) model; under a model error the true model's orbit (the one the distance
+is measured from) is another one, which no controller built on the nominal model aims
+at, so the distance stays large however well the requested oscillation is kept.
 """
 
 from __future__ import annotations
@@ -16,6 +26,105 @@ from uact_gym.models.orbits import VHCOrbit
 #: share of the per-step reward that rewards staying up, whatever the orbit distance: far
 #: from the orbit exp(−d/scale) is ~0 everywhere and gives a learner no signal at all
 UPRIGHT_WEIGHT = 0.3
+#: a turning point of a swing angle counts once the angle has come back from it by this
+#: share of the requested amplitude (wiggles of a noisy swing near its peak are no turns)
+TURN_HYSTERESIS = 0.25
+#: the swing measurement is stale (off task) once the last turning point is older than this
+#: share of the requested period (a swing within tolerance turns every half period, and a
+#: turn is counted about 0.12 periods after it)
+STALE_AFTER = 0.75
+
+
+class SwingMeter:
+    """The turning points of swing angles (as many as the first sample has), measured one
+    sample at a time.
+
+    A maximum of angle θ is the largest sample since the last minimum, counted once θ has
+    fallen ``hysteresis`` (rad) below it (and a minimum likewise); the first turn after the
+    start is not counted (the start is no turning point). Per angle, from its last counted
+    turns: ``amplitude`` = half the distance between the last maximum and the last
+    minimum (rad), ``period`` = the time between the last two maxima or the last two
+    minima, whichever pair is the newer (s), ``last_turn`` = the time of the last turn (s);
+    ``None`` until measured. Plain floats: a few µs per sample for three angles.
+    """
+
+    __slots__ = ("hysteresis", "_direction", "_extreme", "_extreme_time", "_turns", "period")
+
+    def __init__(self, hysteresis: float):
+        self.hysteresis = float(hysteresis)
+        #: per angle: +1 rising (tracking a maximum), −1 falling, 0 before the first turn
+        self._direction: list[int] = []
+        #: per angle [running maximum, running minimum] before the first turn, then
+        #: [running extreme of the current direction, unused]
+        self._extreme: list[list[float]] | None = None
+        self._extreme_time: list[float] = []
+        #: per angle {+1: (time, value) of the last maximum, −1: of the last minimum}
+        self._turns: list[dict[int, tuple[float, float]]] = []
+        #: per angle: the last measured period, s
+        self.period: list[float | None] = []
+
+    def update(self, time: float, angles: list[float]) -> None:
+        """Take the sample of the angles (rad) at ``time`` (s); samples come in time order."""
+        if self._extreme is None:
+            count = len(angles)
+            self._extreme = [[a, a] for a in angles]
+            self._extreme_time = [time] * count
+            self._direction, self._turns, self.period = [0] * count, [{} for _ in range(count)], [None] * count
+            return
+        h = self.hysteresis
+        for i, angle in enumerate(angles):
+            direction, extreme = self._direction[i], self._extreme[i]
+            if direction == 0:
+                if angle > extreme[0]:
+                    extreme[0] = angle
+                elif angle < extreme[1]:
+                    extreme[1] = angle
+                if extreme[0] - angle >= h or angle - extreme[1] >= h:
+                    self._direction[i] = -1 if extreme[0] - angle >= h else 1
+                    extreme[0] = extreme[1] = angle
+                    self._extreme_time[i] = time
+            elif direction * (angle - extreme[0]) > 0.0:
+                extreme[0] = angle
+                self._extreme_time[i] = time
+            elif direction * (extreme[0] - angle) >= h:
+                turns = self._turns[i]
+                previous = turns.get(direction)
+                turn_time = self._extreme_time[i]
+                if previous is not None:
+                    self.period[i] = turn_time - previous[0]
+                turns[direction] = (turn_time, extreme[0])
+                self._direction[i] = -direction
+                extreme[0] = angle
+                self._extreme_time[i] = time
+
+    def amplitude(self, i: int) -> float | None:
+        """Half the distance between angle ``i``'s last maximum and last minimum, rad."""
+        turns = self._turns[i]
+        if 1 not in turns or -1 not in turns:
+            return None
+        return 0.5 * (turns[1][1] - turns[-1][1])
+
+    def last_turn(self, i: int) -> float | None:
+        """The time of angle ``i``'s last counted turn, s."""
+        turns = self._turns[i]
+        return max(t for t, _ in turns.values()) if turns else None
+
+    def within(self, time: float, amplitude: float, period: float, amplitude_tolerance: float,
+               period_tolerance: float) -> bool:
+        """Whether every angle's amplitude and period are measured, fresh (the last turn at
+        most :data:`STALE_AFTER` periods before ``time``) and within the relative tolerances
+        of ``amplitude`` (rad) and ``period`` (s); ``False`` before any sample."""
+        if not self.period:
+            return False
+        for i in range(len(self.period)):
+            measured, last = self.amplitude(i), self.last_turn(i)
+            if measured is None or self.period[i] is None or time - last > STALE_AFTER * period:
+                return False
+            if abs(measured - amplitude) > amplitude_tolerance * amplitude:
+                return False
+            if abs(self.period[i] - period) > period_tolerance * period:
+                return False
+        return True
 
 
 class OrbitTaskEnv:
@@ -25,6 +134,8 @@ class OrbitTaskEnv:
 
     #: the target orbit of the current task and params (set by :meth:`_configure`)
     orbit: VHCOrbit
+    #: under ``success="held"``: the swing measurement of the episode (new at each reset)
+    _swings: SwingMeter | None = None
 
     def _configure(self) -> None:
         super()._configure()
@@ -52,3 +163,32 @@ class OrbitTaskEnv:
 
     def _is_success(self, state: np.ndarray) -> bool:
         return self.orbit.orbit_distance(state) < self.task.success_distance
+
+    # ------------------------------------------------------------------ success="held"
+    def _swing_angles(self, state: np.ndarray) -> list[float]:
+        """The swing angle(s) whose amplitude and period the task asks for, rad (plain floats)."""
+        raise NotImplementedError
+
+    def _shape_error(self, state: np.ndarray) -> float:
+        """How far the state departs from the orbit's shape (rad), compared with the task's
+        ``_shape_tolerance`` field."""
+        raise NotImplementedError
+
+    def _on_reset(self, options) -> None:
+        super()._on_reset(options)
+        if self._held_success:
+            self._swings = SwingMeter(TURN_HYSTERESIS * self.task.amplitude)
+
+    def _task_held(self, state: np.ndarray) -> bool:
+        """The requested oscillation, measured from the trajectory: every swing's last
+        amplitude within ``success_amplitude`` and its last period within ``success_period``
+        (relative) of the task's, measured fresh (:class:`SwingMeter`), and the shape error
+        below the task's shape tolerance at this step."""
+        task = self.task
+        self._swings.update(self.time, self._swing_angles(state))
+        return (self._shape_error(state) < getattr(task, task._shape_tolerance)
+                and self._swings.within(self.time, task.amplitude, task.period, task.success_amplitude, task.success_period))
+
+    def _default_success_window(self) -> float:
+        """One period of the task (s)."""
+        return self.task.period

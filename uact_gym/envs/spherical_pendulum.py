@@ -79,7 +79,8 @@ class SphericalPendulumEnv(OrbitTaskEnv, MujocoSimEnv):
     Terminated when |ε₁| or |ε₂| exceeds ``max_tilt`` ("pendulum fell"), the puck leaves
     the square |x₁|, |x₂| ≤ ``arena_half_size`` ("puck left the arena") or the simulation
     diverges. Truncated after ``episode_time``. ``info["is_success"]``: orbit distance
-    below ``success_distance``.
+    below ``success_distance`` (v0); the requested planar swing held for one period (v1,
+    see the Version History).
 
     ## Arguments
 
@@ -93,7 +94,9 @@ class SphericalPendulumEnv(OrbitTaskEnv, MujocoSimEnv):
     | ``arena_half_size`` | 4.0 | m |
     | ``distance_scale`` | 0.1 | orbit distance giving reward e⁻¹ |
     | ``force_cost`` | 0.05 | |
-    | ``success_distance`` | 0.02 | |
+    | ``success_distance`` | 0.02 | orbit distance counted as success (v0) |
+    | ``success_amplitude``, ``success_period`` | 0.2, 0.15 | relative errors of the swing's measured amplitude and period counted as on task (v1) |
+    | ``success_out_of_plane`` | 0.04 | |ε₂| counted as a planar swing, rad (v1) |
     | ``control_period`` | 0.01 | s |
     | ``timestep`` | 0.002 | MuJoCo step (RK4), s |
     | ``integrator`` | ``"RK4"`` | MuJoCo's integrator: ``"RK4"``, ``"implicitfast"``, ``"implicit"`` or ``"Euler"`` |
@@ -112,6 +115,29 @@ class SphericalPendulumEnv(OrbitTaskEnv, MujocoSimEnv):
       same seeds and actions; only inputs that used to fail late or silently changed (checked
       types, finite observation bounds, copies that continue the episode, a non-finite
       observation ending the episode instead of leaving the env, uniform ``info`` keys).
+    * v1: ``info["is_success"]`` is the task, measured from the swing and held for one
+      period (``success="held"``, window ``period`` = 5 s; ``info["metrics"]["held_time"]``
+      says for how long): at every step of the last period the last amplitude of ε₁ (half
+      the distance between its last maximum and minimum; a turn counts once ε₁ is back by
+      a quarter of ``amplitude``) is within ``success_amplitude`` = 20 % of ``amplitude``,
+      its last period (between its last two maxima, or minima) within ``success_period`` =
+      15 % of ``period``, its last turn at most 0.75 periods old, and |ε₂| below
+      ``success_out_of_plane`` = 0.04 rad. Why the swing and not the orbit distance: the
+      paper's transverse-linearization controller stabilises the orbit of its own
+      (nominal) model; the distance is measured from the true model's orbit, which under a
+      model error is another one that no controller built on the nominal model aims at. So
+      v0 scored 0/10 under ±10 % on any parameter, even where the requested swing was kept
+      (l ±10 %: 0.17/0.24 rad at 4.97/5.01 s, in the plane; v1: 9/10 each). Why these
+      numbers (reference controller, seeds 0–9): nominal it holds the amplitude within 2 %,
+      the period within 0.2 % and |ε₂| below 1e-4 rad; under 5 % action noise (σ = 0.5 N)
+      the swing wanders — amplitude within 18 %, period within 7 %, |ε₂| up to 0.011 rad —
+      visibly the requested planar swing: v1 10/10 (v0 0/10). 0.04 rad is a fifth of the
+      amplitude. What does not count: with M, m or g −10 % the closed loop settles on a
+      swing of 0.05–0.09 rad, with m +10 % on 0.42 rad (4 of 10 fall), with M or g +10 %
+      the pendulum falls or the puck leaves the arena: the controller's feed-forward and
+      gains are the nominal model's, so these are real misses of the task and count 0/10
+      under v1 as under v0; zero or random forces let the pendulum fall within a second.
+      Observations, actions, rewards and episode ends are those of v0.
     """
 
     params_cls = model.Params
@@ -153,6 +179,12 @@ class SphericalPendulumEnv(OrbitTaskEnv, MujocoSimEnv):
             "amplitude": self.orbit.amplitude_of(state[2], state[6]),
             "out_of_plane": abs(float(state[3])),
         }
+
+    def _swing_angles(self, state: np.ndarray) -> list[float]:
+        return [float(state[2])]
+
+    def _shape_error(self, state: np.ndarray) -> float:
+        return abs(float(state[3]))
 
     def _tilt_fraction(self, state: np.ndarray) -> float:
         return (max(abs(state[2]), abs(state[3])) / self.task.max_tilt) ** 2

@@ -66,10 +66,14 @@ class Task(OrbitTask):
     max_angle: float = 0.8
     #: half-length of each track, m: |x_i| beyond it ends the episode
     track_half_length: float = 4.0
+    #: under ``success="held"``: the largest spread max_i θ_i − min_i θ_i of the pendulums'
+    #: angles counted as synchronised, rad
+    success_sync: float = 0.04
 
-    _bounds: ClassVar[Mapping[str, Bound]] = {"n_carts": Bound(low=1, low_open=False)}  # with OrbitTask's
+    _bounds: ClassVar[Mapping[str, Bound]] = {"n_carts": Bound(low=1, low_open=False), "success_sync": POSITIVE}  # with OrbitTask's
     _fall_limit: ClassVar[str] = "max_angle"
     _workspace: ClassVar[str] = "track_half_length"
+    _shape_tolerance: ClassVar[str] = "success_sync"
 
     def target_orbit(self, params: Params) -> VHCOrbit:
         """:func:`sync_orbit` of ``n_carts`` systems under ``params``."""

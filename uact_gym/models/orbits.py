@@ -525,7 +525,11 @@ class OrbitTask(ModelTask):
     orbit of :meth:`target_orbit` (amplitude ``amplitude``, period ``period``) from a random
     start near the upright. The env's reward is ``0.3 (1 − tilt fraction) + 0.7
     exp(−d/distance_scale) − force_cost · mean((u/force_limit)²)``, ``d`` the orbit distance;
-    a step succeeds while ``d < success_distance``.
+    a step succeeds while ``d < success_distance`` (``success="step"``). Under
+    ``success="held"`` the task is measured from the trajectory instead (the envs'
+    ``OrbitTaskEnv``): the swing's amplitude and period within ``success_amplitude`` and
+    ``success_period`` of the requested ones and the orbit's shape within the subclass's
+    ``_shape_tolerance``, held for one ``period``.
 
     A subclass adds its fall limit and the extent of its workspace and names them in
     ``_fall_limit`` (an angle, rad, in (amplitude, π/2)) and ``_workspace`` (m, > 0): the
@@ -547,17 +551,26 @@ class OrbitTask(ModelTask):
     distance_scale: float = 0.1
     #: weight of the force term of the reward
     force_cost: float = 0.05
-    #: orbit distance below which a step counts as a success
+    #: orbit distance below which a step counts as a success (``success="step"``, the ``-v0`` ids)
     success_distance: float = 0.02
+    #: under ``success="held"``: the largest relative error of the measured swing amplitude
+    #: (half the distance between the last maximum and minimum of each swing angle)
+    success_amplitude: float = 0.2
+    #: under ``success="held"``: the largest relative error of the measured period (the time
+    #: between the last two maxima, or the last two minima, of each swing angle)
+    success_period: float = 0.15
 
     _bounds: ClassVar[Mapping[str, Bound]] = {
         "amplitude": Bound(0.0, math.pi / 2), "period": POSITIVE, "force_limit": POSITIVE,
         "rate_spread": NONNEGATIVE, "distance_scale": POSITIVE, "force_cost": NONNEGATIVE,
-        "success_distance": POSITIVE,
+        "success_distance": POSITIVE, "success_amplitude": Bound(0.0, 1.0), "success_period": Bound(0.0, 1.0),
     }
     #: the subclass's fields of the fall limit (rad) and the workspace's half-size (m)
     _fall_limit: ClassVar[str]
     _workspace: ClassVar[str]
+    #: the subclass's field of the largest departure (rad) from the orbit's shape under
+    #: ``success="held"`` (the pendulums' spread, the out-of-plane angle)
+    _shape_tolerance: ClassVar[str]
 
     def _check(self) -> None:
         self._require(self._fall_limit, Bound(self.amplitude, math.pi / 2))

@@ -27,7 +27,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-from typing import ClassVar
+from typing import ClassVar, Mapping
 
 import numpy as np
 
@@ -67,8 +67,13 @@ class Task(OrbitTask):
     #: half-size of the square arena, m: |x₁| or |x₂| beyond it ends the episode
     arena_half_size: float = 4.0
 
+    #: under ``success="held"``: the largest out-of-plane angle |ε₂| counted as a planar swing, rad
+    success_out_of_plane: float = 0.04
+
+    _bounds: ClassVar[Mapping[str, Bound]] = {"success_out_of_plane": POSITIVE}  # with OrbitTask's
     _fall_limit: ClassVar[str] = "max_tilt"
     _workspace: ClassVar[str] = "arena_half_size"
+    _shape_tolerance: ClassVar[str] = "success_out_of_plane"
 
     def _check(self) -> None:
         super()._check()
