@@ -84,8 +84,14 @@ def _cart_angles(state):
     return list(state[n : 2 * n])
 
 
+def two_k_pi(env, info):
+    # v1 (the registered swingup): the pendulum within 0.05 rad of upright and |S − O| < 0.05 m
+    return info["metrics"]["tilt"] < 0.05 and info["metrics"]["s_distance"] < 0.05
+
+
 #: id -> the tolerance at one step, from info (each system's documented v1 criterion)
 TOLERANCE = {
+    "UAct/2kPi-v1": two_k_pi,
     "UAct/CartPendulumSync-v1": OrbitSwing(_cart_angles, lambda s: max(_cart_angles(s)) - min(_cart_angles(s)), "success_sync"),
     "UAct/SphericalPendulum-v1": OrbitSwing(lambda s: [s[2]], lambda s: abs(s[3]), "success_out_of_plane"),
     "UAct/Unicycle-v1": unicycle,

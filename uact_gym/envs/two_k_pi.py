@@ -208,6 +208,16 @@ class TwoKPiEnv(MujocoSimEnv):
         self.speed_loop_gains = model.speed_loop_gains(params)
         self._l_H = params.l_H
         self._joint_ranges = [tuple(limits) for limits in params.joint_ranges.tolist()]
+        #: ``cycle`` under ``success="held"``: [start, end) of the upright hold's checked stretch, s
+        self.upright_check = task.upright_check(self.schedule.swing.T) if task.name == "cycle" else None
+        if task.success == "held" and task.name == "cycle" and task.hold_time < self.control_period:
+            raise ValueError(f"parameter 'hold_time' = {task.hold_time:g} s is shorter than a control period "
+                             f"({self.control_period:g} s): success='held' checks the cycle's upright hold, "
+                             "which needs at least one step")
+
+    def _default_success_window(self) -> float:
+        """1 s (swingup, stabilize), 0.5 s (cycle's rest after the fall): ``Task.default_success_window``."""
+        return self.task.default_success_window()
 
     def _default_episode_time(self) -> float:
         """4 s (swingup, stabilize), 2T + hold_time + 1.5 s (cycle): ``Task.default_episode_time``."""
@@ -253,6 +263,8 @@ class TwoKPiEnv(MujocoSimEnv):
                     "duration": check_value("push duration", push.get("duration", self.control_period), POSITIVE),
                     "force": force}
         self._push = push
+        # the cycle's upright hold under success="held": steps checked so far, all within the tolerance
+        self._upright_steps, self._upright_ok = 0, True
 
     def _action_bound(self) -> np.ndarray:
         p = self.params
@@ -318,6 +330,14 @@ class TwoKPiEnv(MujocoSimEnv):
     def _reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
         kin = self._kinematics(state)
         r1, r2, r3 = (a / b for a, b in zip(action.tolist(), self.action_space.high.tolist()))
+        if self.task.reward == "upright_gated":
+            upright = 0.5 * (1.0 + self._target_sign() * kin.u[2])
+            terms = {
+                "upright": UPRIGHT_WEIGHT * upright,
+                "position": POSITION_WEIGHT * upright * math.exp(-((kin.s_distance / self.task.position_scale) ** 2)),
+                "effort": EFFORT_WEIGHT * upright * (1.0 - (r1 * r1 + r2 * r2 + r3 * r3) / 3.0),
+            }
+            return float(sum(terms.values())), terms
         terms = {
             "upright": UPRIGHT_WEIGHT * 0.5 * (1.0 + self._target_sign() * kin.u[2]),
             "position": POSITION_WEIGHT * math.exp(-((kin.s_distance / self.task.position_scale) ** 2)),
@@ -351,10 +371,28 @@ class TwoKPiEnv(MujocoSimEnv):
         return None
 
     def _is_success(self, state: np.ndarray) -> bool:
+        return self._on_target(state)
+
+    def _on_target(self, state: np.ndarray) -> bool:
+        """The pendulum within ``success_tilt`` of its target direction and |S − O| <
+        ``success_distance`` now (``Task.on_target``)."""
         kin = self._kinematics(state)
         angle = math.acos(max(-1.0, min(1.0, self._target_sign() * kin.u[2])))  # u·(±k)
-        task = self.task
-        return angle < task.success_tilt and kin.s_distance < task.success_distance
+        return self.task.on_target(angle, kin.s_distance)
+
+    def _task_held(self, state: np.ndarray) -> bool:
+        # swingup, stabilize: on target (upright at O). cycle: back on target (hanging at O)
+        # after the fall, provided the upright hold's last second was on target at every step
+        on_target = self._on_target(state)
+        if self.upright_check is None:
+            return on_target
+        start, end = self.upright_check
+        if self.time >= end:  # as _target_sign: the fall has started
+            return on_target and self._upright_steps > 0 and self._upright_ok
+        if self.time + 1e-9 >= start:
+            self._upright_steps += 1
+            self._upright_ok = self._upright_ok and on_target
+        return False
 
     # ------------------------------------------------------------------ MuJoCo model
     @property

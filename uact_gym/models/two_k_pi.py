@@ -664,10 +664,19 @@ class ReferenceSchedule:
 TASKS = ("swingup", "stabilize", "cycle")
 #: what the agent commands: joint speed set-points through the servos, or joint torques
 ACTUATIONS = ("velocity", "torque")
+#: the per-step rewards (:class:`Task`'s ``reward``): ``"v0"`` adds the uprightness, position
+#: and effort terms; ``"upright_gated"`` multiplies the position and effort terms by the
+#: uprightness factor, so that a hanging pendulum earns nothing (the ``-v1`` ids)
+REWARDS = ("v0", "upright_gated")
 #: default episode length per task, s: the swing-up (T ≈ 1.24 s) and ≈ 2.8 s of holding;
 #: the cycle's: its rise, ``hold_time`` upright, fall and this long at rest hanging
 _EPISODE_TIME = {"swingup": 4.0, "stabilize": 4.0}
 _CYCLE_REST = 1.5
+#: ``cycle`` under ``success="held"``: the last seconds of the upright hold that must be within
+#: the tolerance (:meth:`Task.upright_check`), and the default window of the rest hanging
+#: after the fall (:meth:`Task.default_success_window`), s
+CYCLE_UPRIGHT_CHECK = 1.0
+CYCLE_REST_WINDOW = 0.5
 
 
 @dataclasses.dataclass(frozen=True)
@@ -686,8 +695,12 @@ class Task(ModelTask):
         initial_tilt: spread of the initial Cardan angles, U(±initial_tilt), rad.
         workspace_radius: |S − O| beyond which the episode fails, m.
         position_scale: |S − O| giving a position reward of 0.3 e⁻¹, m.
-        success_tilt: angle from the target direction below which a step may succeed, rad.
-        success_distance: |S − O| below which a step may succeed, m.
+        reward: ``"v0"`` (0.6 f + 0.3 p + 0.1 e, f the uprightness factor (1 + u·k_target)/2, p
+            the position and e the effort factor, each in [0, 1]) or ``"upright_gated"``
+            (0.6 f + 0.3 f p + 0.1 f e: 0 hanging, ≈ 1 upright at O; the ``-v1`` ids).
+        success_tilt: angle from the target direction below which a step may succeed, rad
+            (under ``success="held"``: the tolerance that must hold).
+        success_distance: |S − O| below which a step may succeed, m (the same).
     """
 
     name: str = "swingup"
@@ -696,10 +709,11 @@ class Task(ModelTask):
     initial_tilt: float = 0.02
     workspace_radius: float = 0.35
     position_scale: float = 0.1
+    reward: str = "v0"
     success_tilt: float = 0.1
     success_distance: float = 0.05
 
-    _choices: ClassVar[Mapping[str, tuple]] = {"name": TASKS, "actuation": ACTUATIONS}
+    _choices: ClassVar[Mapping[str, tuple]] = {"name": TASKS, "actuation": ACTUATIONS, "reward": REWARDS}
     _bounds: ClassVar[Mapping[str, Bound]] = {
         "hold_time": NONNEGATIVE, "initial_tilt": Bound(0.0, 0.5, low_open=False),
         "workspace_radius": POSITIVE, "position_scale": POSITIVE,
@@ -724,6 +738,25 @@ class Task(ModelTask):
         T = swing_time
         return {"swingup": (T, math.inf), "stabilize": (0.0, math.inf), "cycle": (T, T + self.hold_time)}[self.name]
 
+    def on_target(self, angle: float, s_distance: float) -> bool:
+        """Whether one step is within the success tolerance: the pendulum within
+        ``success_tilt`` of its target direction (``angle``, rad) and |S − O| = ``s_distance``
+        (m) below ``success_distance``."""
+        return angle < self.success_tilt and s_distance < self.success_distance
+
+    def upright_check(self, swing_time: float) -> tuple[float, float]:
+        """``cycle`` under ``success="held"``: [start, end) of the stretch at the end of the
+        upright hold during which the tolerance must hold at every step for the cycle to
+        count — the hold's last :data:`CYCLE_UPRIGHT_CHECK` s (all of it if shorter), s."""
+        start, end = self.hold_window(swing_time)
+        return max(start, end - CYCLE_UPRIGHT_CHECK), end
+
+    def default_success_window(self) -> float:
+        """Seconds the tolerance must hold at the episode's end under ``success="held"`` when
+        ``success_window`` is ``None``: 1 s (swingup, stabilize: upright at O), or
+        :data:`CYCLE_REST_WINDOW` (cycle: back hanging at O after the fall)."""
+        return CYCLE_REST_WINDOW if self.name == "cycle" else 1.0
+
 
 def observation_layout(task: Task) -> ObservationLayout:
     """``[θ (3), θ̇ (3), u (3), u̇ (3), t]``: the arm's joint angles and rates, the pendulum's
@@ -740,7 +773,7 @@ def observation_layout(task: Task) -> ObservationLayout:
 
 
 __all__ = [
-    "Task", "TASKS", "ACTUATIONS", "observation_layout", "ROD_AXIAL_INERTIA", "LINK_AXIAL_FRACTION",
+    "Task", "TASKS", "ACTUATIONS", "REWARDS", "CYCLE_UPRIGHT_CHECK", "CYCLE_REST_WINDOW", "observation_layout", "ROD_AXIAL_INERTIA", "LINK_AXIAL_FRACTION",
     "link_inertia", "base_inertia", "joint_inertias", "speed_loop_gains",
     "Params", "oscillation_centre", "gravity_vector", "direction_from_centre", "point_from_centre",
     "point_pendulum_acceleration", "point_pendulum_rhs", "shoulder_position", "arm_forward", "arm_jacobian",
