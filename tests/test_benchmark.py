@@ -21,6 +21,8 @@ from uact_gym.benchmark.specs import ENCODER_RESOLUTION, BenchmarkSpec, Normaliz
 from uact_gym.evaluation.cli import main
 from uact_gym.execution import EpisodeUnit, build_wrapper
 
+pytestmark = pytest.mark.filterwarnings("ignore:.*out of date")  # the -v0 ids: the machinery, not the task
+
 ROOT = Path(__file__).resolve().parents[1]
 ENV = "UAct/Unicycle-v0"
 SHORT = {"episode_time": 1.0}  # 100 steps: the protocol's machinery, not the task
@@ -67,8 +69,8 @@ def test_observation_noise_std_is_the_level_times_each_blocks_range():
 
 
 def test_a_vector_block_gets_one_scale_its_largest_entry_range():
-    env = gym.make("UAct/HeavyTop-v0")
-    ctx = axes.context(env, spec_for("UAct/HeavyTop-v0"))
+    env = gym.make("UAct/HeavyTop-v1")
+    ctx = axes.context(env, spec_for("UAct/HeavyTop-v1"))
     span = np.array([1.0, 2.0, 3.0, 0.1, 0.2, 0.05, 10.0, 20.0])
     assert axes.observation_scale(ctx, np.zeros(8), span) == pytest.approx((3, 3, 3, 0.2, 0.2, 0.2, 20, 20))
 
@@ -113,7 +115,7 @@ def test_encoder_cells_quantize_the_specs_blocks_and_heavy_top_has_none():
     lean = env.unwrapped.observation_layout.index("lean")
     counts = obs[lean] / (10 * ENCODER_RESOLUTION)
     assert abs(counts - round(counts)) < 1e-3
-    top = axes.context(gym.make("UAct/HeavyTop-v0"), spec_for("UAct/HeavyTop-v0"))
+    top = axes.context(gym.make("UAct/HeavyTop-v1"), spec_for("UAct/HeavyTop-v1"))
     assert "angle" in AXIS["encoder"].not_applicable(top)
 
 
@@ -125,7 +127,7 @@ def test_reduced_levels_are_the_nominal_and_the_last():
 
 
 def test_model_axis_lists_what_it_leaves_out():
-    env = gym.make("UAct/HeavyTop-v0")
+    env = gym.make("UAct/HeavyTop-v1")
     ctx = axes.context(env, BenchmarkSpec("tilt", Normalizers(0.1, 5.0, 0.1, 0.002), None, "test",
                                           model_exclude=(("g", "gravity is not in doubt"),)))
     assert "g" not in ctx.model_params and ctx.model_excluded["g"] == "gravity is not in doubt"
@@ -174,6 +176,10 @@ def test_the_scorecard_holds_every_axis_its_levels_and_the_scores(two_runs):
     assert set(entry["axes"]) == set(card["protocol"]["axes"]) == set(AXIS)  # the unicycle has every axis
     model = entry["axes"]["model"]
     assert model["levels"] == [1.0, 1.25] and set(model["per_parameter"]) == set(card["protocol"]["model_parameters"])
+    for parameter, rates in model["per_parameter"].items():  # each parameter's own breaking point
+        broken = [level for level, rate in zip(model["levels"], rates) if rate < 0.5]
+        assert model["per_parameter_breaking_point"][parameter] == {
+            "below": 1.0 if rates[0] < 0.5 else None, "above": broken[0] if broken else None}
     for name, curve in entry["axes"].items():
         assert len(curve["success"]) == 2 and all(0 <= s <= 1 for s in curve["success"])
         assert curve["mean_success"] == pytest.approx(np.mean(curve["success"]))

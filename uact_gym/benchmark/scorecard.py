@@ -34,7 +34,8 @@ def _rate(outcomes) -> float | None:
 
 def axis_curve(result: BenchmarkResult, label: str, axis_name: str) -> dict[str, Any]:
     """One axis of one policy: ``levels``, ``success`` per level (``None`` where a unit
-    failed), ``mean_success``, ``breaking_point``; ``model`` adds ``per_parameter``."""
+    failed), ``mean_success``, ``breaking_point``; ``model`` adds ``per_parameter`` (each
+    parameter's success per level) and ``per_parameter_breaking_point``."""
     axis = AXIS[axis_name]
     levels = result.levels[axis_name]
     nominal = _rate(result.nominal.get(label))
@@ -61,6 +62,9 @@ def axis_curve(result: BenchmarkResult, label: str, axis_name: str) -> dict[str,
     }
     if axis_name == "model":
         curve["per_parameter"] = per_parameter
+        curve["per_parameter_breaking_point"] = {
+            name: breaking_point(levels, rates, axis.nominal, axis.two_sided) if None not in rates else None
+            for name, rates in per_parameter.items()}
     return curve
 
 
@@ -156,14 +160,14 @@ def read(path: Path) -> dict[str, Any]:
 
 
 def format_breaking_point(point: Any, unit: str = "") -> str:
-    """``"0.3"``, ``"never"``, ``"below 0.8 / above 1.2"`` (a two-sided axis)."""
+    """``"0.3"``, ``"never"``, ``"low 0.8 / high never"`` (a two-sided axis: each direction)."""
     def one(value):
         return "never" if value is None else f"{value:g}{unit}"
 
     if isinstance(point, dict):
         if point["below"] is None and point["above"] is None:
             return "never"
-        return f"≤ {one(point['below'])} / ≥ {one(point['above'])}"
+        return f"low {one(point['below'])} / high {one(point['above'])}"
     return one(point)
 
 
@@ -215,6 +219,14 @@ def markdown(card: dict[str, Any], figure: str | None = None) -> str:
             mean = "—" if curve["mean_success"] is None else f"{100 * curve['mean_success']:.0f} %"
             lines.append(f"| {label} | " + " | ".join(_pct(v) for v in curve["success"]) +
                          f" | {mean} | {format_breaking_point(curve['breaking_point'])} |")
+        if name == "model":
+            for label, entry in card["policies"].items():
+                curve = entry["axes"][name]
+                for parameter, rates in curve["per_parameter"].items():
+                    point = curve.get("per_parameter_breaking_point", {}).get(parameter)
+                    mean = "—" if None in rates else f"{100 * sum(rates) / len(rates):.0f} %"
+                    lines.append(f"| {label}: `{parameter}` | " + " | ".join(_pct(v) for v in rates) +
+                                 f" | {mean} | {format_breaking_point(point)} |")
         lines.append("")
     protocol = card["protocol"]
     if protocol["not_applicable"]:

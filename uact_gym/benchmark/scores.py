@@ -159,25 +159,28 @@ def wilson_interval(successes: int, n: int, z: float = 1.959963984540054) -> tup
     return max(0.0, centre - half), min(1.0, centre + half)
 
 
-def iqm(values: Sequence[float]) -> float:
+def iqm(values: Sequence[float] | np.ndarray, axis: int | None = None) -> float | np.ndarray:
     """Interquartile mean: the mean after cutting the lowest and highest 25 % of the values
-    (``scipy.stats.trim_mean(x, 0.25)``, rliable's IQM)."""
+    (``scipy.stats.trim_mean(x, 0.25)``, rliable's IQM); ``axis``: of each row/column."""
     from scipy.stats import trim_mean
 
     x = np.asarray(values, dtype=np.float64)
-    if len(x) == 0:
+    if x.size == 0:
         raise ValueError("the IQM of no values is undefined")
-    return float(trim_mean(x, 0.25))
+    if axis is None:
+        return float(trim_mean(x.ravel(), 0.25))
+    return trim_mean(x, 0.25, axis=axis)
 
 
 def bootstrap_interval(values: Sequence[float], statistic=iqm, confidence: float = 0.95) -> tuple[float, float]:
     """Percentile bootstrap interval of ``statistic`` over ``values`` (a fixed generator:
-    the same values give the same interval)."""
+    the same values give the same interval). ``statistic(samples, axis=1)`` reduces each
+    resample (a row)."""
     x = np.asarray(values, dtype=np.float64)
     if len(x) == 0:
         raise ValueError("a bootstrap interval needs at least one value")
     rng = np.random.default_rng(BOOTSTRAP_SEED)
-    stats = np.array([statistic(x[rng.integers(0, len(x), len(x))]) for _ in range(BOOTSTRAP_RESAMPLES)])
+    stats = statistic(x[rng.integers(0, len(x), (BOOTSTRAP_RESAMPLES, len(x)))], axis=1)
     tail = (1 - confidence) / 2 * 100
     return float(np.percentile(stats, tail)), float(np.percentile(stats, 100 - tail))
 

@@ -135,54 +135,59 @@ def spec_for(env_id: str) -> BenchmarkSpec:
 
 
 # ---------------------------------------------------------------------------- the systems
-# Reference costs below: the analytic controller's nominal means on seeds 1000-1001 of the
-# -v0 ids (effort in s, smoothness per control period), measured as `calibrate` does.
+# Reference costs and push successes below: `python -m uact_gym.benchmark.calibrate ENV
+# --episodes 6 --push ...` (the analytic controller, seeds 1000-1005; 4 episodes for the
+# orbital systems) on the -v1 id where one exists, else the -v0 id, whose single-step
+# success criterion a v1 id may change: re-run it for push_max when the v1 id lands.
 
 UNICYCLE = BenchmarkSpec(
     task_error="lean",
-    normalizers=Normalizers(task_error=0.05, time_to_success=5.0, effort=0.4, smoothness=0.003),
-    push_max=40.0,
+    normalizers=Normalizers(task_error=0.05, time_to_success=5.0, effort=0.8, smoothness=0.003),
+    push_max=160.0,
     encoder=(("lean", "lean_rate"),),
     why="Task error: |lean| at the end, normalized by the 0.05 rad upright tolerance. Time: half the 10 s "
-        "episode. Effort 0.4 s and smoothness 0.003 per period: twice the sliding-mode controller's nominal "
-        "0.18 s and 0.0016. Encoder: the lean angle and its rate (the wheel's angle is not observed). Push "
-        "max 40 N·s on the 100 kg rider and frame: provisional, to be set with `calibrate --push` on the -v1 id.",
+        "episode. Effort 0.8 s and smoothness 0.003 per period: twice the sliding-mode controller's nominal "
+        "0.41 s and 0.0015. Encoder: the lean angle and its rate (the wheel's angle is not observed). Push "
+        "max 160 N·s on the 100 kg rider and frame: on -v0 the reference succeeds 50-67 % from 20 to 160 N·s "
+        "(its single-step criterion fails whenever a push comes late), so provisional until the -v1 id.",
 )
 
 HEAVY_TOP = BenchmarkSpec(
     task_error="tilt",
     normalizers=Normalizers(task_error=0.1, time_to_success=5.0, effort=0.1, smoothness=0.002),
-    push_max=0.4,
+    push_max=0.8,
     why="Task error: the final tilt, normalized by the 0.1 rad held tolerance of the -v1 task. Time: half the "
         "10 s episode. Effort 0.1 s and smoothness 0.002 per period: twice the controlled-Lagrangian "
-        "controller's nominal 0.06 s and 0.001. No encoder axis: the observation holds rates and the body "
-        "vertical, no angle an encoder would measure. Push max 0.4 N·s on the 1 kg top.",
+        "controller's nominal 0.046 s and 0.0008 (-v1). No encoder axis: the observation holds rates and the "
+        "body vertical, no angle an encoder would measure. Push max 0.8 N·s on the 1 kg top: the reference "
+        "succeeds 80 % at 0.4, 33 % at 0.6 and 0 % from 1 N·s (-v1).",
 )
 
 DIVER = BenchmarkSpec(
     task_error="tracking_error",
     task_error_reduction="max",
     normalizers=Normalizers(task_error=0.05, time_to_success=0.75, effort=0.25, smoothness=0.006),
-    push_max=20.0,
+    push_max=40.0,
     push_rate=2.0,
     encoder=(("theta", "theta_dot"), ("joint_angles", "joint_rates")),
     why="Task error: the largest joint-tracking error of the flight (the default 'profile' task), normalized by "
         "its 0.05 rad tolerance (an 'entry' id would use entry_error at t_f and a 3° tolerance). Time: half the "
         "1.5 s flight. Effort 0.25 s and smoothness 0.006 per period: twice the computed-torque controller's "
         "nominal 0.125 s and 0.003. Pushes: 2 per second (a 1.5 s flight sees one push in 1.3 episodes at the "
-        "default 0.5/s); push max 20 N·s on the 70 kg diver: provisional (`calibrate --push`). Encoder: the "
+        "default 0.5/s); push max 40 N·s on the 70 kg diver: the reference succeeds 100 % at 10, 67 % at 20 "
+        "and 0 % at 40 N·s (-v0). Encoder: the "
         "trunk angle and the two joint angles with their rates.",
 )
 
 DOUBLE_PENDULUM = BenchmarkSpec(
     task_error="tracking_error",
-    normalizers=Normalizers(task_error=0.01, time_to_success=2.5, effort=0.004, smoothness=0.0003),
-    push_max=10.0,
+    normalizers=Normalizers(task_error=0.01, time_to_success=2.5, effort=0.02, smoothness=0.001),
+    push_max=30.0,
     encoder=(("angles", "rates"),),
     why="Task error: the final tracking error, normalized by its 0.01 rad tolerance. Time: half the 5 s episode. "
-        "Effort 0.004 s and smoothness 0.0003 per period: twice the computed-torque controller's nominal 0.0019 s "
-        "and 0.00013 (the stabilize task starts near upright: the reference barely acts). Encoder: both joint "
-        "angles and their rates. Push max 10 N·s: provisional (`calibrate --push`).",
+        "Effort 0.02 s and smoothness 0.001 per period: twice the computed-torque controller's nominal 0.0096 s "
+        "and 0.00064 (the stabilize task starts near upright: the reference barely acts). Encoder: both joint "
+        "angles and their rates. Push max 30 N·s: the reference succeeds 83 % at 3 and 10 N·s, 0 % at 30 (-v0).",
 )
 
 TWO_K_PI = BenchmarkSpec(
@@ -200,29 +205,30 @@ TWO_K_PI = BenchmarkSpec(
         "the 4 s episode. Effort 0.4 s and smoothness 0.003 per period: twice the flatness controller's nominal "
         "0.19 s and 0.0016. Encoder: the three joint angles and rates (the robot's 10 000-count encoders, read "
         "every 4 ms as in the paper); the pendulum's direction is a unit vector, not an angle. Push max 0.2 N·s "
-        "on the 0.11 kg pendulum: provisional (`calibrate --push`).",
+        "on the 0.11 kg pendulum: the reference succeeds 83 % at 0.05 and 17 % from 0.1 N·s (-v0).",
 )
 
 CART_PENDULUM_SYNC = BenchmarkSpec(
     task_error="sync_error",
     normalizers=Normalizers(task_error=0.02, time_to_success=10.0, effort=10.0, smoothness=0.007),
-    push_max=2.0,
+    push_max=1.0,
     encoder=(("theta", "theta_dot"),),
     why="Task error: the final synchronization error, normalized by a 0.02 rad tolerance. Time: half the 20 s "
         "episode. Effort 10 s and smoothness 0.007 per period: twice the transverse-linearization controller's "
-        "nominal 5.1 s and 0.0035. Encoder: the pendulum angles and rates (the carts' positions are linear, not "
-        "angles). Push max 2 N·s: provisional (`calibrate --push`).",
+        "nominal 5.0 s and 0.0033. Encoder: the pendulum angles and rates (the carts' positions are linear, not "
+        "angles). Push max 1 N·s: provisional; on -v0 even 0.05 N·s breaks the single-step orbit-distance "
+        "criterion (0 %), so it is to be set on the -v1 id.",
 )
 
 SPHERICAL_PENDULUM = BenchmarkSpec(
     task_error="out_of_plane",
     normalizers=Normalizers(task_error=0.02, time_to_success=10.0, effort=5.0, smoothness=0.003),
-    push_max=2.0,
+    push_max=1.0,
     encoder=(("angles", "angle_rates"),),
     why="Task error: the final out-of-plane angle, normalized by a 0.02 rad tolerance. Time: half the 20 s "
         "episode. Effort 5 s and smoothness 0.003 per period: twice the transverse-linearization controller's "
-        "nominal 2.4 s and 0.0016. Encoder: the two pendulum angles and rates. Push max 2 N·s: provisional "
-        "(`calibrate --push`).",
+        "nominal 2.4 s and 0.0016. Encoder: the two pendulum angles and rates. Push max 1 N·s: provisional; on "
+        "-v0 even 0.05 N·s breaks the single-step orbit-distance criterion (0 %), so it is to be set on the -v1 id.",
 )
 
 __all__ = ["BenchmarkSpec", "ENCODER_RESOLUTION", "ENCODER_RESOLUTIONS", "Normalizers", "PUSH_RATE", "spec_for",
