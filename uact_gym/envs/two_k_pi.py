@@ -1,4 +1,4 @@
-"""``UAct/2kPi-v0``: the 2kπ robot (Lenoir, Martin, Rouchon 1998) in MuJoCo — a three-joint
+"""``UAct/2kPi-v0`` and ``-v1``: the 2kπ robot (Lenoir, Martin, Rouchon 1998) in MuJoCo — a three-joint
 arm swings a Cardan pendulum from hanging to upright and holds it there."""
 
 from __future__ import annotations
@@ -102,7 +102,12 @@ class TwoKPiEnv(MujocoSimEnv):
     ``0.6 (1 + u·k_target)/2 + 0.3 exp(−(|S − O|/position_scale)²) + 0.1 (1 − mean((a/a_max)²))``
 
     in [0, 1] (never worth ending early); the terms (``upright``, ``position``, ``effort``)
-    are in ``info["reward_terms"]``.
+    are in ``info["reward_terms"]``. With ``reward="upright_gated"`` (the ``-v1`` ids) the
+    position and effort terms are multiplied by the uprightness factor f = (1 + u·k_target)/2:
+
+    ``f (0.6 + 0.3 exp(−(|S − O|/position_scale)²) + 0.1 (1 − mean((a/a_max)²)))``
+
+    — 0 hanging, ≈ 1 upright at O; the terms are the three summands.
 
     ## Starting State
 
@@ -116,7 +121,10 @@ class TwoKPiEnv(MujocoSimEnv):
     leaves the ball of radius ``workspace_radius`` about O (``"left the workspace"``) or the
     simulation diverges; truncated after ``episode_time`` s. ``info["is_success"]``: the
     pendulum within ``success_tilt`` of its target direction and |S − O| <
-    ``success_distance`` at that step. ``info["metrics"]``: ``tilt`` (angle from upright,
+    ``success_distance`` at that step; under ``success="held"`` (the ``-v1`` ids) that
+    tolerance held without a break for the last ``success_window`` s (default 1 s; ``cycle``:
+    0.5 s back hanging after the fall, and only if it held at every step of the upright hold's
+    last second, ``upright_check``). ``info["metrics"]``: ``tilt`` (angle from upright,
     rad), ``s_distance`` (|S − O|, m), ``hold_tilt`` and ``hold_s_distance`` (the same while
     the task holds the pendulum upright, 0 otherwise), ``centre_error`` (|H − H^r| of the
     paper's reference, m), ``joint_speed`` (max |θ̇ᵢ|, rad/s).
@@ -136,7 +144,9 @@ class TwoKPiEnv(MujocoSimEnv):
     | ``initial_tilt`` | 0.02 | spread of the initial Cardan angles, rad |
     | ``workspace_radius`` | 0.35 | |S − O| beyond which the episode fails, m (the reference reaches 0.226 m) |
     | ``position_scale`` | 0.1 | |S − O| giving a position reward of 0.3 e⁻¹, m |
+    | ``reward`` | ``"v0"`` | ``"v0"`` or ``"upright_gated"`` (see Rewards) |
     | ``success_tilt``, ``success_distance`` | 0.1, 0.05 | success thresholds, rad, m |
+    | ``success``, ``success_window`` | ``"step"``, ``None`` | success at the step, or the tolerance held for the last window (``None``: 1 s; ``cycle`` 0.5 s) |
     | ``control_period`` | 0.004 | s (the robot's measurement period) |
     | ``timestep`` | 0.001 | MuJoCo step, s (RK4; halving it changes the swing-up's metrics by < 1e-8) |
     | ``integrator`` | ``"RK4"`` | MuJoCo's integrator: ``"RK4"``, ``"implicitfast"``, ``"implicit"`` or ``"Euler"`` |
@@ -145,7 +155,7 @@ class TwoKPiEnv(MujocoSimEnv):
 
     ``gymnasium.make("UAct/2kPi-v0", task="cycle", actuation="torque", tip_mass=0.06)``
 
-    The task settings (the rows from ``task`` to ``success_distance``) are the fields of
+    The task settings (the rows from ``task`` to ``success_window``) are the fields of
     ``models.two_k_pi.Task`` (``env.task``; ``task`` is its ``name``): a reset may change them
     for one episode with ``reset(options={"task": {...}})`` (or ``{"task": "stabilize"}``),
     except ``actuation``, which defines the action space. Public attributes:
@@ -168,6 +178,38 @@ class TwoKPiEnv(MujocoSimEnv):
       (``models.two_k_pi.speed_loop_gains``), so the constructor builds no simulator. With the
       default Params the same episodes bit for bit; with others the gains may differ from
       MuJoCo's mass matrix in the last bit, and the episodes by as little.
+    * v1: two changes; observations, actions, dynamics and episode ends are those of v0.
+      (1) ``info["is_success"]`` is the task held (``success="held"``): the pendulum within
+      ``success_tilt`` = 0.05 rad (2.9°) of upright and the end point within
+      ``success_distance`` = 5 cm of O, without a break for the last 1 s (``stabilize`` the
+      same; ``cycle``: that tolerance at every step of the upright hold's last 1 s, then back
+      hanging within 0.05 rad with |S − O| < 5 cm for the last 0.5 s of the 1.5 s rest;
+      ``info["metrics"]["held_time"]`` says for how long). Why: 0.05 rad is upright by eye
+      and well inside the pendulum's capture range, 5 cm is a seventh of the 0.35 m
+      workspace (the swing itself takes S 0.23 m away). Measured over 10 seeds, the flatness
+      controller reaches over its last 1 s a tilt of 0.0003 rad and |S − O| = 2.8 mm
+      nominal; under 5 % action noise (0.6 rad/s on the speed set-points every 4 ms) up to
+      0.028 rad and 3.6 cm (hence not 2° and 2 cm); with ±10 % on ``tip_mass, rod_mass, g,
+      drive_inertia, speed_loop_time, upper_arm_mass, forearm_mass`` (the controller
+      nominal) up to 0.011 rad and 1.6 cm — except the cycle's rest, where S is still
+      returning after a fall timed by the nominal model (over 20 such episodes up to 8 cm over
+      the rest's last 1 s, 3.4 cm over its last 0.5 s: hence its 0.5 s window). It passes
+      every task in each of the 10 episodes under each of the three (as under v0's last-step
+      criterion); zero or random actions (the pendulum hangs or tumbles, 180° from upright)
+      and the printed law's position sign (S drifts out of the workspace) never do. In the
+      cycle the upright check is what v0 lacked: a policy that never swings up, or drops the
+      pendulum early, ends hanging at O too.
+      (2) ``reward="upright_gated"``: v0 paid 0.38 per step for hanging still (its
+      position and effort terms), while trying risked the termination that ends all reward, so a
+      learner's optimum was to hang (PPO 1M and SAC 200k steps stayed hanging). Now the
+      uprightness factor multiplies the position and effort terms: hanging still earns 0,
+      every reward is in [0, 1] (ending early never pays), and upright at O with little
+      effort earns ≈ 1 per step. Episode returns (swingup, 1000 steps; v1 / v0): the
+      flatness controller 787 / 817, zero actions 0.0 / 379, turning the base until S leaves
+      the workspace (68 steps) 2.5 / 15.6, random actions 10 / 59, the printed position sign
+      (upright, then drifts out at 3.7 s) 615 / 646; ``cycle``: 1112 / 1169 against 634 /
+      946 for zero actions (which hang when the target is hanging); ``stabilize``: 999.5
+      against 682 for zero actions (the pendulum falls and swings).
     """
 
     params_cls = model.Params
