@@ -199,9 +199,8 @@ class CartPendulumSyncEnv(OrbitTaskEnv, PymunkEnv):
         n = self.task.n_carts
         return state[n : 2 * n].tolist()
 
-    def _shape_error(self, state: np.ndarray) -> float:
-        theta = self._swing_angles(state)
-        return max(theta) - min(theta)
+    def _shape_error(self, state: np.ndarray, angles: list[float]) -> float:
+        return max(angles) - min(angles)
 
     def _tilt_fraction(self, state: np.ndarray) -> float:
         n = self.task.n_carts

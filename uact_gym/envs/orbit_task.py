@@ -39,20 +39,24 @@ class SwingMeter:
     """The turning points of swing angles (as many as the first sample has), measured one
     sample at a time.
 
-    A maximum of angle θ is the largest sample since the last minimum, counted once θ has
-    fallen ``hysteresis`` (rad) below it (and a minimum likewise); the first turn after the
-    start is not counted (the start is no turning point). Per angle, from its last counted
-    turns: ``amplitude`` = half the distance between the last maximum and the last
-    minimum (rad), ``period`` = the time between the last two maxima or the last two
-    minima, whichever pair is the newer (s), ``last_turn`` = the time of the last turn (s);
-    ``None`` until measured. Plain floats: a few µs per sample for three angles.
+    A maximum of angle θ is the largest sample since the last minimum (the first, on a
+    tie), counted once θ has come back ``hysteresis`` (rad) below it, and a minimum
+    likewise; the first turn after the start is not counted (the start is no turning
+    point). Per angle, from its counted turns (``None`` until measured): ``amplitude[i]``
+    = half the distance between the last maximum and the last minimum (rad), ``period[i]``
+    = the time between the last two turns of the same kind (maxima or minima, whichever
+    turned last; s), ``last_turn[i]`` = the time of the last turn (s). Plain floats and the
+    measurements kept as they change: about 1 µs per angle and sample.
     """
 
-    __slots__ = ("hysteresis", "_direction", "_extreme", "_extreme_time", "_turns", "period")
+    __slots__ = ("hysteresis", "amplitude", "period", "last_turn", "_direction", "_extreme", "_extreme_time", "_turns")
 
     def __init__(self, hysteresis: float):
         self.hysteresis = float(hysteresis)
-        #: per angle: +1 rising (tracking a maximum), −1 falling, 0 before the first turn
+        self.amplitude: list[float | None] = []
+        self.period: list[float | None] = []
+        self.last_turn: list[float | None] = []
+        #: per angle: +1 seeking a maximum, −1 a minimum, 0 either (before the first turn)
         self._direction: list[int] = []
         #: per angle [running maximum, running minimum] before the first turn, then
         #: [running extreme of the current direction, unused]
@@ -60,8 +64,6 @@ class SwingMeter:
         self._extreme_time: list[float] = []
         #: per angle {+1: (time, value) of the last maximum, −1: of the last minimum}
         self._turns: list[dict[int, tuple[float, float]]] = []
-        #: per angle: the last measured period, s
-        self.period: list[float | None] = []
 
     def update(self, time: float, angles: list[float]) -> None:
         """Take the sample of the angles (rad) at ``time`` (s); samples come in time order."""
@@ -69,7 +71,8 @@ class SwingMeter:
             count = len(angles)
             self._extreme = [[a, a] for a in angles]
             self._extreme_time = [time] * count
-            self._direction, self._turns, self.period = [0] * count, [{} for _ in range(count)], [None] * count
+            self._direction, self._turns = [0] * count, [{} for _ in range(count)]
+            self.amplitude, self.period, self.last_turn = [None] * count, [None] * count, [None] * count
             return
         h = self.hysteresis
         for i, angle in enumerate(angles):
@@ -81,33 +84,27 @@ class SwingMeter:
                     extreme[1] = angle
                 if extreme[0] - angle >= h or angle - extreme[1] >= h:
                     self._direction[i] = -1 if extreme[0] - angle >= h else 1
-                    extreme[0] = extreme[1] = angle
+                    extreme[0] = angle
                     self._extreme_time[i] = time
             elif direction * (angle - extreme[0]) > 0.0:
                 extreme[0] = angle
                 self._extreme_time[i] = time
             elif direction * (extreme[0] - angle) >= h:
-                turns = self._turns[i]
-                previous = turns.get(direction)
-                turn_time = self._extreme_time[i]
-                if previous is not None:
-                    self.period[i] = turn_time - previous[0]
-                turns[direction] = (turn_time, extreme[0])
+                self._turn(i, direction, self._extreme_time[i], extreme[0])
                 self._direction[i] = -direction
                 extreme[0] = angle
                 self._extreme_time[i] = time
 
-    def amplitude(self, i: int) -> float | None:
-        """Half the distance between angle ``i``'s last maximum and last minimum, rad."""
+    def _turn(self, i: int, kind: int, time: float, value: float) -> None:
         turns = self._turns[i]
-        if 1 not in turns or -1 not in turns:
-            return None
-        return 0.5 * (turns[1][1] - turns[-1][1])
-
-    def last_turn(self, i: int) -> float | None:
-        """The time of angle ``i``'s last counted turn, s."""
-        turns = self._turns[i]
-        return max(t for t, _ in turns.values()) if turns else None
+        previous = turns.get(kind)
+        if previous is not None:
+            self.period[i] = time - previous[0]
+        turns[kind] = (time, value)
+        other = turns.get(-kind)
+        if other is not None:
+            self.amplitude[i] = 0.5 * kind * (value - other[1])
+        self.last_turn[i] = time
 
     def within(self, time: float, amplitude: float, period: float, amplitude_tolerance: float,
                period_tolerance: float) -> bool:
@@ -116,13 +113,10 @@ class SwingMeter:
         of ``amplitude`` (rad) and ``period`` (s); ``False`` before any sample."""
         if not self.period:
             return False
-        for i in range(len(self.period)):
-            measured, last = self.amplitude(i), self.last_turn(i)
-            if measured is None or self.period[i] is None or time - last > STALE_AFTER * period:
+        for measured, last, cycle in zip(self.amplitude, self.last_turn, self.period):
+            if cycle is None or measured is None or time - last > STALE_AFTER * period:
                 return False
-            if abs(measured - amplitude) > amplitude_tolerance * amplitude:
-                return False
-            if abs(self.period[i] - period) > period_tolerance * period:
+            if abs(measured - amplitude) > amplitude_tolerance * amplitude or abs(cycle - period) > period_tolerance * period:
                 return False
         return True
 
@@ -169,9 +163,9 @@ class OrbitTaskEnv:
         """The swing angle(s) whose amplitude and period the task asks for, rad (plain floats)."""
         raise NotImplementedError
 
-    def _shape_error(self, state: np.ndarray) -> float:
+    def _shape_error(self, state: np.ndarray, angles: list[float]) -> float:
         """How far the state departs from the orbit's shape (rad), compared with the task's
-        ``_shape_tolerance`` field."""
+        ``_shape_tolerance`` field; ``angles``: :meth:`_swing_angles` of the state."""
         raise NotImplementedError
 
     def _on_reset(self, options) -> None:
@@ -185,8 +179,9 @@ class OrbitTaskEnv:
         (relative) of the task's, measured fresh (:class:`SwingMeter`), and the shape error
         below the task's shape tolerance at this step."""
         task = self.task
-        self._swings.update(self.time, self._swing_angles(state))
-        return (self._shape_error(state) < getattr(task, task._shape_tolerance)
+        angles = self._swing_angles(state)
+        self._swings.update(self.time, angles)
+        return (self._shape_error(state, angles) < getattr(task, task._shape_tolerance)
                 and self._swings.within(self.time, task.amplitude, task.period, task.success_amplitude, task.success_period))
 
     def _default_success_window(self) -> float:

@@ -183,7 +183,7 @@ class SphericalPendulumEnv(OrbitTaskEnv, MujocoSimEnv):
     def _swing_angles(self, state: np.ndarray) -> list[float]:
         return [float(state[2])]
 
-    def _shape_error(self, state: np.ndarray) -> float:
+    def _shape_error(self, state: np.ndarray, angles: list[float]) -> float:
         return abs(float(state[3]))
 
     def _tilt_fraction(self, state: np.ndarray) -> float:
