@@ -142,14 +142,15 @@ def spec_for(env_id: str) -> BenchmarkSpec:
 
 UNICYCLE = BenchmarkSpec(
     task_error="lean",
-    normalizers=Normalizers(task_error=0.05, time_to_success=5.0, effort=0.8, smoothness=0.003),
+    normalizers=Normalizers(task_error=0.1, time_to_success=5.0, effort=0.8, smoothness=0.003),
     push_max=160.0,
     encoder=(("lean", "lean_rate"),),
-    why="Task error: |lean| at the end, normalized by the 0.05 rad upright tolerance. Time: half the 10 s "
+    why="Task error: |lean| at the end, normalized by the 0.1 rad upright tolerance of the -v1 task. Time: half "
+        "the 10 s "
         "episode. Effort 0.8 s and smoothness 0.003 per period: twice the sliding-mode controller's nominal "
         "0.41 s and 0.0015. Encoder: the lean angle and its rate (the wheel's angle is not observed). Push "
-        "max 160 N·s on the 100 kg rider and frame: on -v0 the reference succeeds 50-67 % from 20 to 160 N·s "
-        "(its single-step criterion fails whenever a push comes late), so provisional until the -v1 id.",
+        "max 160 N·s on the 100 kg rider and frame: the reference succeeds 83 % at 40, 50 % at 80 and 33 % at "
+        "160 N·s (-v1).",
 )
 
 HEAVY_TOP = BenchmarkSpec(
@@ -192,8 +193,8 @@ DOUBLE_PENDULUM = BenchmarkSpec(
 
 TWO_K_PI = BenchmarkSpec(
     task_error="tilt",
-    normalizers=Normalizers(task_error=0.1, time_to_success=2.0, effort=0.4, smoothness=0.003),
-    push_max=0.2,
+    normalizers=Normalizers(task_error=0.05, time_to_success=2.0, effort=0.4, smoothness=0.003),
+    push_max=0.1,
     encoder=(("joint_angles", "joint_rates"),),
     model_exclude=(("yaw_limit", "a joint limit of the task's envelope, not the plant's dynamics"),
                    ("shoulder_min", "a joint limit of the task's envelope"),
@@ -201,34 +202,37 @@ TWO_K_PI = BenchmarkSpec(
                    ("elbow_min", "a joint limit of the task's envelope"),
                    ("elbow_max", "a joint limit of the task's envelope"),
                    ("max_joint_torque", "an actuator limit: the actuator axis covers the drives' strength")),
-    why="Task error: the final tilt from the target vertical, normalized by its 0.1 rad tolerance. Time: half "
+    why="Task error: the final tilt from the target vertical, normalized by the 0.05 rad tolerance of the -v1 "
+        "task. Time: half "
         "the 4 s episode. Effort 0.4 s and smoothness 0.003 per period: twice the flatness controller's nominal "
         "0.19 s and 0.0016. Encoder: the three joint angles and rates (the robot's 10 000-count encoders, read "
-        "every 4 ms as in the paper); the pendulum's direction is a unit vector, not an angle. Push max 0.2 N·s "
-        "on the 0.11 kg pendulum: the reference succeeds 83 % at 0.05 and 17 % from 0.1 N·s (-v0).",
+        "every 4 ms as in the paper); the pendulum's direction is a unit vector, not an angle. Push max 0.1 N·s "
+        "on the 0.11 kg pendulum: the reference succeeds 83 % at 0.01, 50 % at 0.03 and 17 % from 0.1 N·s (-v1).",
 )
 
 CART_PENDULUM_SYNC = BenchmarkSpec(
     task_error="sync_error",
-    normalizers=Normalizers(task_error=0.02, time_to_success=10.0, effort=10.0, smoothness=0.007),
-    push_max=1.0,
+    normalizers=Normalizers(task_error=0.04, time_to_success=10.0, effort=10.0, smoothness=0.007),
+    push_max=0.4,
     encoder=(("theta", "theta_dot"),),
-    why="Task error: the final synchronization error, normalized by a 0.02 rad tolerance. Time: half the 20 s "
+    why="Task error: the final synchronization error, normalized by the 0.04 rad tolerance of the -v1 task. "
+        "Time: half the 20 s "
         "episode. Effort 10 s and smoothness 0.007 per period: twice the transverse-linearization controller's "
         "nominal 5.0 s and 0.0033. Encoder: the pendulum angles and rates (the carts' positions are linear, not "
-        "angles). Push max 1 N·s: provisional; on -v0 even 0.05 N·s breaks the single-step orbit-distance "
-        "criterion (0 %), so it is to be set on the -v1 id.",
+        "angles). Push max 0.4 N·s: the reference succeeds 75 % at 0.1 and 0 % from 0.3 N·s (-v1, 4 "
+        "episodes).",
 )
 
 SPHERICAL_PENDULUM = BenchmarkSpec(
     task_error="out_of_plane",
-    normalizers=Normalizers(task_error=0.02, time_to_success=10.0, effort=5.0, smoothness=0.003),
-    push_max=1.0,
+    normalizers=Normalizers(task_error=0.04, time_to_success=10.0, effort=5.0, smoothness=0.003),
+    push_max=0.6,
     encoder=(("angles", "angle_rates"),),
-    why="Task error: the final out-of-plane angle, normalized by a 0.02 rad tolerance. Time: half the 20 s "
+    why="Task error: the final out-of-plane angle, normalized by the 0.04 rad tolerance of the -v1 task. Time: "
+        "half the 20 s "
         "episode. Effort 5 s and smoothness 0.003 per period: twice the transverse-linearization controller's "
-        "nominal 2.4 s and 0.0016. Encoder: the two pendulum angles and rates. Push max 1 N·s: provisional; on "
-        "-v0 even 0.05 N·s breaks the single-step orbit-distance criterion (0 %), so it is to be set on the -v1 id.",
+        "nominal 2.4 s and 0.0016. Encoder: the two pendulum angles and rates. Push max 0.6 N·s: the reference "
+        "succeeds 100 % at 0.1, 25 % at 0.3 and 0 % from 1 N·s (-v1, 4 episodes).",
 )
 
 __all__ = ["BenchmarkSpec", "ENCODER_RESOLUTION", "ENCODER_RESOLUTIONS", "Normalizers", "PUSH_RATE", "spec_for",
