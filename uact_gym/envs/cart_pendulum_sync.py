@@ -138,13 +138,14 @@ class CartPendulumSyncEnv(OrbitTaskEnv, PymunkEnv):
       the requested swing was kept (l ±10 %: 0.18/0.22 rad at 4.93/5.06 s, synchronised
       to 0.014 rad; v1: 10/10). Why these numbers (reference controller, seeds 0–9): nominal
       it holds the amplitude within 0.1 %, the period within 0.2 % and the spread below
-      1e-4 rad; under 5 % action noise (σ = 0.5 N) the swing wanders — amplitude within
+      about 1e-4 rad; under 5 % action noise (σ = 0.5 N) the swing wanders — amplitude within
       19 %, period within 11 %, spread up to 0.035 rad — visibly the requested synchronous
       swing: v1 10/10 (v0 0/10). 0.04 rad is a fifth of the amplitude, a lag of about 3 %
       of a period (a quarter-period lag spreads the angles by ≈ 0.28 rad). What does not
       count: with M or m −10 % the closed loop settles on a swing of 0.11–0.13 rad, with
-      M or m +10 % on 0.31–0.38 rad, with g −10 % on 0.08 rad (periods 4.4–5.7 s), and
-      with g +10 % a cart leaves its track: the controller's feed-forward and gains are
+      M or m +10 % on 0.31–0.38 rad, with g −10 % on 0.07–0.09 rad (periods 4.4–5.7 s),
+      with g +10 % a cart leaves its track, and with all four drawn in ±10 % the swing
+      is off by more than 20 % or a cart leaves its track: the controller's feed-forward and gains are
       the nominal model's, so these are real misses of the task and count 0/10 under v1 as
       under v0; zero or random forces let a pendulum fall within a second. Observations,
       actions, rewards and episode ends are those of v0.

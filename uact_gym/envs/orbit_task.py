@@ -124,7 +124,9 @@ class SwingMeter:
 class OrbitTaskEnv:
     """Reward ``0.3 (1 − tilt fraction) + 0.7 exp(−d/distance_scale) − force_cost ·
     mean((u/force_limit)²)``, d the distance of the state to the target orbit, in
-    ``[−force_cost, 1]``; success while d < ``success_distance`` (settings of ``self.task``)."""
+    ``[−force_cost, 1]``; success while d < ``success_distance`` (``success="step"``), or the
+    requested swing held for one period (``success="held"``: :meth:`_task_held`); the
+    settings are ``self.task``'s."""
 
     #: the target orbit of the current task and params (set by :meth:`_configure`)
     orbit: VHCOrbit

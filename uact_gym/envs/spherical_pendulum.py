@@ -134,7 +134,8 @@ class SphericalPendulumEnv(OrbitTaskEnv, MujocoSimEnv):
       visibly the requested planar swing: v1 10/10 (v0 0/10). 0.04 rad is a fifth of the
       amplitude. What does not count: with M, m or g −10 % the closed loop settles on a
       swing of 0.05–0.09 rad, with m +10 % on 0.42 rad (4 of 10 fall), with M or g +10 %
-      the pendulum falls or the puck leaves the arena: the controller's feed-forward and
+      the pendulum falls or the puck leaves the arena, and with all four drawn in ±10 %
+      the swing is off by more than 20 % or the episode ends early: the controller's feed-forward and
       gains are the nominal model's, so these are real misses of the task and count 0/10
       under v1 as under v0; zero or random forces let the pendulum fall within a second.
       Observations, actions, rewards and episode ends are those of v0.
