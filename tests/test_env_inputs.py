@@ -86,6 +86,7 @@ PER_ENV = {
         "initial_tilt": (FLOAT, (-0.1, 0.6)),
         "workspace_radius": (FLOAT, (0.0,)),
         "position_scale": (FLOAT, (0.0,)),
+        "reward": ((1, None), ("gated", "V0")),
         "success_tilt": (FLOAT, (0.0, 4.0)),
         "success_distance": (FLOAT, (0.0,)),
     },
