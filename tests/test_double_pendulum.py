@@ -9,6 +9,7 @@ from scipy.integrate import solve_ivp
 
 import uact_gym  # noqa: F401
 from uact_gym import baselines
+from uact_gym.baselines.computed_torque import DoublePendulumController
 from uact_gym.envs.double_pendulum import DoublePendulumEnv
 from uact_gym.evaluation.rollout import run_episode
 from uact_gym.models import double_pendulum as model
@@ -212,3 +213,52 @@ def test_observation_space_is_the_layouts():
     assert low[0] == 0.0 and np.isinf(high[0])
     stabilize = DoublePendulumEnv().observation_space
     assert np.all(np.isinf(stabilize.low[5:9])) and np.all(np.isinf(stabilize.high[5:9]))
+
+
+# ---------------------------------------------------------------------- v1: success held
+def held_episode(env, controller, seed):
+    """``(final info, largest angle error over the last 1 s)`` of ``controller`` on ``env``."""
+    obs, info = env.reset(seed=seed)
+    errors, done = [], False
+    while not done:
+        obs, _, terminated, truncated, info = env.step(controller.predict(obs, episode_start=not errors)[0])
+        errors.append((info["time"], info["metrics"]["tracking_error"]))
+        done = terminated or truncated
+    end = info["time"]
+    return info, max(e for t, e in errors if t >= end - 1.0 - 1e-9)
+
+
+@pytest.mark.parametrize("task", ["stabilize", "track"])
+def test_v1_counts_the_pendulum_kept_on_task_under_action_noise_where_v0_does_not(task):
+    # 5 % action noise shakes the elbow by a few tenths of a radian: v0's 0.01 rad at the last
+    # step fails the reference on every one of these seeds, v1's 0.25 rad held for 1 s never
+    from uact_gym.wrappers import ActionNoise
+
+    for version in (0, 1):
+        env = ActionNoise(gym.make(f"UAct/DoublePendulum-v{version}", task=task), 0.05)
+        controller = baselines.make(env)
+        for seed in range(3):
+            info, worst = held_episode(env, controller, seed)
+            assert "failure" not in info and 0.01 < worst < 0.25, (version, seed, worst)
+            assert info["is_success"] == (version == 1), (version, seed)
+            if version == 1:
+                assert info["metrics"]["held_time"] >= 1.0
+
+
+def test_v1_track_is_not_won_by_balancing_alone():
+    # the stabilizer keeps the pendulum up but leaves the sinusoids' full amplitude (0.5 rad)
+    env = gym.make("UAct/DoublePendulum-v1", task="track")
+    base = env.unwrapped
+    balancer = DoublePendulumController(
+        base.params, model.Task(name="stabilize"), layout=base.observation_layout)
+    info, worst = held_episode(env, balancer, seed=0)
+    assert "failure" not in info and worst > 0.4
+    assert not info["is_success"] and info["metrics"]["held_time"] < 1.0
+
+
+def test_v1_tolerance_is_a_checked_task_setting():
+    assert model.Task().success_error == 0.01  # v0's: both errors below 0.01 rad at the step
+    assert gym.make("UAct/DoublePendulum-v1").unwrapped.task.success_error == 0.25
+    for bad in (0.0, -0.1, 2.0):  # not in (0, fall_angle]
+        with pytest.raises(ValueError, match="success_error"):
+            model.Task(success_error=bad)

@@ -1,4 +1,4 @@
-"""``UAct/DoublePendulum-v0``: the planar inverted double pendulum of Gans' lecture 26, in pymunk."""
+"""``UAct/DoublePendulum-v0``, ``-v1``: the planar inverted double pendulum of Gans' lecture 26, in pymunk."""
 
 from __future__ import annotations
 
@@ -16,8 +16,6 @@ from uact_gym.models.double_pendulum import DEPRECATED_TASKS, TASKS
 TRACKING_SCALE = 0.1
 #: share of the per-step reward given for low effort
 EFFORT_WEIGHT = 0.1
-#: success: both angle errors below this at the step, rad
-SUCCESS_ERROR = 0.01
 #: pivot separation (fraction of the shorter link) beyond which the solver has failed
 MAX_JOINT_SEPARATION = 0.05
 _LINK_DRAW_RADIUS = 0.03  # fraction of l1, drawing only
@@ -80,7 +78,9 @@ class DoublePendulumEnv(PymunkEnv):
     Terminated if |θ₁| or |θ₂| exceeds ``fall_angle`` (``info["failure"] = "fell"``), a pivot
     separates by more than 5 % of the shorter link (``"constraint failure"``), or the
     simulation diverges; truncated after ``episode_time``. ``info["is_success"]``: both
-    angle errors below 0.01 rad at that step.
+    angle errors |θᵢ − θ_d,i| below ``success_error`` (0.01 rad) at that step; in v1
+    (``success="held"``), below 0.25 rad without a break for the last ``success_window`` = 1 s
+    (``info["metrics"]["held_time"]``: for how long).
 
     ## Arguments
 
@@ -93,6 +93,8 @@ class DoublePendulumEnv(PymunkEnv):
     | ``initial_angle`` | 0.1 | start spread, rad |
     | ``max_torque`` | 150.0 | N·m (the reference's start transient from up to 0.1 rad off peaks at ≤ 108 N·m over 20 seeds; tracking then needs ≈ 16 N·m) |
     | ``fall_angle`` | π/2 | rad |
+    | ``success_error`` | 0.01 (v1: 0.25) | both |θᵢ − θ_d,i| below this count as on task, rad (in (0, ``fall_angle``]) |
+    | ``success``, ``success_window`` | ``"step"`` (v1: ``"held"``), ``None`` | success at the step, or the tolerance held for the last window (``None``: 1 s) |
     | ``control_period`` | 0.01 | s |
     | ``substeps`` | 10 | pymunk steps per control period |
     | ``solver_iterations`` | 50 | Chipmunk iterations per step |
@@ -101,9 +103,9 @@ class DoublePendulumEnv(PymunkEnv):
 
     ``gymnasium.make("UAct/DoublePendulum-v0", task="track", frequency=2.0, m2=0.5)``
 
-    The task settings (``task`` to ``fall_angle``) are the fields of
+    The task settings (``task`` to ``success_window``) are the fields of
     ``models.double_pendulum.Task`` (``env.task``; ``task`` is its ``name``): a reset may
-    change ``phase``, ``initial_angle`` and ``fall_angle`` for one episode with
+    change ``phase``, ``initial_angle``, ``fall_angle`` and the success settings for one episode with
     ``reset(options={"task": {...}})``; ``task``, ``max_torque`` and (``"track"``)
     ``amplitude`` and ``frequency`` define a space and cannot.
 
@@ -115,6 +117,23 @@ class DoublePendulumEnv(PymunkEnv):
       same seeds and actions; only inputs that used to fail late or silently changed (checked
       types, finite observation bounds, copies that continue the episode, a non-finite
       observation ending the episode instead of leaving the env, uniform ``info`` keys).
+    * v1: ``info["is_success"]`` is the task held: both angle errors |θᵢ − θ_d,i| below
+      ``success_error`` = 0.25 rad (14°) without a break for the last ``success_window`` = 1 s
+      (``success="held"``; ``info["metrics"]["held_time"]`` says for how long), on both
+      tasks. Why 0.25 rad: the computed torque brings the nominal pendulum from its 0.1 rad
+      start to below 10⁻⁴ rad (upright) and 0.0013 rad (sinusoids) within a second, and with
+      ±10 % on ``l1, l2, m1, m2`` below 0.011 rad; under 5 % action noise (σ = 7.5 N·m) it
+      keeps both links up, but the noise shakes the elbow: over the last second the largest
+      error reaches 0.09–0.23 rad over 30 seeds on either task (link 1 itself stays within
+      0.07 rad of its reference, link 2's absolute angle within 0.15 rad). v0's 0.01 rad at
+      the last step measured that jitter, not the task: it scored the reference 10 %
+      (upright) and 20 % (sinusoids) under that noise. 0.25 rad is half the tracked
+      amplitude, so a controller that only balances (its error reaches the full 0.5 rad on
+      ``"track"``) never succeeds, and it is a sixth of the fall angle: zero or random
+      torques topple the pendulum within a second (``"fell"``), never a success. Measured
+      over 10 seeds, the reference succeeds in every episode of both tasks nominal, under 5 %
+      action noise and with ±10 % parameters. Observations, actions, rewards and episode
+      ends are those of v0.
     """
 
     params_cls = model.Params
@@ -181,7 +200,10 @@ class DoublePendulumEnv(PymunkEnv):
         return None
 
     def _is_success(self, state: np.ndarray) -> bool:
-        return bool(np.all(np.abs(self._errors(state)) < SUCCESS_ERROR))
+        return bool(np.all(np.abs(self._errors(state)) < self.task.success_error))
+
+    def _task_held(self, state: np.ndarray) -> bool:
+        return self._is_success(state)
 
     # ------------------------------------------------------------------ pymunk scene
     def _disturbance_target(self, name: str) -> pymunk.Body:

@@ -68,8 +68,8 @@ class Params(ModelParams):
 class Task(ModelTask):
     """The task of ``UAct/DoublePendulum-v0``, shared by the env and its computed-torque
     controller: hold the upright (``"stabilize"``) or follow the out-of-phase sinusoids
-    θ_d = A sin(Ω t + ψ) (``"track"``), with the start spread, the torque bound and the fall
-    angle. Every field is a keyword argument of the env (``name`` as ``task``); the deprecated
+    θ_d = A sin(Ω t + ψ) (``"track"``), with the start spread, the torque bound, the fall
+    angle and the success tolerance. Every field is a keyword argument of the env (``name`` as ``task``); the deprecated
     name ``"stabilise"`` becomes ``"stabilize"`` with a ``DeprecationWarning``."""
 
     #: ``"stabilize"`` (the upright, θ_d = 0) or ``"track"`` (the sinusoids)
@@ -86,6 +86,8 @@ class Task(ModelTask):
     max_torque: float = 150.0
     #: |θ₁| or |θ₂| beyond which the pendulum has fallen, rad
     fall_angle: float = math.pi / 2
+    #: both |θᵢ − θ_d,i| below this count as on task (success), rad (in (0, fall_angle])
+    success_error: float = 0.01
 
     _choices: ClassVar[Mapping[str, tuple]] = {"name": TASKS}
     _bounds: ClassVar[Mapping[str, Bound]] = {
@@ -102,6 +104,7 @@ class Task(ModelTask):
     def _check(self) -> None:
         self._require("amplitude", Bound(-self.fall_angle, self.fall_angle))
         self._require("initial_angle", Bound(0.0, self.fall_angle, low_open=False))
+        self._require("success_error", Bound(0.0, self.fall_angle, high_open=False))
 
     def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(θ_d, θ̇_d, θ̈_d)`` at time ``t`` (s), each (2,) in rad, rad/s, rad/s²: zero for
