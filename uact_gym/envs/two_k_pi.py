@@ -161,7 +161,9 @@ class TwoKPiEnv(MujocoSimEnv):
     except ``actuation``, which defines the action space. Public attributes:
     ``speed_loop_gains`` (K, N·m·s/rad), ``schedule`` (the paper's reference for the task,
     ``models.two_k_pi.ReferenceSchedule``), ``hold_window`` ([start, end) of the upright
-    hold, s), :meth:`start_state` and :meth:`target_direction`.
+    hold, s), ``upright_check`` (``cycle``: [start, end) of the hold's last second, which
+    ``success="held"`` checks, s; ``None`` otherwise), :meth:`start_state` and
+    :meth:`target_direction`.
 
     ## Version History
 
