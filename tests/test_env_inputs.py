@@ -68,6 +68,9 @@ PER_ENV = {
         "max_torque": (FLOAT, (0.0,)),
         "joint_limit": (FLOAT, (0.0, 4.0)),
         "reset_noise_scale": (FLOAT, (-0.1,)),
+        "success_tracking": (FLOAT, (0.0, -0.1)),
+        "success_entry_angle": (FLOAT, (0.0, math.nan)),
+        "success_entry_limbs": (FLOAT, (0.0, -0.1)),
         "episode_time": (("1.0", True, 1j), (0.0, 2.0, math.inf)),
     },
     "UAct/DoublePendulum-v0": {
@@ -78,6 +81,7 @@ PER_ENV = {
         "initial_angle": (FLOAT, (-0.1, 2.0)),
         "max_torque": (FLOAT, (0.0,)),
         "fall_angle": (FLOAT, (0.0, 4.0)),
+        "success_error": (FLOAT, (0.0, 2.0)),
     },
     "UAct/2kPi-v0": {
         "task": ((1, None), ("swing",)),

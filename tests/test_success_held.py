@@ -89,8 +89,28 @@ def two_k_pi(env, info):
     return info["metrics"]["tilt"] < 0.05 and info["metrics"]["s_distance"] < 0.05
 
 
+def diver(env, info):
+    # v1, profile: both |φᵢ − A sin²(π t/t_f)| < 0.15 rad (held from take-off to entry);
+    # entry: at t_f, |θ − θ_entry| < 3° and both |φᵢ| < 0.15 rad
+    task, t, state = env.task, info["time"], info["state"]
+    if task.name == "profile":
+        target = [a * math.sin(math.pi * t / task.t_f) ** 2 for a in task.profile_amplitude]
+        return all(abs(phi - d) < 0.15 for phi, d in zip(state[3:5], target))
+    at_entry = t >= task.t_f - 1e-9
+    return at_entry and abs(state[2] - task.entry_angle) < math.radians(3.0) and all(abs(phi) < 0.15 for phi in state[3:5])
+
+
+def double_pendulum(env, info):
+    # v1: both |θᵢ − θ_d,i| < 0.25 rad, θ_d = 0 (stabilize) or A sin(Ω t + ψ) (track)
+    task, t = env.task, info["time"]
+    target = [a * math.sin(task.frequency * t + p) for a, p in zip(task.amplitude, task.phase)] if task.name == "track" else [0.0, 0.0]
+    return all(abs(angle - d) < 0.25 for angle, d in zip(info["state"][:2], target))
+
+
 #: id -> the tolerance at one step, from info (each system's documented v1 criterion)
 TOLERANCE = {
+    "UAct/Diver-v1": diver,
+    "UAct/DoublePendulum-v1": double_pendulum,
     "UAct/2kPi-v1": two_k_pi,
     "UAct/CartPendulumSync-v1": OrbitSwing(_cart_angles, lambda s: max(_cart_angles(s)) - min(_cart_angles(s)), "success_sync"),
     "UAct/SphericalPendulum-v1": OrbitSwing(lambda s: [s[2]], lambda s: abs(s[3]), "success_out_of_plane"),

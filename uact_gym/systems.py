@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
+import math
 from typing import Any
 
 
@@ -156,12 +157,18 @@ SYSTEMS: tuple[System, ...] = (
         benchmark=f"{_SPECS}:DIVER",
         figures=(Figure("joint_angles", f"{_FIGURES}.diver:joint_angles"),
                  Figure("snapshots", f"{_FIGURES}.diver:snapshots")),
+        versions=(Version(1, (("success", "held"), ("success_tracking", 0.15), ("success_entry_angle", math.pi / 60),
+                              ("success_entry_limbs", 0.15)),
+                          "success: profile, |joint angle - profile| below 0.15 rad over the whole flight; "
+                          "entry, at t_f the entry angle within 3 degrees and the joints within 0.15 rad of straight"),),
     ),
     System(
         "UAct/DoublePendulum-v0", "uact_gym.envs.double_pendulum:DoublePendulumEnv",
         "uact_gym.baselines.computed_torque:make_double_pendulum_controller", 500,
         "planar inverted double pendulum (Gans), computed torque, pymunk",
         benchmark=f"{_SPECS}:DOUBLE_PENDULUM",
+        versions=(Version(1, (("success", "held"), ("success_error", 0.25)),
+                          "success: both angle errors below 0.25 rad held for the last 1 s"),),
     ),
     System(
         "UAct/2kPi-v0", "uact_gym.envs.two_k_pi:TwoKPiEnv",

@@ -1,4 +1,4 @@
-"""``UAct/Diver-v0``: the three-link diver of Gans' lecture 26, in free flight, in pymunk."""
+"""``UAct/Diver-v0``, ``-v1``: the three-link diver of Gans' lecture 26, in free flight, in pymunk."""
 
 from __future__ import annotations
 
@@ -21,10 +21,6 @@ TRACKING_SCALE = 0.1
 ENTRY_SCALE = 0.1
 #: share of the per-step reward given for low effort (the rest for the task)
 EFFORT_WEIGHT = 0.1
-#: success: max |φ − φ_d| over the flight below this (profile task), rad
-SUCCESS_TRACKING_ERROR = 0.05
-#: success: |θ(t_f) − θ_entry| and max |φᵢ(t_f)| below this (entry task), rad
-SUCCESS_ENTRY_ERROR = 0.1
 #: pivot-joint separation (as a fraction of the shortest link) beyond which the constraint
 #: solver has failed and the episode terminates
 MAX_JOINT_SEPARATION = 0.05
@@ -137,7 +133,12 @@ class DiverEnv(PymunkEnv):
     angle leaves ±``joint_limit`` (``info["failure"] = "joint limit"``), a pivot joint
     separates by more than 5 % of the shortest link (``"constraint failure"``), or the
     simulation diverges. ``info["is_success"]``: task ``"profile"``, max |φ − φ_d| so far
-    < 0.05 rad; task ``"entry"``, at t_f |θ − θ_entry| < 0.1 rad and |φᵢ| < 0.1 rad.
+    < ``success_tracking`` (0.05 rad); task ``"entry"``, at the end |θ − θ_entry| <
+    ``success_entry_angle`` (0.1 rad) and |φᵢ| < ``success_entry_limbs`` (0.1 rad). In v1
+    (``success="held"``): ``"profile"``, |φᵢ − φ_d,i| < 0.15 rad held from take-off to the
+    entry (``success_window`` = t_f on the control grid); ``"entry"``, at the entry step
+    (t = t_f) |θ − θ_entry| < 3° and |φᵢ| < 0.15 rad (window 0: the entry instant). An
+    episode cut before t_f (``episode_time`` < t_f) has no entry and never succeeds in v1.
 
     ## Arguments
 
@@ -152,6 +153,10 @@ class DiverEnv(PymunkEnv):
     | ``max_torque`` | 400.0 | torque bound, N·m (the reference peaks at ≈ 74 N·m for Ω₀ = 2, ≈ 376 N·m for Ω₀ = 4) |
     | ``joint_limit`` | 0.9π | |φᵢ| beyond which the episode terminates, rad |
     | ``reset_noise_scale`` | 0.02 | start spread, rad and rad/s |
+    | ``success_tracking`` | 0.05 (v1: 0.15) | ``"profile"``: |φᵢ − φ_d,i| below this counts as tracked, rad |
+    | ``success_entry_angle`` | 0.1 (v1: π/60, 3°) | ``"entry"``: |θ(t_f) − θ_entry| below this counts as on target, rad |
+    | ``success_entry_limbs`` | 0.1 (v1: 0.15) | ``"entry"``: |φᵢ(t_f)| below this counts as straight, rad |
+    | ``success``, ``success_window`` | ``"step"`` (v1: ``"held"``), ``None`` | success at the step, or the tolerance held for the last window (``None``: t_f for ``"profile"``, 0 for ``"entry"``) |
     | ``control_period`` | 0.01 | s |
     | ``substeps`` | 10 | pymunk steps per control period |
     | ``solver_iterations`` | 50 | pymunk constraint-solver iterations per step |
@@ -160,11 +165,12 @@ class DiverEnv(PymunkEnv):
 
     ``gymnasium.make("UAct/Diver-v0", takeoff_spin=4.0, task="entry", entry_angle=3 * math.pi, m1=20.0)``
 
-    The task settings (``task`` to ``reset_noise_scale``) are the fields of
+    The task settings (``task`` to ``success_window``) are the fields of
     ``models.diver.Task`` (``env.task``; ``task`` is its ``name``): a reset may change them
     for one episode with ``reset(options={"task": {...}})`` where the spaces stay the same
     (``takeoff_spin``, ``takeoff_velocity``, ``entry_angle``, ``joint_limit``,
-    ``reset_noise_scale``; not ``task``, ``t_f``, ``profile_amplitude`` or ``max_torque``).
+    ``reset_noise_scale``, the success settings; not ``task``, ``t_f``, ``profile_amplitude``
+    or ``max_torque``).
 
     ## Version History
 
@@ -173,6 +179,25 @@ class DiverEnv(PymunkEnv):
       same seeds and actions; only inputs that used to fail late or silently changed (checked
       types, finite observation bounds, copies that continue the episode, a non-finite
       observation ending the episode instead of leaving the env, uniform ``info`` keys).
+    * v1: ``info["is_success"]`` is the task at water entry (``success="held"``,
+      ``info["metrics"]["held_time"]``). ``"entry"``: at t_f the trunk within
+      ``success_entry_angle`` = 3° of ``entry_angle`` and both joints within
+      ``success_entry_limbs`` = 0.15 rad of straight (window 0: the state at entry is what
+      the dive asks). ``"profile"``: both |φᵢ − φ_d,i| below ``success_tracking`` = 0.15 rad
+      (8.6°, 7 % of the 2π/3 fold) at every step from take-off to entry (window t_f). Why:
+      the computed torque tracks the nominal profile within 0.02 rad and, with ±10 % on
+      ``L1..L3, m1..m3``, within 0.025 rad; 5 % action noise (σ = 20 N·m) shakes the joints
+      by up to 0.12 rad over 40 seeds (median 0.06), which v0's 0.05 rad counted as a failure
+      (10 % over seeds 0–9) though the dive is visibly the lecture's. A fold to 90 % of the
+      profile misses it by 0.2 rad and fails. On entry, the reference's entry-angle error is
+      below 0.01 rad nominal and with ±10 % parameters and below 0.05 rad (2.8°) under noise
+      over 40 seeds, its joints within 0.12 rad of straight; doing nothing, the straight
+      body's free spin (Ω₀ t_f = 3 rad) ends 0.10–0.17 rad short of the default π, which
+      v0's 0.1 rad nearly counted (0.102 on one seed) and 3° never does. Random torques hit
+      the joint limit (``"joint limit"``). Out of the default, the entry plan is open loop in
+      the rotation: at Ω₀ = 4 rad/s towards 3π, ±10 % parameters make the nominal plan miss
+      by up to 0.3 rad, a failure under either version. Observations, actions, rewards and
+      episode ends are those of v0.
     """
 
     params_cls = model.Params
@@ -336,10 +361,31 @@ class DiverEnv(PymunkEnv):
     def _is_success(self, state: np.ndarray) -> bool:
         task = self.task
         if task.name == "profile":
-            return max(self._max_tracking_error, self._tracking_error(state)) < SUCCESS_TRACKING_ERROR
+            return max(self._max_tracking_error, self._tracking_error(state)) < task.success_tracking
+        return self._at_end() and self._entered(state)
+
+    def _entered(self, state: np.ndarray) -> bool:
+        """Whether ``state`` is the commanded entry: θ within ``success_entry_angle`` of
+        ``entry_angle`` and both joints within ``success_entry_limbs`` of straight."""
+        task = self.task
         theta, phi1, phi3 = state[2:5].tolist()
-        return (self._at_end() and abs(theta - task.entry_angle) < SUCCESS_ENTRY_ERROR
-                and abs(phi1) < SUCCESS_ENTRY_ERROR and abs(phi3) < SUCCESS_ENTRY_ERROR)
+        limbs = task.success_entry_limbs
+        return abs(theta - task.entry_angle) < task.success_entry_angle and abs(phi1) < limbs and abs(phi3) < limbs
+
+    def _entry_step(self) -> int:
+        """The step of the water entry, t_f on the control grid."""
+        return self.steps_for(self.task.t_f)
+
+    def _task_held(self, state: np.ndarray) -> bool:
+        # "profile": the shape within its tolerance now (held from take-off to entry);
+        # "entry": the entry state, at the entry step only
+        if self.task.name == "profile":
+            return self._tracking_error(state) < self.task.success_tracking
+        return self._steps >= self._entry_step() and self._entered(state)
+
+    def _default_success_window(self) -> float:
+        # "profile": the whole flight, take-off to entry; "entry": the instant of entry
+        return self._entry_step() * self.control_period if self.task.name == "profile" else 0.0
 
     # ------------------------------------------------------------------ pymunk scene
     def _disturbance_target(self, name: str) -> pymunk.Body:

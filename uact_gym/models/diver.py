@@ -102,8 +102,8 @@ class Params(ModelParams):
 class Task(ModelTask):
     """The task of ``UAct/Diver-v0``, shared by the env, its computed-torque controller and
     its figures: the flight (time, take-off), the shape profile φ_d(t) = A sin²(π t/t_f)
-    (:meth:`reference`), the entry angle, the torque and joint bounds and the start spread.
-    Every field is a keyword argument of the env (``name`` as ``task``)."""
+    (:meth:`reference`), the entry angle, the torque and joint bounds, the start spread and
+    the success tolerances. Every field is a keyword argument of the env (``name`` as ``task``)."""
 
     #: ``"profile"`` (follow the shape profile) or ``"entry"`` (θ(t_f) = ``entry_angle``, straight)
     name: str = "profile"
@@ -124,12 +124,19 @@ class Task(ModelTask):
     joint_limit: float = 0.9 * math.pi
     #: half-width of the uniform start spread of θ, φ₁, φ₃ (rad) and their rates (rad/s)
     reset_noise_scale: float = 0.02
+    #: ``"profile"``: max |φᵢ − φ_d,i| below which the shape counts as tracked, rad
+    success_tracking: float = 0.05
+    #: ``"entry"``: |θ(t_f) − entry_angle| below which the entry counts as on target, rad
+    success_entry_angle: float = 0.1
+    #: ``"entry"``: |φᵢ(t_f)| below which the body counts as straight (limbs closed), rad
+    success_entry_limbs: float = 0.1
 
     _choices: ClassVar[Mapping[str, tuple]] = {"name": TASKS}
     _lengths: ClassVar[Mapping[str, int]] = {"takeoff_velocity": 2}
     _bounds: ClassVar[Mapping[str, Bound]] = {
         "t_f": POSITIVE, "max_torque": POSITIVE, "reset_noise_scale": NONNEGATIVE,
         "joint_limit": Bound(0.0, math.pi, high_open=False),
+        "success_tracking": POSITIVE, "success_entry_angle": POSITIVE, "success_entry_limbs": POSITIVE,
     }
 
     def _check(self) -> None:
