@@ -48,6 +48,9 @@ PER_ENV = {
         "initial_lean": (FLOAT, (-0.1, 1.0)),
         "initial_rate": (FLOAT, (-0.1,)),
         "speed_scale": (FLOAT, (0.0,)),
+        "success_lean": (FLOAT, (0.0, 0.5)),
+        "success_speed": (FLOAT, (0.0, -0.1)),
+        "success_speed_fraction": (FLOAT, (-0.1, math.nan)),
     },
     "UAct/HeavyTop-v0": {
         "tilt_range": ((-1, "ab", (0.1, "0.2"), (0.1, None)), ((-0.1, 0.2), (0.3, 0.2), (0.1, 2.0), (0.1, 0.2, 0.3))),
