@@ -188,16 +188,21 @@ class DiverEnv(PymunkEnv):
       the computed torque tracks the nominal profile within 0.02 rad and, with ±10 % on
       ``L1..L3, m1..m3``, within 0.025 rad; 5 % action noise (σ = 20 N·m) shakes the joints
       by up to 0.12 rad over 40 seeds (median 0.06), which v0's 0.05 rad counted as a failure
-      (10 % over seeds 0–9) though the dive is visibly the lecture's. A fold to 90 % of the
+      (it scored the reference 10 % over seeds 0–9, 30 % over 40) though the dive is
+      visibly the lecture's. A fold to 90 % of the
       profile misses it by 0.2 rad and fails. On entry, the reference's entry-angle error is
       below 0.01 rad nominal and with ±10 % parameters and below 0.05 rad (2.8°) under noise
-      over 40 seeds, its joints within 0.12 rad of straight; doing nothing, the straight
+      over 40 seeds, its joints within 0.12 rad of straight (v0's 0.1 rad failed one of the
+      40); doing nothing, the straight
       body's free spin (Ω₀ t_f = 3 rad) ends 0.10–0.17 rad short of the default π, which
       v0's 0.1 rad nearly counted (0.102 on one seed) and 3° never does. Random torques hit
       the joint limit (``"joint limit"``). Out of the default, the entry plan is open loop in
       the rotation: at Ω₀ = 4 rad/s towards 3π, ±10 % parameters make the nominal plan miss
-      by up to 0.3 rad, a failure under either version. Observations, actions, rewards and
-      episode ends are those of v0.
+      by up to 0.3 rad, a failure under either version (10 seeds: v0 30 %, v1 20 %).
+      Measured over 10 seeds, the reference succeeds in every episode of both default tasks
+      nominal, under 5 % action noise and with ±10 % parameters (v0: 100 %, 10 % and 100 % on
+      ``"profile"``, 100 % on ``"entry"``); zero and random torques never. Observations,
+      actions, rewards and episode ends are those of v0.
     """
 
     params_cls = model.Params
