@@ -122,9 +122,9 @@ class DoublePendulumEnv(PymunkEnv):
       (``success="held"``; ``info["metrics"]["held_time"]`` says for how long), on both
       tasks. Why 0.25 rad: the computed torque brings the nominal pendulum from its 0.1 rad
       start to below 10⁻⁴ rad (upright) and 0.0013 rad (sinusoids) within a second, and with
-      ±10 % on ``l1, l2, m1, m2`` below 0.011 rad; under 5 % action noise (σ = 7.5 N·m) it
+      ±10 % on ``l1, l2, m1, m2`` below 0.012 rad; under 5 % action noise (σ = 7.5 N·m) it
       keeps both links up, but the noise shakes the elbow: over the last second the largest
-      error reaches 0.09–0.23 rad over 30 seeds on either task (link 1 itself stays within
+      error reaches 0.08–0.23 rad over 30 seeds on either task (link 1 itself stays within
       0.07 rad of its reference, link 2's absolute angle within 0.15 rad). v0's 0.01 rad at
       the last step measured that jitter, not the task: it scored the reference 10 %
       (upright) and 20 % (sinusoids) under that noise. 0.25 rad is half the tracked
