@@ -217,7 +217,7 @@ def replace_between(text: str, markers: tuple[str, str], body: str, name: str) -
 
 
 def leaderboard_main(parser: argparse.ArgumentParser, args: argparse.Namespace) -> str:
-    """``--scorecards DIR``: the leaderboard into ``OUT/benchmark/leaderboard.md`` (and README.md)."""
+    """``--scorecards DIR``: the leaderboard (``leaderboard.md``, in ``--out``'s benchmark folder) and README.md."""
     from uact_gym.benchmark import leaderboard
 
     folder = Path(args.out) / "benchmark"

@@ -150,13 +150,15 @@ def observation_scale(ctx: Context, low: np.ndarray, high: np.ndarray) -> tuple[
 
 @dataclasses.dataclass(frozen=True)
 class Axis:
-    """One axis: its name, what a level means (``label``), its nominal level and whether
-    it runs both ways from it (a factor) or one (a size from 0)."""
+    """One axis: its name, what a level means (``label``), its nominal level, whether it
+    runs both ways from it (a factor) or one (a size from 0), and the unit a level is
+    written with (``unit``: ``" ms"``, ``"×"``...)."""
 
     name: str
     label: str
     nominal: float
     two_sided: bool = False
+    unit: str = ""
 
     def levels(self, ctx: Context, level_set: str = "full") -> tuple[float, ...]:
         levels = self._levels(ctx)
@@ -182,8 +184,8 @@ class _Fixed(Axis):
     """An axis with the same levels on every env and one wrapper per level."""
 
     def __init__(self, name: str, label: str, nominal: float, levels: tuple[float, ...], wrapper: str, argument: str,
-                 two_sided: bool = False):
-        super().__init__(name, label, nominal, two_sided)
+                 two_sided: bool = False, unit: str = ""):
+        super().__init__(name, label, nominal, two_sided, unit)
         object.__setattr__(self, "_values", levels)
         object.__setattr__(self, "_wrapper", (wrapper, argument))
 
@@ -277,15 +279,16 @@ class _Encoder(Axis):
 
 #: every axis by name (see the module docstring)
 AXIS = {
-    "model": _Model("model", "parameter factor (one at a time)", 1.0, two_sided=True),
-    "model_joint": _ModelJoint("model_joint", "joint spread ± (all parameters)", 0.0),
-    "obs_noise": _ObsNoise("obs_noise", "observation noise std / block range", 0.0),
-    "act_noise": _Fixed("act_noise", "action noise std / bound", 0.0, ACT_NOISE, "uact_gym.wrappers.ActionNoise", "std"),
+    "model": _Model("model", "parameter factor (one at a time)", 1.0, two_sided=True, unit="×"),
+    "model_joint": _ModelJoint("model_joint", "joint spread ± (all parameters)", 0.0, unit=" spread"),
+    "obs_noise": _ObsNoise("obs_noise", "observation noise std / block range", 0.0, unit=" of range"),
+    "act_noise": _Fixed("act_noise", "action noise std / bound", 0.0, ACT_NOISE, "uact_gym.wrappers.ActionNoise", "std",
+                        unit=" of bound"),
     "actuator": _Fixed("actuator", "actuator factor (applied / commanded)", 1.0, ACTUATOR,
-                       "uact_gym.wrappers.ActuatorGain", "factor", two_sided=True),
-    "delay": _Delay("delay", "action delay [ms]", 0.0),
-    "push": _Push("push", "push impulse [N·s]", 0.0),
-    "encoder": _Encoder("encoder", "encoder resolution [rad]", 0.0),
+                       "uact_gym.wrappers.ActuatorGain", "factor", two_sided=True, unit="×"),
+    "delay": _Delay("delay", "action delay [ms]", 0.0, unit=" ms"),
+    "push": _Push("push", "push impulse [N·s]", 0.0, unit=" N·s"),
+    "encoder": _Encoder("encoder", "encoder resolution [rad]", 0.0, unit=" rad"),
 }
 
 __all__ = ["AXES", "AXIS", "Axis", "Cell", "Context", "LEVEL_SETS", "context", "observation_scale"]

@@ -84,8 +84,7 @@ def rows(chosen: dict[str, tuple[Path, dict[str, Any]]], link_prefix: str = "") 
                 continue
             s = nominal["success"]
             weakest = entry["weakest_axis"]
-            weak = "—" if weakest is None else (
-                f"{weakest['axis']} ({scorecard.format_breaking_point(weakest['breaking_point'])})")
+            weak = "—" if weakest is None else scorecard.weakest_text(card, weakest)
             rob = "—" if entry["robustness"] is None else f"{entry['robustness']:.2f}"
             lines.append(f"| `{env_id}` | {label} | {100 * s['mean']:.0f} % [{100 * s['ci'][0]:.0f}, "
                          f"{100 * s['ci'][1]:.0f}] | {nominal['performance']['iqm']:.2f} | {rob} | {weak} | {link} |")

@@ -86,8 +86,9 @@ def nominal_summary(result: BenchmarkResult, label: str) -> dict[str, Any] | Non
 def build(result: BenchmarkResult, extra_timing: dict[str, Any] | None = None) -> dict[str, Any]:
     """The scorecard (a JSON-ready dict) of a run; see the module docstring."""
     protocol = {
-        "axes": {name: {"label": AXIS[name].label, "nominal": AXIS[name].nominal, "two_sided": AXIS[name].two_sided,
-                        "levels": list(result.levels[name])} for name in AXES if name in result.levels},
+        "axes": {name: {"label": AXIS[name].label, "unit": AXIS[name].unit, "nominal": AXIS[name].nominal,
+                        "two_sided": AXIS[name].two_sided, "levels": list(result.levels[name])}
+                 for name in AXES if name in result.levels},
         "not_applicable": {name: result.not_applicable[name] for name in AXES if name in result.not_applicable},
         "model_parameters": list(result.ctx.model_params),
         "model_excluded": dict(sorted(result.ctx.model_excluded.items())),
@@ -171,6 +172,12 @@ def format_breaking_point(point: Any, unit: str = "") -> str:
     return one(point)
 
 
+def weakest_text(card: dict[str, Any], weakest: dict[str, Any]) -> str:
+    """``"delay (20 ms)"``: a policy's weakest axis and its breaking point, with the unit."""
+    unit = card["protocol"]["axes"].get(weakest["axis"], {}).get("unit", "")
+    return f"{weakest['axis']} ({format_breaking_point(weakest['breaking_point'], unit)})"
+
+
 def _pct(value: float | None) -> str:
     return "—" if value is None else f"{100 * value:.0f} %"
 
@@ -193,7 +200,7 @@ def markdown(card: dict[str, Any], figure: str | None = None) -> str:
             continue
         s, p = nominal["success"], nominal["performance"]
         weakest = entry["weakest_axis"]
-        weak = "—" if weakest is None else f"{weakest['axis']} ({format_breaking_point(weakest['breaking_point'])})"
+        weak = "—" if weakest is None else weakest_text(card, weakest)
         rob = "—" if entry["robustness"] is None else f"{entry['robustness']:.2f}"
         us = timing["us_per_action"].get(label)
         lines.append(f"| {label} | {_pct(s['mean'])} [{_pct(s['ci'][0])}, {_pct(s['ci'][1])}] | {p['iqm']:.2f} "
@@ -218,7 +225,7 @@ def markdown(card: dict[str, Any], figure: str | None = None) -> str:
             curve = entry["axes"][name]
             mean = "—" if curve["mean_success"] is None else f"{100 * curve['mean_success']:.0f} %"
             lines.append(f"| {label} | " + " | ".join(_pct(v) for v in curve["success"]) +
-                         f" | {mean} | {format_breaking_point(curve['breaking_point'])} |")
+                         f" | {mean} | {format_breaking_point(curve['breaking_point'], axis.get('unit', ''))} |")
         if name == "model":
             for label, entry in card["policies"].items():
                 curve = entry["axes"][name]
@@ -226,7 +233,7 @@ def markdown(card: dict[str, Any], figure: str | None = None) -> str:
                     point = curve.get("per_parameter_breaking_point", {}).get(parameter)
                     mean = "—" if None in rates else f"{100 * sum(rates) / len(rates):.0f} %"
                     lines.append(f"| {label}: `{parameter}` | " + " | ".join(_pct(v) for v in rates) +
-                                 f" | {mean} | {format_breaking_point(point)} |")
+                                 f" | {mean} | {format_breaking_point(point, axis.get('unit', ''))} |")
         lines.append("")
     protocol = card["protocol"]
     if protocol["not_applicable"]:
@@ -242,4 +249,4 @@ def markdown(card: dict[str, Any], figure: str | None = None) -> str:
 
 
 __all__ = ["SCORECARD_VERSION", "axis_curve", "build", "format_breaking_point", "markdown", "nominal_summary", "read",
-           "without_timing", "write_json"]
+           "weakest_text", "without_timing", "write_json"]
