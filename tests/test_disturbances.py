@@ -21,7 +21,8 @@ import pytest
 import uact_gym
 from uact_gym.envs.mujoco_base import MujocoSimEnv
 from uact_gym.envs.pymunk_base import PymunkEnv
-from uact_gym.models._params import ModelParams
+from uact_gym.models._params import ModelParams, ModelTask
+from uact_gym.models.interface import ObservationBlock, layout
 from uact_gym.wrappers import RandomPushes
 
 G = 9.81
@@ -33,10 +34,16 @@ class BodyParams(ModelParams):
     inertia: float = 0.3
 
 
+@dataclasses.dataclass(frozen=True)
+class NoTask(ModelTask):
+    """A free body has no task."""
+
+
 class _FreeBody:
     """Hooks shared by the two free-body envs: the state is the engine's own, no action."""
 
     params_cls = BodyParams
+    task_cls = NoTask
     action_names = ("unused",)
     disturbance_bodies = ("puck", "other")
 
@@ -57,9 +64,8 @@ class FreePuck(_FreeBody, PymunkEnv):
     """Two free pymunk bodies under gravity −g e_y (10 substeps of 1 ms per step)."""
 
     state_names = ("x", "y", "angle", "x_dot", "y_dot", "angle_dot")
-
-    def __init__(self, **params):
-        super().__init__(substeps=10, control_period=0.01, episode_time=10.0, params=params)
+    layout_of = staticmethod(lambda task: layout(ObservationBlock("state", 6, "SI")))
+    option_defaults = {"substeps": 10, "control_period": 0.01, "episode_time": 10.0}
 
     def _build_space(self, space):
         space.gravity = (0.0, -G)
@@ -88,9 +94,8 @@ class FreeBox(_FreeBody, MujocoSimEnv):
     """Two free MuJoCo bodies (spherical inertia) under gravity −g e_z (5 steps of 2 ms)."""
 
     state_names = ("x", "y", "z", "vx", "vy", "vz")
-
-    def __init__(self, **params):
-        super().__init__(timestep=0.002, control_period=0.01, episode_time=10.0, params=params)
+    layout_of = staticmethod(lambda task: layout(ObservationBlock("state", 6, "SI")))
+    option_defaults = {"timestep": 0.002, "control_period": 0.01, "episode_time": 10.0}
 
     def _model_xml(self):
         p = self.params
