@@ -137,8 +137,7 @@ def spec_for(env_id: str) -> BenchmarkSpec:
 # ---------------------------------------------------------------------------- the systems
 # Reference costs and push successes below: `python -m uact_gym.benchmark.calibrate ENV
 # --episodes 6 --push ...` (the analytic controller, seeds 1000-1005; 4 episodes for the
-# orbital systems) on the -v1 id where one exists, else the -v0 id, whose single-step
-# success criterion a v1 id may change: re-run it for push_max when the v1 id lands.
+# orbital systems) on the -v1 ids.
 
 UNICYCLE = BenchmarkSpec(
     task_error="lean",
@@ -167,28 +166,31 @@ HEAVY_TOP = BenchmarkSpec(
 DIVER = BenchmarkSpec(
     task_error="tracking_error",
     task_error_reduction="max",
-    normalizers=Normalizers(task_error=0.05, time_to_success=0.75, effort=0.25, smoothness=0.006),
-    push_max=40.0,
+    normalizers=Normalizers(task_error=0.15, time_to_success=0.75, effort=0.25, smoothness=0.006),
+    push_max=120.0,
     push_rate=2.0,
     encoder=(("theta", "theta_dot"), ("joint_angles", "joint_rates")),
     why="Task error: the largest joint-tracking error of the flight (the default 'profile' task), normalized by "
-        "its 0.05 rad tolerance (an 'entry' id would use entry_error at t_f and a 3° tolerance). Time: half the "
+        "the 0.15 rad tolerance of the -v1 task (an 'entry' run would use entry_error at t_f and its 3° "
+        "tolerance). Time: half the "
         "1.5 s flight. Effort 0.25 s and smoothness 0.006 per period: twice the computed-torque controller's "
         "nominal 0.125 s and 0.003. Pushes: 2 per second (a 1.5 s flight sees one push in 1.3 episodes at the "
-        "default 0.5/s); push max 40 N·s on the 70 kg diver: the reference succeeds 100 % at 10, 67 % at 20 "
-        "and 0 % at 40 N·s (-v0). Encoder: the "
+        "default 0.5/s); push max 120 N·s on the 70 kg diver: the reference succeeds 100 % up to 40, 50 % at "
+        "80 and 0 % from 120 N·s (-v1). Encoder: the "
         "trunk angle and the two joint angles with their rates.",
 )
 
 DOUBLE_PENDULUM = BenchmarkSpec(
     task_error="tracking_error",
-    normalizers=Normalizers(task_error=0.01, time_to_success=2.5, effort=0.02, smoothness=0.001),
+    normalizers=Normalizers(task_error=0.25, time_to_success=2.5, effort=0.02, smoothness=0.001),
     push_max=30.0,
     encoder=(("angles", "rates"),),
-    why="Task error: the final tracking error, normalized by its 0.01 rad tolerance. Time: half the 5 s episode. "
+    why="Task error: the final tracking error, normalized by the 0.25 rad held tolerance of the -v1 task. Time: "
+        "half the 5 s episode. "
         "Effort 0.02 s and smoothness 0.001 per period: twice the computed-torque controller's nominal 0.0096 s "
         "and 0.00064 (the stabilize task starts near upright: the reference barely acts). Encoder: both joint "
-        "angles and their rates. Push max 30 N·s: the reference succeeds 83 % at 3 and 10 N·s, 0 % at 30 (-v0).",
+        "angles and their rates. Push max 30 N·s: the reference succeeds 100 % at 3, 83 % at 10 and 0 % from "
+        "30 N·s (-v1).",
 )
 
 TWO_K_PI = BenchmarkSpec(
