@@ -45,6 +45,7 @@ def test_former_task_name_warns_naming_the_new_one_and_gives_the_same_rollout():
         old_task, old = rollout("stabilise")
     with warnings.catch_warnings():
         warnings.simplefilter("error", DeprecationWarning)
+        warnings.filterwarnings("ignore", message=".*is out of date")  # Gymnasium's notice that -v1 exists
         new_task, new = rollout("stabilize")
     assert old_task == new_task == "stabilize"
     assert old == new
