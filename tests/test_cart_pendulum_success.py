@@ -92,7 +92,7 @@ def final_success(env_id, seed, params=None, controller_task=None):
 
 
 def test_a_model_error_that_keeps_the_requested_swing_succeeds_under_v1_only():
-    """l +10 %: the nominal controller keeps the swing at 0.22 rad, 5.06 s, synchronised —
+    """l +10 %: the nominal controller keeps the swing at 0.22 rad, 5.06 s, synchronized —
     the task — while the true model's orbit it is measured from under v0 is another one."""
     assert final_success("UAct/CartPendulumSync-v1", seed=0, params={"l": 1.1}) == (True, False)
     assert final_success("UAct/CartPendulumSync-v0", seed=0, params={"l": 1.1}) == (False, False)

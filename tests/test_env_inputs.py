@@ -110,6 +110,9 @@ PER_ENV = {
         "distance_scale": (FLOAT, (0.0,)),
         "force_cost": (FLOAT, (-0.1,)),
         "success_distance": (FLOAT, (0.0,)),
+        "success_amplitude": (FLOAT, (0.0, 1.0)),
+        "success_period": (FLOAT, (0.0, 1.0)),
+        "success_sync": (FLOAT, (0.0,)),
     },
     "UAct/SphericalPendulum-v0": {
         "amplitude": (FLOAT, (0.0, 2.0)),
@@ -124,6 +127,9 @@ PER_ENV = {
         "distance_scale": (FLOAT, (0.0,)),
         "force_cost": (FLOAT, (-0.1,)),
         "success_distance": (FLOAT, (0.0,)),
+        "success_amplitude": (FLOAT, (0.0, 1.0)),
+        "success_period": (FLOAT, (0.0, 1.0)),
+        "success_out_of_plane": (FLOAT, (0.0,)),
     },
 }
 

@@ -192,7 +192,7 @@ SYSTEMS: tuple[System, ...] = (
         figures=(Figure("angles_and_orbit_distance", f"{_FIGURES}.orbital:cart_angles"),),
         versions=(Version(1, (("success", "held"), ("success_amplitude", 0.2), ("success_period", 0.15), ("success_sync", 0.04)),
                           "success: every pendulum's amplitude within 20 % and period within 15 % of the task's, "
-                          "synchronised to 0.04 rad, held for the last period (measured from the swing, not the orbit)"),),
+                          "synchronized to 0.04 rad, held for the last period (measured from the swing, not the orbit)"),),
     ),
     System(
         "UAct/SphericalPendulum-v0", "uact_gym.envs.spherical_pendulum:SphericalPendulumEnv",

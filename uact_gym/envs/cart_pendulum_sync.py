@@ -103,7 +103,7 @@ class CartPendulumSyncEnv(OrbitTaskEnv, PymunkEnv):
     | ``force_cost`` | 0.05 | weight of the force term |
     | ``success_distance`` | 0.02 | orbit distance counted as success (v0) |
     | ``success_amplitude``, ``success_period`` | 0.2, 0.15 | relative errors of each swing's measured amplitude and period counted as on task (v1) |
-    | ``success_sync`` | 0.04 | spread max θ_i − min θ_i counted as synchronised, rad (v1) |
+    | ``success_sync`` | 0.04 | spread max θ_i − min θ_i counted as synchronized, rad (v1) |
     | ``control_period`` | 0.01 | s |
     | ``substeps`` | 20 | pymunk steps per control period (0.5 ms: pymunk's first-order step leaves an orbit-distance floor ≈ 16·step/s, ≈ 8e-3) |
     | ``solver_iterations`` | 30 | pymunk's constraint-solver iterations per step |
@@ -131,11 +131,11 @@ class CartPendulumSyncEnv(OrbitTaskEnv, PymunkEnv):
       ``amplitude``, its last period (between its last two maxima, or minima) within
       ``success_period`` = 15 % of ``period``, its last turn at most 0.75 periods old, and
       the spread max θ_i − min θ_i below ``success_sync`` = 0.04 rad. Why the swing and not
-      the orbit distance: the paper's transverse-linearization controller stabilises the
+      the orbit distance: the paper's transverse-linearization controller stabilizes the
       orbit of its own (nominal) model; the distance is measured from the true model's
       orbit, which under a model error is another one that no controller built on the
       nominal model aims at. So v0 scored 0/10 under ±10 % on any parameter, even where
-      the requested swing was kept (l ±10 %: 0.18/0.22 rad at 4.93/5.06 s, synchronised
+      the requested swing was kept (l ±10 %: 0.18/0.22 rad at 4.93/5.06 s, synchronized
       to 0.014 rad; v1: 10/10). Why these numbers (reference controller, seeds 0–9): nominal
       it holds the amplitude within 0.1 %, the period within 0.2 % and the spread below
       about 1e-4 rad; under 5 % action noise (σ = 0.5 N) the swing wanders — amplitude within

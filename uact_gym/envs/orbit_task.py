@@ -11,7 +11,7 @@ Under ``success="held"`` (the ``-v1`` ids) the task is measured from the traject
 from the orbit: :class:`SwingMeter` records the turning points of each swing angle, and a
 step is on task while every swing's last amplitude and period are within the task's
 tolerances of the requested ones and the orbit's shape holds (:meth:`OrbitTaskEnv._task_held`),
-for one period. Why not the orbit distance: the paper's controller stabilises the orbit of
+for one period. Why not the orbit distance: the paper's controller stabilizes the orbit of
 its own (nominal) model; under a model error the true model's orbit (the one the distance
 is measured from) is another one, which no controller built on the nominal model aims
 at, so the distance stays large however well the requested oscillation is kept.

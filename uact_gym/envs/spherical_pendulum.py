@@ -123,7 +123,7 @@ class SphericalPendulumEnv(OrbitTaskEnv, MujocoSimEnv):
       its last period (between its last two maxima, or minima) within ``success_period`` =
       15 % of ``period``, its last turn at most 0.75 periods old, and |ε₂| below
       ``success_out_of_plane`` = 0.04 rad. Why the swing and not the orbit distance: the
-      paper's transverse-linearization controller stabilises the orbit of its own
+      paper's transverse-linearization controller stabilizes the orbit of its own
       (nominal) model; the distance is measured from the true model's orbit, which under a
       model error is another one that no controller built on the nominal model aims at. So
       v0 scored 0/10 under ±10 % on any parameter, even where the requested swing was kept

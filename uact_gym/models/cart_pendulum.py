@@ -67,7 +67,7 @@ class Task(OrbitTask):
     #: half-length of each track, m: |x_i| beyond it ends the episode
     track_half_length: float = 4.0
     #: under ``success="held"``: the largest spread max_i θ_i − min_i θ_i of the pendulums'
-    #: angles counted as synchronised, rad
+    #: angles counted as synchronized, rad
     success_sync: float = 0.04
 
     _bounds: ClassVar[Mapping[str, Bound]] = {"n_carts": Bound(low=1, low_open=False), "success_sync": POSITIVE}  # with OrbitTask's
