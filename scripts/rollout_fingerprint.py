@@ -7,7 +7,8 @@ Each case is one id with task arguments, run for a few episodes at fixed seeds u
 reference controller and under seeded random actions; its fingerprint is a SHA-256 of every
 observation, action, reward, termination and truncation flag, the info's state, metrics and
 success, plus the observation and action spaces. ``--only`` restricts to ids containing a
-string (e.g. ``--only 2kPi``).
+string (e.g. ``--only 2kPi``). ``--ids latest`` runs the same cases on each system's latest
+id (``uact_gym.LATEST_ENV_IDS``, e.g. ``-v1``) instead of ``-v0``.
 """
 
 from __future__ import annotations
@@ -81,9 +82,20 @@ def fingerprint(env_id: str, kwargs: dict, steps: int, policy: str) -> str:
     return digest.hexdigest()
 
 
-def all_fingerprints(only: str | None) -> dict[str, str]:
+def cases(ids: str) -> tuple[tuple[str, dict, int], ...]:
+    """The cases for ``ids``: ``"v0"`` the table above, ``"latest"`` the same rows on each
+    system's latest id (the table's ``-v0`` replaced by the id in ``uact_gym.LATEST_ENV_IDS``)."""
+    if ids == "v0":
+        return CASES
+    if ids != "latest":
+        raise ValueError(f"ids must be 'v0' or 'latest', got {ids!r}")
+    latest = {env_id.rsplit("-v", 1)[0]: env_id for env_id in uact_gym.LATEST_ENV_IDS}
+    return tuple((latest[env_id.rsplit("-v", 1)[0]], kwargs, steps) for env_id, kwargs, steps in CASES)
+
+
+def all_fingerprints(only: str | None, ids: str = "v0") -> dict[str, str]:
     out = {}
-    for env_id, kwargs, steps in CASES:
+    for env_id, kwargs, steps in cases(ids):
         if only and only not in env_id:
             continue
         for policy in ("reference", "random"):
@@ -99,8 +111,10 @@ def main(argv: list[str] | None = None) -> int:
     group.add_argument("--write", metavar="FILE")
     group.add_argument("--compare", metavar="FILE")
     parser.add_argument("--only", help="only the ids containing this string")
+    parser.add_argument("--ids", choices=("v0", "latest"), default="v0",
+                        help="the -v0 ids (default) or each system's latest id")
     args = parser.parse_args(argv)
-    prints = all_fingerprints(args.only)
+    prints = all_fingerprints(args.only, args.ids)
     if args.write:
         with open(args.write, "w") as f:
             json.dump(prints, f, indent=1)
