@@ -8,6 +8,7 @@ import numpy as np
 import pymunk
 
 from uact_gym.envs import pymunk_links as links
+from uact_gym.envs.base import per_state
 from uact_gym.envs.pymunk_base import PymunkEnv, set_torque
 from uact_gym.models import double_pendulum as model
 from uact_gym.models.double_pendulum import DEPRECATED_TASKS, TASKS
@@ -152,6 +153,7 @@ class DoublePendulumEnv(PymunkEnv):
     #: the pymunk bodies (lower, upper link) and the base and elbow joints (``_build_space``)
     _bodies: Sequence[pymunk.Body] = ()
     _joints: Sequence[pymunk.PivotJoint] = ()
+    _anchors: Sequence[tuple] = ()  # links.joint_anchors(_joints), read once per scene
 
     # ------------------------------------------------------------------ task
     def reference(self, time: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -168,42 +170,64 @@ class DoublePendulumEnv(PymunkEnv):
         offset = self.np_random.uniform(-spread, spread, size=2)
         return np.concatenate([theta_d + offset, theta_d_dot])
 
-    def _observation(self, state: np.ndarray) -> np.ndarray:
-        theta_d, theta_d_dot, _ = self.task.reference(self.time)
-        return np.array([self.time, *state, *theta_d, *theta_d_dot], dtype=np.float32)
+    def _reference_now(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``task.reference(self.time)``, computed once per step (the observation, reward,
+        metrics and success all read it); the arrays must not be changed."""
+        cached = self.__dict__.get("_reference_cache")
+        if cached is None or cached[0] != self.time or cached[1] is not self.task:
+            cached = self._reference_cache = (self.time, self.task, self.task.reference(self.time))
+        return cached[2]
 
-    def _errors(self, state: np.ndarray) -> np.ndarray:
-        return state[:2] - self.task.reference(self.time)[0]
+    def _observation(self, state: np.ndarray) -> np.ndarray:
+        theta_d, theta_d_dot, _ = self._reference_now()
+        return np.array([self.time, *state.tolist(), *theta_d.tolist(), *theta_d_dot.tolist()], dtype=np.float32)
+
+    @per_state
+    def _errors(self, state: np.ndarray) -> tuple[float, float]:
+        """``θ − θ_d`` now (rad), as floats (the same IEEE differences as the arrays')."""
+        theta_d = self._reference_now()[0]
+        return float(state[0] - theta_d[0]), float(state[1] - theta_d[1])
 
     def _reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
-        error2 = float(np.sum(self._errors(state) ** 2))
+        e1, e2 = self._errors(state)
+        error2 = e1 * e1 + e2 * e2
+        u1, u2 = (action / self.task.max_torque).tolist()
         terms = {
             "tracking": (1.0 - EFFORT_WEIGHT) * float(np.exp(-error2 / TRACKING_SCALE**2)),
-            "effort": EFFORT_WEIGHT * (1.0 - float(np.mean((action / self.task.max_torque) ** 2))),
+            "effort": EFFORT_WEIGHT * (1.0 - (u1 * u1 + u2 * u2) / 2.0),
         }
         return float(sum(terms.values())), terms
 
     def _metrics(self, state: np.ndarray) -> dict[str, float]:
-        q, qd = state[:2], state[2:]
+        e1, e2 = self._errors(state)
+        energy, tip_height = model.energy_and_tip_height(state[:2], state[2:], self.params)
         return {
-            "tracking_error": float(np.max(np.abs(self._errors(state)))),
-            "tip_height": float(model.elbow_and_tip(q, self.params)[1][1]),
-            "energy": model.energy(q, qd, self.params),
-            "joint_separation": self.joint_separation(),
+            "tracking_error": max(abs(e1), abs(e2)),
+            "tip_height": tip_height,
+            "energy": energy,
+            "joint_separation": self._separation(state),
         }
 
     def _failure(self, state: np.ndarray) -> str | None:
-        if np.any(np.abs(state[:2]) > self.task.fall_angle):
+        fall = self.task.fall_angle
+        if abs(float(state[0])) > fall or abs(float(state[1])) > fall:
             return "fell"
-        if self.joint_separation() > MAX_JOINT_SEPARATION * min(self.params.l1, self.params.l2):
+        if self._separation(state) > MAX_JOINT_SEPARATION * min(self.params.l1, self.params.l2):
             return "constraint failure"
         return None
 
     def _is_success(self, state: np.ndarray) -> bool:
-        return bool(np.all(np.abs(self._errors(state)) < self.task.success_error))
+        e1, e2 = self._errors(state)
+        tolerance = self.task.success_error
+        return abs(e1) < tolerance and abs(e2) < tolerance
 
     def _task_held(self, state: np.ndarray) -> bool:
         return self._is_success(state)
+
+    @per_state
+    def _separation(self, state: np.ndarray) -> float:
+        """:meth:`joint_separation` in the simulator ``state`` was read from, once per step."""
+        return self.joint_separation()
 
     # ------------------------------------------------------------------ pymunk scene
     def _disturbance_target(self, name: str) -> pymunk.Body:
@@ -222,6 +246,7 @@ class DoublePendulumEnv(PymunkEnv):
             links.add_pivot(space, space.static_body, lower, (0.0, 0.0), (0.0, -p.l1 / 2.0)),  # base
             links.add_pivot(space, lower, upper, (0.0, p.l1 / 2.0), (0.0, -p.l2 / 2.0)),  # elbow
         ]
+        self._anchors = links.joint_anchors(self._joints)
         base = pymunk.Segment(space.static_body, (-0.15 * p.l1, 0.0), (0.15 * p.l1, 0.0), radius)
         base.filter = pymunk.ShapeFilter(group=_PENDULUM_GROUP)
         base.colour = (120, 120, 120)
@@ -229,7 +254,7 @@ class DoublePendulumEnv(PymunkEnv):
 
     def joint_separation(self) -> float:
         """Largest distance between the two anchors of a pivot joint (solver drift), m."""
-        return links.joint_separation(self._joints)
+        return links.anchor_separation(self._anchors)
 
     def system_energy(self) -> float:
         """Kinetic plus potential energy of the pymunk bodies (J, zero at the base height)."""

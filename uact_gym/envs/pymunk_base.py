@@ -24,8 +24,28 @@ from uact_gym.models._params import check_int, Bound
 #: actuator torques are set at every substep)
 set_torque = pymunk.Body.torque.fset
 
+try:  # Chipmunk itself, as pymunk binds it
+    from pymunk._chipmunk_cffi import lib as _chipmunk
+except ImportError:  # pragma: no cover - another pymunk layout: always space.step
+    _chipmunk = None
+
 _BACKGROUND = (250, 250, 247)
 _COLOURS = [(40, 90, 170), (200, 80, 40), (60, 150, 80), (140, 70, 160), (190, 150, 30)]
+
+
+def space_stepper(space: pymunk.Space):
+    """``step(dt)`` for ``space``: Chipmunk's ``cpSpaceStep`` on it when pymunk's
+    ``Space.step`` would do nothing else (no body added since the last step to check, no
+    Python collision handler or post-step callback, nothing queued to add or remove, not
+    threaded), else ``space.step``. The same C call either way, so the same bits; it saves
+    pymunk's bookkeeping (≈ 1 µs) on every substep. Taken anew every control period."""
+    if _chipmunk is None or getattr(space, "threaded", True):
+        return space.step
+    pending = (getattr(space, name, True) for name in
+               ("_bodies_to_check", "_handlers", "_post_step_callbacks", "_add_later", "_remove_later"))
+    if any(pending):
+        return space.step
+    return functools.partial(_chipmunk.cpSpaceStep, space._space)
 
 
 def _can_show_windows(backend: str) -> bool:
@@ -110,7 +130,7 @@ class PymunkEnv(UActEnv):
             self._sim_actions = np.concatenate([self._sim_actions, np.empty_like(self._sim_actions)])
         self._sim_actions[k] = action
         self._sim_count = k + 1
-        apply_forces, step, dt = self._apply_forces, self.space.step, self.physics_dt
+        apply_forces, step, dt = self._apply_forces, space_stepper(self.space), self.physics_dt
         held = self._hold(action)
         if self._wrenches:
             for _ in range(self.substeps):

@@ -164,17 +164,24 @@ def elbow_and_tip(q: np.ndarray, p: Params) -> tuple[np.ndarray, np.ndarray]:
     return elbow, elbow + p.l2 * direction(q[0] + q[1])
 
 
+def mass_matrix(q: np.ndarray, p: Params) -> np.ndarray:
+    """``M(q)`` of the module docstring, (2, 2), kg·m²."""
+    a = p.m2 * p.l1 * p.l2 / 2.0
+    c2 = np.cos(q[1])
+    m22 = p.m2 * p.l2**2 / 3.0
+    return np.array([
+        [p.m1 * p.l1**2 / 3.0 + p.m2 * (p.l1**2 + p.l2**2 / 3.0) + 2.0 * a * c2, m22 + a * c2],
+        [m22 + a * c2, m22],
+    ])
+
+
 def mass_matrix_and_bias(q: np.ndarray, qd: np.ndarray, p: Params) -> tuple[np.ndarray, np.ndarray]:
     """``(M(q), h(q, q̇))`` of the module docstring, (2, 2) and (2,)."""
     th1, th2 = q
     w1, w2 = qd
     a = p.m2 * p.l1 * p.l2 / 2.0
-    c2, s2 = np.cos(th2), np.sin(th2)
-    m22 = p.m2 * p.l2**2 / 3.0
-    M = np.array([
-        [p.m1 * p.l1**2 / 3.0 + p.m2 * (p.l1**2 + p.l2**2 / 3.0) + 2.0 * a * c2, m22 + a * c2],
-        [m22 + a * c2, m22],
-    ])
+    s2 = np.sin(th2)
+    M = mass_matrix(q, p)
     top = p.g * p.m2 * p.l2 / 2.0 * np.sin(th1 + th2)
     h = np.array([
         -a * s2 * (2.0 * w1 * w2 + w2**2) - p.g * (p.m1 / 2.0 + p.m2) * p.l1 * np.sin(th1) - top,
@@ -205,6 +212,16 @@ def energy(q: np.ndarray, qd: np.ndarray, p: Params) -> float:
     return float(0.5 * qd @ M @ qd + p.g * (p.m1 * centres[0, 1] + p.m2 * centres[1, 1]))
 
 
+def energy_and_tip_height(q: np.ndarray, qd: np.ndarray, p: Params) -> tuple[float, float]:
+    """``(energy(q, qd, p), elbow_and_tip(q, p)[1][1])`` (J, m) in one pass, for the env's
+    per-step metrics: the same floating-point operations on the same values, so the same
+    bits, without the bias vector and the intermediate position arrays."""
+    th1, th2 = q
+    c1, c12 = np.cos(th1), np.cos(th1 + th2)
+    potential = p.g * (p.m1 * (p.l1 / 2.0 * c1) + p.m2 * (p.l1 * c1 + p.l2 / 2.0 * c12))
+    return float(0.5 * qd @ mass_matrix(q, p) @ qd + potential), float(p.l1 * c1 + p.l2 * c12)
+
+
 def body_torques(tau: np.ndarray) -> np.ndarray:
     """Torques on links 1, 2 (N·m, counter-clockwise) equivalent to ``(τ₁, τ₂)``; the base
     takes −τ₁. By virtual work ``τ₁ δθ₁ + τ₂ δθ₂ = (τ₁ − τ₂) δα₁ + τ₂ δα₂`` (α absolute)."""
@@ -226,4 +243,4 @@ def sinusoid_reference(t: float, amplitude: np.ndarray, frequency: float, phase:
 
 
 __all__ = ["Params", "Task", "TASKS", "DEPRECATED_TASKS", "observation_layout", "ACTUATED", "direction", "link_centres", "link_velocities", "elbow_and_tip",
-           "mass_matrix_and_bias", "accelerations", "rhs", "energy", "body_torques", "sinusoid_reference"]
+           "mass_matrix", "mass_matrix_and_bias", "accelerations", "rhs", "energy", "energy_and_tip_height", "body_torques", "sinusoid_reference"]

@@ -1,0 +1,35 @@
+"""The envs' per-step fast paths give the same bits as the clear versions they stand in for
+(the rollout fingerprints check whole episodes; these check many states, edge values included)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from uact_gym.models import double_pendulum as dp
+
+
+def _states(n: int, seed: int = 0) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    states = rng.uniform(-4.0, 4.0, size=(n, 4)) * rng.choice([1e-9, 1e-3, 1.0, 10.0], size=(n, 4))
+    return np.vstack([states, np.zeros(4), [np.pi, -np.pi, 0.0, -0.0]])
+
+
+@pytest.mark.parametrize("params", [dp.Params(), dp.Params(l1=0.7, l2=1.3, m1=0.4, m2=2.5, g=9.0)])
+def test_double_pendulum_energy_and_tip_height_are_the_clear_versions_bit_for_bit(params):
+    for state in _states(500):
+        q, qd = state[:2], state[2:]
+        energy, tip_height = dp.energy_and_tip_height(q, qd, params)
+        assert energy.hex() == dp.energy(q, qd, params).hex()
+        assert tip_height.hex() == float(dp.elbow_and_tip(q, params)[1][1]).hex()
+
+
+def test_double_pendulum_mass_matrix_gives_the_rods_kinetic_energy():
+    """½ q̇ᵀ M(q) q̇ is the sum of the two rods' translational and rotational energies."""
+    p = dp.Params(l1=0.7, l2=1.3, m1=0.4, m2=2.5)
+    for state in _states(200, seed=1):
+        q, qd = state[:2], state[2:]
+        velocities, rates = dp.link_velocities(q, qd, p)
+        rods = sum(0.5 * m * v @ v + 0.5 * inertia * w**2
+                   for m, inertia, v, w in zip((p.m1, p.m2), p.inertias, velocities, rates))
+        assert 0.5 * qd @ dp.mass_matrix(q, p) @ qd == pytest.approx(rods, rel=1e-12, abs=1e-12)
