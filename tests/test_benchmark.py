@@ -282,3 +282,18 @@ def test_time_to_success_comes_from_held_time_on_a_v1_id():
     unit = BenchmarkUnit(EpisodeUnit(env_id, "analytic", (0,)), None, bound, spec_for(env_id).task_error)
     (outcome,) = run_benchmark_unit(unit)
     assert outcome.success and 0 <= outcome.time_to_success < outcome.duration and math.isfinite(outcome.effort)
+
+
+def test_a_failed_cell_leaves_its_level_empty_and_the_policy_without_robustness(two_runs):
+    import copy
+
+    result = copy.copy(two_runs[0])
+    result.cells = dict(result.cells)
+    key = next(k for k in result.cells if k[1] == "delay")
+    result.cells[key] = None  # as run_benchmark records a unit that raised
+    card = scorecard.build(result)
+    entry = card["policies"]["analytic"]
+    assert entry["axes"]["delay"]["success"][1] is None and entry["axes"]["delay"]["breaking_point"] is None
+    assert entry["complete"] is False and entry["robustness"] is None and entry["weakest_axis"] is None
+    assert entry["axes"]["act_noise"]["mean_success"] is not None  # the other axes stand
+    assert "| analytic | " in scorecard.markdown(card)
