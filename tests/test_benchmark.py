@@ -60,7 +60,9 @@ def test_model_joint_draws_every_parameter_within_the_spread():
 
 def test_observation_noise_std_is_the_level_times_each_blocks_range():
     env, ctx = unicycle_context()
-    low, high = np.array([-0.1, -1.0, 0.0, 2.0]), np.array([0.1, 3.0, 5.0, 2.0])  # speed_command constant
+    # the speed command moves, but no sensor reads it (the spec's unmeasured block): no noise
+    assert ctx.spec.unmeasured == ("speed_command",)
+    low, high = np.array([-0.1, -1.0, 0.0, 2.0]), np.array([0.1, 3.0, 5.0, 3.0])
     ctx.obs_scale = axes.observation_scale(ctx, low, high)
     assert ctx.obs_scale == pytest.approx((0.2, 4.0, 5.0, 0.0))
     (cell,) = AXIS["obs_noise"].cells(0.05, ctx)
@@ -146,6 +148,12 @@ def test_every_systems_spec_agrees_with_its_env(env_id):
     assert {"model", "obs_noise", "act_noise", "actuator", "delay"} <= set(applicable)
     for name in applicable:
         assert 2 <= len(AXIS[name].levels(ctx)) <= 11, name
+
+
+def test_a_spec_naming_a_block_the_layout_lacks_is_refused():
+    spec = BenchmarkSpec("lean", Normalizers(0.1, 5.0, 0.1, 0.002), None, "test", unmeasured=("clock",))
+    with pytest.raises(ValueError, match="clock"):
+        probe(ENV, spec=spec)
 
 
 def test_a_spec_naming_a_metric_the_env_lacks_is_refused():

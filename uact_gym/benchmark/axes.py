@@ -8,8 +8,8 @@ axis           a level is                                             levels
                is its own cell, the level's success their mean
 ``model_joint``every parameter × U(1 − s, 1 + s) per episode, drawn   s = 0, 0.01 … 0.10 (11)
                independently (``RandomizeParams``)
-``obs_noise``  Gaussian noise on every observation entry, std = the   0, 0.0025, 0.005, 0.01,
-               level × its block's range (see below)                  0.02, 0.03, 0.05, 0.075,
+``obs_noise``  Gaussian noise on every measured observation entry,   0, 0.0025, 0.005, 0.01,
+               std = the level × its block's range (see below)        0.02, 0.03, 0.05, 0.075,
                                                                       0.1, 0.15 (10)
 ``act_noise``  Gaussian noise on the action, std = the level × the    0, 0.01, 0.02, 0.05, 0.1,
                bound (``ActionNoise``)                                0.15, 0.2, 0.3, 0.4, 0.5
@@ -36,8 +36,9 @@ was left out and why.
 Observation-noise scale: each block's range is the largest, over its entries, of max − min
 of that entry over the reference controller's nominal episodes (the same seeds): noise
 relative to the motion the task actually has, one scale per physical quantity (a vector's
-entries share it), and deterministic. A block that does not move (a constant command) gets
-none. A layout-less env treats each entry as its own block.
+entries share it), and deterministic. A block that does not move gets none, nor do the
+spec's ``unmeasured`` blocks (a clock, a command, a reference the controller computes from
+the task: no sensor reads them). A layout-less env treats each entry as its own block.
 
 Reduced levels (``levels="reduced"``, for quick checks and tests): each axis's nominal and
 its last level only.
@@ -119,10 +120,15 @@ def context(env: Any, spec: BenchmarkSpec) -> Context:
             excluded[name] = f"the model refuses it at ×{MODEL_FACTORS[0]} or ×{MODEL_FACTORS[-1]}"
         else:
             chosen.append(name)
+    layout = getattr(base, "observation_layout", None)
+    unknown_blocks = [name for name in spec.unmeasured if layout is None or name not in layout]
+    if unknown_blocks:
+        raise ValueError(f"the spec's unmeasured blocks {unknown_blocks} are not in the observation layout "
+                         f"{list(layout.names) if layout is not None else None}")
     return Context(spec=spec, control_period=float(base.control_period), nominal_params=nominal,
                    model_params=tuple(chosen), model_excluded=excluded,
                    pushable=bool(getattr(base, "disturbance_bodies", ())),
-                   layout=getattr(base, "observation_layout", None), obs_size=int(env.observation_space.shape[0]))
+                   layout=layout, obs_size=int(env.observation_space.shape[0]))
 
 
 def _admits(nominal: Any, name: str, factors: Sequence[float]) -> bool:
@@ -144,7 +150,7 @@ def observation_scale(ctx: Context, low: np.ndarray, high: np.ndarray) -> tuple[
     if ctx.layout is not None:
         for block in ctx.layout:
             part = ctx.layout.slice(block.name)
-            scale[part] = np.max(span[part])
+            scale[part] = 0.0 if block.name in ctx.spec.unmeasured else np.max(span[part])
     return tuple(float(v) for v in scale)
 
 

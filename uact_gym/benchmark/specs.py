@@ -77,6 +77,8 @@ class BenchmarkSpec:
         encoder: ``(angle block, its rate block or None)`` pairs of the observation layout
             that an encoder would measure (empty: the ``encoder`` axis does not apply).
         encoder_resolutions: the ``encoder`` axis's levels, rad per count (0 first).
+        unmeasured: observation blocks that no sensor measures (a clock, a command, a
+            reference computed from the task): the ``obs_noise`` axis leaves them exact.
         episodes: seeded episodes per level (and per parameter on the ``model`` axis).
         model_exclude: ``(parameter, why)`` pairs kept off the ``model`` axes (limits of
             the task's envelope rather than the plant's dynamics, ...).
@@ -93,6 +95,7 @@ class BenchmarkSpec:
     episodes: int = 10
     model_exclude: tuple[tuple[str, str], ...] = ()
     task_error_reduction: str = "final"
+    unmeasured: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         from uact_gym.benchmark.scores import TASK_ERROR_REDUCTIONS
@@ -116,7 +119,7 @@ class BenchmarkSpec:
         return {"task_error": self.task_error, "task_error_reduction": self.task_error_reduction, "normalizers": self.normalizers.as_dict(), "push_max": self.push_max,
                 "push_rate": self.push_rate, "encoder": [list(pair) for pair in self.encoder],
                 "encoder_resolutions": list(self.encoder_resolutions), "episodes": self.episodes,
-                "model_exclude": dict(self.model_exclude), "why": self.why}
+                "model_exclude": dict(self.model_exclude), "unmeasured": list(self.unmeasured), "why": self.why}
 
 
 def spec_for(env_id: str) -> BenchmarkSpec:
@@ -144,6 +147,7 @@ UNICYCLE = BenchmarkSpec(
     normalizers=Normalizers(task_error=0.1, time_to_success=5.0, effort=0.8, smoothness=0.003),
     push_max=160.0,
     encoder=(("lean", "lean_rate"),),
+    unmeasured=("speed_command",),
     why="Task error: |lean| at the end, normalized by the 0.1 rad upright tolerance of the -v1 task. Time: half "
         "the 10 s "
         "episode. Effort 0.8 s and smoothness 0.003 per period: twice the sliding-mode controller's nominal "
@@ -170,6 +174,7 @@ DIVER = BenchmarkSpec(
     push_max=120.0,
     push_rate=2.0,
     encoder=(("theta", "theta_dot"), ("joint_angles", "joint_rates")),
+    unmeasured=("time", "reference_angles", "reference_rates"),
     why="Task error: the largest joint-tracking error of the flight (the default 'profile' task), normalized by "
         "the 0.15 rad tolerance of the -v1 task (an 'entry' run would use entry_error at t_f and its 3° "
         "tolerance). Time: half the "
@@ -185,6 +190,7 @@ DOUBLE_PENDULUM = BenchmarkSpec(
     normalizers=Normalizers(task_error=0.25, time_to_success=2.5, effort=0.02, smoothness=0.001),
     push_max=30.0,
     encoder=(("angles", "rates"),),
+    unmeasured=("time", "reference_angles", "reference_rates"),
     why="Task error: the final tracking error, normalized by the 0.25 rad held tolerance of the -v1 task. Time: "
         "half the 5 s episode. "
         "Effort 0.02 s and smoothness 0.001 per period: twice the computed-torque controller's nominal 0.0096 s "
@@ -198,6 +204,7 @@ TWO_K_PI = BenchmarkSpec(
     normalizers=Normalizers(task_error=0.05, time_to_success=2.0, effort=0.4, smoothness=0.003),
     push_max=0.1,
     encoder=(("joint_angles", "joint_rates"),),
+    unmeasured=("time",),
     model_exclude=(("yaw_limit", "a joint limit of the task's envelope, not the plant's dynamics"),
                    ("shoulder_min", "a joint limit of the task's envelope"),
                    ("shoulder_max", "a joint limit of the task's envelope"),
