@@ -3,11 +3,13 @@ the upright (Shiriaev, Freidovich, Gusev, ACC 2009, slides 28–29), in pymunk."
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pymunk
 
 from uact_gym.envs.orbit_task import OrbitTaskEnv
-from uact_gym.envs.pymunk_base import PymunkEnv
+from uact_gym.envs.pymunk_base import PymunkEnv, chipmunk
 from uact_gym.models import cart_pendulum as model
 
 #: drawing sizes relative to the rod length l (the dynamics do not depend on them)
@@ -19,6 +21,7 @@ _TRACK_SPACING = 1.6
 _GROOVE_MARGIN = 1.25
 #: no two shapes of the scene ever collide: the systems share nothing physically
 _NO_COLLISIONS = pymunk.ShapeFilter(group=1)
+_ORIGIN = (0.0, 0.0)  # a cart's force acts at its body origin
 
 
 class CartPendulumSyncEnv(OrbitTaskEnv, PymunkEnv):
@@ -247,21 +250,30 @@ class CartPendulumSyncEnv(OrbitTaskEnv, PymunkEnv):
     def _disturbance_target(self, name: str) -> pymunk.Body:
         return (self.bobs if name == "bob" else self.carts)[0]
 
-    def _apply_forces(self, action: np.ndarray) -> None:
-        for cart, force in zip(self.carts, action):
-            cart.apply_force_at_local_point((float(force), 0.0), (0.0, 0.0))
+    def _hold(self, action: np.ndarray) -> list[tuple[Any, tuple[float, float]]]:
+        # once per control period: each cart's Chipmunk body and its force as floats
+        return [(cart._body, (force, 0.0)) for cart, force in zip(self.carts, action.tolist())]
+
+    def _apply_forces(self, held: list[tuple[Any, tuple[float, float]]]) -> None:
+        # cart.apply_force_at_local_point(force, (0, 0)) at every substep, as the C call it makes
+        apply = chipmunk.cpBodyApplyForceAtLocalPoint
+        for body, force in held:
+            apply(body, force, _ORIGIN)
 
     def get_state(self) -> np.ndarray:
-        n = self.task.n_carts
-        state = np.empty(4 * n)
-        for i, (cart, bob) in enumerate(zip(self.carts, self.bobs)):
-            rx, ry = bob.position - cart.position
-            vx, vy = bob.velocity - cart.velocity
-            state[i] = cart.position.x
-            state[n + i] = np.arctan2(rx, ry)
-            state[2 * n + i] = cart.velocity.x
-            state[3 * n + i] = (vx * ry - vy * rx) / (rx * rx + ry * ry)
-        return state
+        # the bodies' positions and velocities as pymunk reads them (cpBodyGetPosition...),
+        # without building a Vec2d for each
+        position, velocity = chipmunk.cpBodyGetPosition, chipmunk.cpBodyGetVelocity
+        x, theta, x_dot, theta_dot = [], [], [], []
+        for cart, bob in zip(self.carts, self.bobs):
+            cart, bob = cart._body, bob._body
+            cp, cv, bp, bv = position(cart), velocity(cart), position(bob), velocity(bob)
+            rx, ry, vx, vy = bp.x - cp.x, bp.y - cp.y, bv.x - cv.x, bv.y - cv.y
+            x.append(cp.x)
+            theta.append(np.arctan2(rx, ry))
+            x_dot.append(cv.x)
+            theta_dot.append((vx * ry - vy * rx) / (rx * rx + ry * ry))
+        return np.array(x + theta + x_dot + theta_dot, dtype=np.float64)
 
     def set_state(self, state: np.ndarray) -> None:
         n, l = self.task.n_carts, self.params.l

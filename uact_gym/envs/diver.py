@@ -446,10 +446,14 @@ class DiverEnv(PymunkEnv):
             links.set_rod_state(self.space, body, r, v, angle, rate)
         self._theta0 = float(q[2])
 
-    def _apply_forces(self, action: np.ndarray) -> None:
+    def _hold(self, action: np.ndarray) -> tuple[float, float, float]:
+        # the body torques once per control period (the action is held)
+        return model.body_torque_values(*np.asarray(action, dtype=np.float64).tolist())
+
+    def _apply_forces(self, torques: tuple[float, float, float]) -> None:
         # called at every substep: plain floats and pymunk's bare setter
         legs, trunk, arms = self._bodies
-        t1, t2, t3 = model.body_torque_values(*np.asarray(action, dtype=np.float64).tolist())
+        t1, t2, t3 = torques
         links.set_torque(legs, t1)
         links.set_torque(trunk, t2)
         links.set_torque(arms, t3)

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from uact_gym.envs.base import per_state
 from uact_gym.models.orbits import VHCOrbit
 
 #: share of the per-step reward that rewards staying up, whatever the orbit distance: far
@@ -145,7 +146,7 @@ class OrbitTaskEnv:
         task = self.task
         terms = {
             "upright": UPRIGHT_WEIGHT * (1.0 - min(1.0, self._tilt_fraction(state))),
-            "orbit": (1.0 - UPRIGHT_WEIGHT) * float(np.exp(-self.orbit.orbit_distance(state) / task.distance_scale)),
+            "orbit": (1.0 - UPRIGHT_WEIGHT) * float(np.exp(-self._orbit_distance(state) / task.distance_scale)),
             "force": -task.force_cost * float(np.mean((action / task.force_limit) ** 2)),
         }
         return float(sum(terms.values())), terms
@@ -153,12 +154,17 @@ class OrbitTaskEnv:
     def _orbit_metrics(self, state: np.ndarray) -> dict[str, float]:
         """Distance to the orbit and phase on it (fraction of a period)."""
         return {
-            "orbit_distance": self.orbit.orbit_distance(state),
+            "orbit_distance": self._orbit_distance(state),
             "phase": self.orbit.project(state) / self.orbit.period,
         }
 
     def _is_success(self, state: np.ndarray) -> bool:
-        return self.orbit.orbit_distance(state) < self.task.success_distance
+        return self._orbit_distance(state) < self.task.success_distance
+
+    @per_state
+    def _orbit_distance(self, state: np.ndarray) -> float:
+        """``orbit.orbit_distance(state)``, once per step (reward, metrics and success read it)."""
+        return self.orbit.orbit_distance(state)
 
     # ------------------------------------------------------------------ success="held"
     def _swing_angles(self, state: np.ndarray) -> list[float]:

@@ -24,10 +24,12 @@ from uact_gym.models._params import check_int, Bound
 #: actuator torques are set at every substep)
 set_torque = pymunk.Body.torque.fset
 
-try:  # Chipmunk itself, as pymunk binds it
-    from pymunk._chipmunk_cffi import lib as _chipmunk
-except ImportError:  # pragma: no cover - another pymunk layout: always space.step
-    _chipmunk = None
+#: Chipmunk's C functions as pymunk binds them (``cpBodyApplyForceAtLocalPoint(body._body,
+#: force, point)``...): what pymunk's methods call, without their Python frame, for the
+#: per-substep actuator calls
+from pymunk._chipmunk_cffi import lib as chipmunk  # noqa: E402
+
+_chipmunk = chipmunk
 
 _BACKGROUND = (250, 250, 247)
 _COLOURS = [(40, 90, 170), (200, 80, 40), (60, 150, 80), (140, 70, 160), (190, 150, 30)]
