@@ -33,3 +33,19 @@ def test_double_pendulum_mass_matrix_gives_the_rods_kinetic_energy():
         rods = sum(0.5 * m * v @ v + 0.5 * inertia * w**2
                    for m, inertia, v, w in zip((p.m1, p.m2), p.inertias, velocities, rates))
         assert 0.5 * qd @ dp.mass_matrix(q, p) @ qd == pytest.approx(rods, rel=1e-12, abs=1e-12)
+
+
+@pytest.mark.parametrize("reaction", [False, True])
+def test_unicycle_friction_law_is_friction_torques_bit_for_bit(reaction):
+    from uact_gym.models import unicycle as uni
+
+    p = uni.Params(mu_theta=0.3, c_theta=0.2, mu_phi=0.05, c_phi=0.4, bearing_reaction=reaction)
+    law = uni.friction_law(p)
+    rng = np.random.default_rng(2)
+    rates = rng.uniform(-5.0, 5.0, size=(500, 2)) * rng.choice([1e-6, 1e-3, 1.0], size=(500, 2))
+    for theta_dot, phi_dot in [*rates.tolist(), (0.0, 0.0), (-0.0, 0.0), (1.0, 1.0)]:
+        fast = law(theta_dot, phi_dot)
+        clear = uni.friction_torques(p, theta_dot, phi_dot)
+        assert [v.hex() for v in fast] == [float(v).hex() for v in clear]
+    # and the law is friction: it opposes the bearing's relative rate
+    assert law(1.0, 0.0)[0] > 0.0 > law(-1.0, 0.0)[0]

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pymunk
 
-from uact_gym.envs.pymunk_base import PymunkEnv, set_torque
+from uact_gym.envs.pymunk_base import PymunkEnv, chipmunk
 from uact_gym.models import unicycle as model
 
 #: the slides' scenarios (``models.unicycle.SCENARIOS``) and initial lean, rad
@@ -217,6 +217,8 @@ class UnicycleEnv(PymunkEnv):
             shape.sensor = True
         axle = pymunk.PivotJoint(self.wheel, self.body, (0.0, 0.0), (0.0, -p.l))
         space.add(ground, self.wheel, tyre, self.body, frame, head, axle)
+        self._handles = (self.body._body, self.wheel._body)  # Chipmunk's, for _apply_forces
+        self._friction = model.friction_law(p)
 
     def get_state(self) -> np.ndarray:
         # pymunk angles are counter-clockwise; θ and φ are positive clockwise (toward +x)
@@ -234,13 +236,18 @@ class UnicycleEnv(PymunkEnv):
         self.space.reindex_shapes_for_body(self.wheel)
         self.space.reindex_shapes_for_body(self.body)
 
-    def _apply_forces(self, action: np.ndarray) -> None:
-        torque = float(action[0])
-        body, wheel = self.body, self.wheel
-        d_theta, d_phi = model.friction_torques(self.params, -body.angular_velocity, -wheel.angular_velocity)
+    def _hold(self, action: np.ndarray) -> float:
+        return float(action[0])
+
+    def _apply_forces(self, torque: float) -> None:
+        # every substep (the friction follows the rates): Chipmunk's getters and setters as
+        # pymunk's properties call them, on the bodies' handles, and the friction law bound once
+        body, wheel = self._handles
+        d_theta, d_phi = self._friction(-chipmunk.cpBodyGetAngularVelocity(body),
+                                        -chipmunk.cpBodyGetAngularVelocity(wheel))
         # generalized forces on θ: T − D_θ, on φ: −T − D_φ; pymunk torques are their negatives
-        set_torque(body, d_theta - torque)
-        set_torque(wheel, torque + d_phi)
+        chipmunk.cpBodySetTorque(body, d_theta - torque)
+        chipmunk.cpBodySetTorque(wheel, torque + d_phi)
 
     def _draw_extras(self, draw, to_pixels) -> None:
         # ground marks every 0.25 m make the rolling visible while the view follows the wheel

@@ -240,6 +240,22 @@ def friction_torques(p: Params, theta_dot: float, phi_dot: float) -> tuple[float
     return bearing, rolling
 
 
+def friction_law(p: Params):
+    """``f(θ̇, φ̇) -> (D_θ, D_φ)``: :func:`friction_torques` under ``p`` with its constants
+    bound once (the same operations in the same order, so the same bits), for the env's
+    per-substep call."""
+    mu_theta, c_theta, mu_phi, c_phi, reaction = p.mu_theta, p.c_theta, p.mu_phi, p.c_phi, bool(p.bearing_reaction)
+    tanh, smoothing = math.tanh, COULOMB_SMOOTHING
+
+    def friction(theta_dot: float, phi_dot: float) -> tuple[float, float]:
+        relative = theta_dot - phi_dot
+        bearing = mu_theta * relative + c_theta * tanh(relative / smoothing)
+        rolling = mu_phi * phi_dot + c_phi * tanh(phi_dot / smoothing)
+        return bearing, (rolling - bearing if reaction else rolling)
+
+    return friction
+
+
 def mass_matrix(p: Params, theta: float) -> np.ndarray:
     """M(θ) for q = (θ, φ), kg·m², ``(2, 2)``."""
     coupling = p.M * p.l * p.r * np.cos(theta)
