@@ -124,7 +124,8 @@ def test_every_id_has_hyperparameters_for_each_shipped_algorithm_or_a_documented
             assert row.hyperparams_key not in entries, f"{row.env_id} has {algo} hyperparameters it calls absent"
         else:
             assert isinstance(entries.get(row.hyperparams_key), dict), f"{path.name} lacks {row.env_id}"
-    assert set(entries) <= {row.hyperparams_key for row in systems.SYSTEMS}, "hyperparameters of an id outside the table"
+    version_ids = {version_id for row in systems.SYSTEMS for version_id, _, _ in row.registered()}
+    assert set(entries) <= version_ids, "hyperparameters of an id outside the table"  # a later version may have its own
 
 
 def test_shipped_agents_are_found_through_the_table_and_none_is_left_out():

@@ -3,6 +3,16 @@
     python train/train.py --env UAct/Unicycle-v0 --algo sac --seed 0
     python train/train.py --env UAct/Unicycle-v0 --algo sac --seed 0 --resume   # after an interruption
     python train/train.py --env UAct/Unicycle-v0 --algo sac --seed 0 --ship     # ship in uact_gym/agents/zoo/
+    python train/train.py --env UAct/CartPendulumSync-v1 --algo td3 --guide dagger --timesteps 0   # DAgger alone
+
+Algorithms: SB3's PPO, A2C, SAC, TD3 and sb3-contrib's TQC and CrossQ. ``--guide`` brings in
+the reference controller (``train/guided/``, settings in ``train/guided/settings.yml``,
+``--guide-kwarg KEY=VALUE`` to override; ``docs/learning.md``): ``jsrl`` (the controller
+drives the first part of each training episode, the hand-over moving back as the learner
+succeeds; evaluation and score with the learner alone), ``bc``/``dagger`` (a supervised pass
+on the policy's actor before RL; ``--timesteps 0`` for imitation alone), ``residual``
+(``ResidualControl``: the agent learns a correction to the controller, in training, evaluation
+and score). A v1 id without its own entry trains from its system's entry (the v0 id's).
 
 Hyperparameters come from ``train/hyperparams/<algo>.yml`` in rl-zoo3's format (keyed by
 env id: ``n_timesteps``, ``policy``, ``n_envs``, ``env_wrapper``, ``env_kwargs``,
@@ -59,17 +69,31 @@ HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
 AGENTS_DIR = zoo.ZOO_DIR
 #: keys of an rl-zoo3 entry that configure the run rather than the algorithm
 RUN_KEYS = ("n_timesteps", "policy", "n_envs", "env_wrapper", "env_kwargs", "normalize")
+ALGOS = ("ppo", "a2c", "sac", "td3", "tqc", "crossq")
+OFF_POLICY = ("sac", "td3", "ddpg", "tqc", "crossq")
 
 
 def load_hyperparams(env_id: str, algo: str, path: str | Path | None = None) -> dict[str, Any]:
-    """The rl-zoo3-format entry for ``env_id`` in ``path`` (default ``hyperparams/<algo>.yml``)."""
+    """The rl-zoo3-format entry for ``env_id`` in ``path`` (default ``hyperparams/<algo>.yml``);
+    a later version of a system without its own entry gets the system's (``hyperparams_key``)."""
     path = Path(path) if path else HYPERPARAMS_DIR / f"{algo}.yml"
     if not path.is_file():
         raise FileNotFoundError(f"no hyperparameter file {path}")
     table = yaml.safe_load(path.read_text())
-    if env_id not in table:
+    key = env_id if env_id in table else _system_key(env_id)
+    if key not in table:
         raise KeyError(f"{path} has no entry for {env_id}; entries: {sorted(table)}")
-    return dict(table[env_id])
+    return dict(table[key])
+
+
+def _system_key(env_id: str) -> str | None:
+    """The system table's ``hyperparams_key`` of any version's id (``None`` off the table)."""
+    from uact_gym import systems
+
+    for row in systems.SYSTEMS:
+        if env_id in {version_id for version_id, _, _ in row.registered()}:
+            return row.hyperparams_key
+    return None
 
 
 def _linear_schedule(initial: float) -> Callable[[float], float]:
@@ -232,7 +256,27 @@ def _callbacks():
             if (folder / "best_model.zip").exists() and len(results):
                 self.best_mean_reward = float(np.max(np.mean(results, axis=1)))
 
-    return AtomicCheckpointCallback, ResumableEvalCallback
+    class Clock(BaseCallback):
+        """Writes ``[[timesteps, seconds], ...]`` to ``path`` every ``every`` calls (the
+        learning curves' wall-clock axis; a resumed run adds its seconds to the last record)."""
+
+        def __init__(self, path: Path, every: int):
+            super().__init__()
+            self.path, self.every = path, every
+            self.record = json.loads(path.read_text()) if path.exists() else []
+            self.offset = self.record[-1][1] if self.record else 0.0
+
+        def _on_training_start(self) -> None:
+            self.record = [r for r in self.record if r[0] <= self.num_timesteps]
+            self.tic = time.perf_counter()
+
+        def _on_step(self) -> bool:
+            if self.n_calls % self.every == 0:
+                self.record.append([int(self.num_timesteps), round(self.offset + time.perf_counter() - self.tic, 2)])
+                files.write_json(self.path, self.record)
+            return True
+
+    return AtomicCheckpointCallback, ResumableEvalCallback, Clock
 
 
 def _earlier_sessions(path: Path) -> list[dict[str, Any]]:
@@ -252,23 +296,28 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     import stable_baselines3
     from stable_baselines3.common.callbacks import CallbackList
 
-    AtomicCheckpointCallback, ResumableEvalCallback = _callbacks()
+    AtomicCheckpointCallback, ResumableEvalCallback, Clock = _callbacks()
 
     torch.set_num_threads(args.threads)
     entry = load_hyperparams(args.env, args.algo, args.hyperparams)
     run, algo_kwargs = split_hyperparams(entry)
     env_kwargs = {**dict(run.get("env_kwargs") or {}), **args.env_kwargs}
-    steps = int(args.timesteps or run["n_timesteps"])
+    steps = int(args.timesteps if args.timesteps is not None else run["n_timesteps"])
+    guide = guided_setup(args)
     wrap = wrapper_factory(run.get("env_wrapper"))
-    out = Path(args.out or Path("runs") / "train" / args.env.replace("/", "_") / f"{args.algo}_seed{args.seed}")
+    train_wrap, eval_wrap = guide.train_wrap(wrap), guide.eval_wrap(wrap)
+    name = f"{args.algo}_{args.guide}_seed{args.seed}" if args.guide else f"{args.algo}_seed{args.seed}"
+    out = Path(args.out or Path("runs") / "train" / args.env.replace("/", "_") / name)
     if not args.resume and (checkpoints(out / "checkpoints") or (out / "model.zip").exists()):
         raise FileExistsError(f"{out} already holds a training run; continue it with --resume or choose another --out")
     (out / "checkpoints").mkdir(parents=True, exist_ok=True)
     n_envs = int(run.get("n_envs", 1))
-    env = make_vec(args.env, n_envs, args.seed, env_kwargs, wrap)
-    eval_env = make_vec(args.env, 1, args.seed + 10_000, env_kwargs, wrap)
-    Algo = getattr(stable_baselines3, args.algo.upper())
-    off_policy = args.algo.lower() in ("sac", "td3", "ddpg")
+    env = make_vec(args.env, n_envs, args.seed, env_kwargs, train_wrap)
+    eval_env = make_vec(args.env, 1, args.seed + 10_000, env_kwargs, eval_wrap)
+    from uact_gym.agents.sb3 import algorithm_class
+
+    Algo = algorithm_class(args.algo)
+    off_policy = args.algo.lower() in OFF_POLICY
     noise_type, noise_std = algo_kwargs.pop("noise_type", None), algo_kwargs.pop("noise_std", 0.1)
     if noise_type is not None:  # rl-zoo3's action-noise keys
         from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
@@ -287,28 +336,39 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     else:
         model = Algo(run.get("policy", "MlpPolicy"), env, seed=args.seed, device="cpu", verbose=0,
                      tensorboard_log=str(out / "tb"), **algo_kwargs)
-    callbacks = CallbackList([
+    tic_cpu, tic_wall = time.process_time(), time.perf_counter()
+    guide_record = guide.before_rl(model, out, resumed=resumed_from is not None,
+                                   make_env=lambda: gym.make(args.env, **env_kwargs))
+    pre_cpu, pre_wall = time.process_time() - tic_cpu, time.perf_counter() - tic_wall
+    callbacks = CallbackList(guide.callbacks(env, out) + [
         AtomicCheckpointCallback(save_freq=max(args.checkpoint_freq // n_envs, 1), save_path=str(out / "checkpoints"),
                                  name_prefix="model", save_replay_buffer=off_policy),
         ResumableEvalCallback(eval_env, out / "eval", resumed_from, eval_freq=max(args.eval_freq // n_envs, 1),
                               n_eval_episodes=args.eval_episodes, deterministic=True, verbose=0),
+        Clock(out / "eval" / "clock.json", max(args.eval_freq // n_envs, 1)),
     ])
     remaining = steps - (resumed_from or 0)
-    tic = time.perf_counter()
+    tic, tic_cpu = time.perf_counter(), time.process_time()
     if remaining > 0:
         model.learn(total_timesteps=remaining, callback=callbacks, progress_bar=args.progress,
                     reset_num_timesteps=resumed_from is None, tb_log_name=args.algo)
-    wall = time.perf_counter() - tic
+    wall = time.perf_counter() - tic + pre_wall
+    cpu = time.process_time() - tic_cpu + pre_cpu
     files.write_atomically(out / "model.zip", model.save)
-    score = score_agent(out / "model.zip", args.env, env_kwargs, args.algo, seeds=range(args.seed + 20_000, args.seed + 20_000 + args.eval_episodes))
+    score = score_agent(out / "model.zip", args.env, env_kwargs, args.algo,
+                        seeds=range(args.seed + 20_000, args.seed + 20_000 + args.eval_episodes), guide=args.guide,
+                        guide_kwargs=guide.kwargs)
     command = "python " + " ".join(shlex.quote(a) for a in sys.argv)
     # a resumed run continues the earlier runs in this folder: their commands and time count
     earlier = _earlier_sessions(out / "meta.json") if resumed_from is not None else []
     sessions = earlier + [{"command": command, "from_timesteps": resumed_from or 0,
-                           "to_timesteps": int(model.num_timesteps), "wall_clock_s": round(wall, 1)}]
+                           "to_timesteps": int(model.num_timesteps), "wall_clock_s": round(wall, 1),
+                           "cpu_s": round(cpu, 1)}]
     meta = {
         "env_id": args.env, "algo": args.algo, "seed": args.seed, "timesteps": int(model.num_timesteps),
-        "wall_clock_s": round(sum(x["wall_clock_s"] for x in sessions), 1), "resumed_from": resumed_from,
+        "wall_clock_s": round(sum(x["wall_clock_s"] for x in sessions), 1),
+        "cpu_s": round(sum(x.get("cpu_s", 0.0) for x in sessions), 1), "resumed_from": resumed_from,
+        "guide": args.guide, "guide_kwargs": guide.kwargs, "guide_record": guide_record or guide.record(out),
         "command": command, "sessions": sessions, "eval_freq": args.eval_freq, "eval_episodes": args.eval_episodes,
         "env_kwargs": env_kwargs, "hyperparams": entry, "threads": args.threads,
         "score": score,
@@ -320,6 +380,9 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     if layout is not None:
         meta["observation_layout"] = layout
     files.write_json(out / "meta.json", meta)
+    if args.ship and args.guide == "residual":
+        raise ShipError("--ship: a residual agent acts only inside ResidualControl, which the shipped agents' "
+                        "loader does not rebuild; keep it in its run folder")
     if args.ship:
         ship(out, meta, args.ship_model, agents_dir=args.agents_dir, force=args.force)
     return meta
@@ -363,7 +426,8 @@ def ship(out: Path, meta: dict[str, Any], which: str = "best", agents_dir: str |
         source, how, why = out / "model.zip", "final weights", "--ship-model final"
     step = zoo.checkpoint_step(source)
     env_id, algo, env_kwargs = meta["env_id"], meta["algo"], meta["env_kwargs"]
-    score = meta["score"] if which == "final" else score_agent(source, env_id, env_kwargs, algo, meta["score"]["seeds"])
+    score = meta["score"] if which == "final" else score_agent(source, env_id, env_kwargs, algo, meta["score"]["seeds"],
+                                                               guide=meta.get("guide"), guide_kwargs=meta.get("guide_kwargs"))
     target = zoo.model_path(env_id, algo, agents_dir)
     if target.exists():
         old_path = target.parent / "meta.json"
@@ -384,18 +448,25 @@ def ship(out: Path, meta: dict[str, Any], which: str = "best", agents_dir: str |
     return shipped
 
 
-def score_agent(path: Path, env_id: str, env_kwargs: dict, algo: str, seeds) -> dict[str, Any]:
+def score_agent(path: Path, env_id: str, env_kwargs: dict, algo: str, seeds, guide: str | None = None,
+                guide_kwargs: dict | None = None) -> dict[str, Any]:
     """Mean return and success rate of the saved agent on the given seeds, with the same
-    recorder ``uact-eval`` uses, so the shipped claim can be re-checked exactly."""
+    recorder ``uact-eval`` uses, so the shipped claim can be re-checked exactly. The agent acts
+    alone, except a residual one (``guide="residual"``), which acts inside ``ResidualControl``."""
     from uact_gym.evaluation.policies import load_sb3
     from uact_gym.evaluation.rollout import run_episode
 
     env = gym.make(env_id, **env_kwargs)
+    if guide == "residual":
+        from uact_gym.wrappers.analytic import ResidualControl
+
+        env = ResidualControl(env, **(guide_kwargs or {}))
     agent = load_sb3(path, env, algo)
     episodes = [run_episode(env, agent, seed=seed) for seed in seeds]
     return {
         "seeds": list(seeds),
         "per_seed_return": [e.episode_return for e in episodes],
+        "per_seed_success": [bool(e.success) for e in episodes],
         "mean_return": float(np.mean([e.episode_return for e in episodes])),
         "success_rate": float(np.mean([e.success for e in episodes])),
         "env_kwargs": env_kwargs,
@@ -405,7 +476,11 @@ def score_agent(path: Path, env_id: str, env_kwargs: dict, algo: str, seeds) -> 
 def parse_args(argv=None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--env", required=True)
-    parser.add_argument("--algo", default="sac", choices=["ppo", "sac", "td3", "a2c"])
+    parser.add_argument("--algo", default="sac", choices=list(ALGOS))
+    parser.add_argument("--guide", default=None, choices=["jsrl", "bc", "dagger", "residual"],
+                        help="learn with the reference controller (train/guided/, docs/learning.md)")
+    parser.add_argument("--guide-kwarg", dest="guide_overrides", action="append", default=[], metavar="KEY=VALUE",
+                        help="override a setting of train/guided/settings.yml for --guide")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--timesteps", type=int, default=None, help="override n_timesteps")
     parser.add_argument("--hyperparams", default=None, help="rl-zoo3 YAML (default train/hyperparams/<algo>.yml)")
@@ -427,7 +502,21 @@ def parse_args(argv=None) -> argparse.Namespace:
     from uact_gym.evaluation.cli import parse_kwargs
 
     args.env_kwargs = parse_kwargs(args.env_kwargs)
+    args.guide_overrides = parse_kwargs(args.guide_overrides)
+    if args.guide_overrides and not args.guide:
+        parser.error("--guide-kwarg needs --guide")
+    if args.timesteps is not None and args.timesteps < 0:
+        parser.error("--timesteps must be >= 0")
     return args
+
+
+def guided_setup(args: argparse.Namespace):
+    """The ``--guide`` method's wrappers, callbacks and supervised pass (``guided.plan``)."""
+    if str(Path(__file__).resolve().parent) not in sys.path:
+        sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from guided.plan import plan
+
+    return plan(args.guide, args.env, args.guide_overrides, seed=args.seed)
 
 
 if __name__ == "__main__":

@@ -126,3 +126,42 @@ UAct/DoublePendulum-v0:
     - gymnasium.wrappers.RescaleAction:
         min_action: -1.0
         max_action: 1.0
+
+# v1 ids listed here have their own entry (the others train from their v0 entry): gamma
+# matched to the task's horizon and a wider actor, which the guided runs (BC/DAgger, JSRL)
+# fit the reference controller with (docs/learning.md).
+UAct/CartPendulumSync-v1:
+  n_timesteps: !!float 5e5
+  policy: 'MlpPolicy'
+  learning_rate: !!float 1e-3
+  buffer_size: 500000
+  batch_size: 256
+  gamma: 0.995
+  train_freq: 1
+  gradient_steps: 1
+  learning_starts: 5000
+  noise_type: 'normal'
+  noise_std: 0.1
+  policy_kwargs: "dict(net_arch=[256, 256])"
+  env_wrapper:
+    - gymnasium.wrappers.RescaleAction:
+        min_action: -1.0
+        max_action: 1.0
+
+UAct/2kPi-v1:
+  n_timesteps: !!float 5e5
+  policy: 'MlpPolicy'
+  learning_rate: !!float 1e-3
+  buffer_size: 500000
+  batch_size: 256
+  gamma: 0.997
+  train_freq: 1
+  gradient_steps: 1
+  learning_starts: 5000
+  noise_type: 'normal'
+  noise_std: 0.1
+  policy_kwargs: "dict(net_arch=[256, 256])"
+  env_wrapper:
+    - gymnasium.wrappers.RescaleAction:
+        min_action: -1.0
+        max_action: 1.0

@@ -1,0 +1,156 @@
+"""Guided learning (train/guided/): Jump-Start RL hands over at h and its curriculum moves h
+back on success; behaviour cloning fits the teacher's actions on its states; DAgger labels
+the learner's states with the teacher's actions there."""
+
+import sys
+from pathlib import Path
+from types import SimpleNamespace
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "train"))
+
+import uact_gym  # noqa: E402,F401
+from uact_gym import baselines  # noqa: E402
+from guided import imitation, jsrl, plan  # noqa: E402
+
+ENV = "UAct/Unicycle-v1"
+
+
+def test_jump_start_hands_over_at_h_with_the_guides_state():
+    env = jsrl.JumpStart(gym.make(ENV), guide_steps=7)
+    obs, info = env.reset(seed=3)
+    assert info["guide_steps"] == 7 and info["time"] == pytest.approx(7 * 0.01)  # the episode's clock ran on
+    # the same seed driven by the controller by hand reaches the same state at step 7
+    plain, controller = gym.make(ENV), baselines.make(gym.make(ENV))
+    expected, _ = plain.reset(seed=3)
+    controller.reset()
+    for _ in range(7):
+        expected, *_ = plain.step(controller.predict(expected)[0])
+    np.testing.assert_array_equal(obs, expected)
+    calls = []
+    env.guide = SimpleNamespace(reset=lambda: None, predict=lambda o: calls.append(1) or (np.zeros(1), None))
+    env.step(env.action_space.sample())
+    assert not calls  # after the hand-over only the learner acts
+    env.set_guide_steps(0)
+    env.reset(seed=3)
+    assert not calls
+    with pytest.raises(ValueError, match="guide_steps"):
+        env.set_guide_steps(-1)
+
+
+class _Envs:
+    """A stand-in VecEnv recording the hand-overs it is told."""
+
+    def __init__(self):
+        self.told = []
+
+    def env_method(self, name, value):
+        assert name == "set_guide_steps"
+        self.told.append(value)
+
+
+def _curriculum(tmp_path, **kwargs):
+    from stable_baselines3.common.logger import Logger
+
+    cb = jsrl.JumpStartCurriculum([60, 30, 0], threshold=0.5, window=4, state_path=tmp_path / "jsrl.json", **kwargs)
+    envs = _Envs()
+    cb.model = SimpleNamespace(logger=Logger(folder=None, output_formats=[]), get_env=lambda: envs)
+    cb.num_timesteps = 0
+    cb._on_training_start()
+    return cb
+
+
+def _episodes(cb, outcomes):
+    for success in outcomes:
+        cb.num_timesteps += 100
+        cb.locals = {"dones": [True], "infos": [{"is_success": success}]}
+        cb._on_step()
+
+
+def test_the_curriculum_moves_the_hand_over_back_only_on_success(tmp_path):
+    cb = _curriculum(tmp_path)
+    assert cb.training_env.told == [60]
+    _episodes(cb, [True, False, False, False, True, False])  # never 2 of the last 4
+    assert cb.guide_steps == 60
+    _episodes(cb, [True])  # last 4: F, T, F, T -> 50 %
+    assert cb.guide_steps == 30 and cb.training_env.told[-1] == 30
+    _episodes(cb, [True, True, True])  # a new stage needs a full window of its own
+    assert cb.guide_steps == 30
+    _episodes(cb, [True, True, True, True, True])
+    assert cb.guide_steps == 0 and cb.history == [(0, 60), (700, 30), (1100, 0)]
+    resumed = _curriculum(tmp_path)  # a resumed run goes on at its stage
+    assert resumed.guide_steps == 0 and resumed.training_env.told == [0]
+
+
+def test_curriculum_and_stages_refuse_bad_input():
+    with pytest.raises(ValueError, match="decreasing"):
+        jsrl.JumpStartCurriculum([0, 10])
+    with pytest.raises(ValueError, match="threshold"):
+        jsrl.JumpStartCurriculum([10, 0], threshold=1.5)
+    assert jsrl.stages(1000, 5) == [900, 675, 450, 225, 0]
+
+
+def _policy(seed=0):
+    from stable_baselines3 import TD3
+
+    env = gym.wrappers.RescaleAction(gym.make(ENV), -1.0, 1.0)
+    return TD3("MlpPolicy", env, policy_kwargs={"net_arch": [64, 64]}, seed=seed, device="cpu").policy
+
+
+def test_behaviour_cloning_fits_the_teachers_actions_on_its_states():
+    env = gym.make(ENV, episode_time=2.0)
+    data, record = imitation.collect(env, 2, seeds=[0, 1])
+    assert len(data) == sum(r["steps"] for r in record) and all(r["success"] is not None for r in record)
+    policy = _policy()
+    import torch as th
+
+    before = imitation.deterministic_action(policy, th.as_tensor(data.obs)).detach().numpy()
+    losses = imitation.fit(policy, data, gradient_steps=1500, batch_size=128, learning_rate=2e-3)
+    after = imitation.deterministic_action(policy, th.as_tensor(data.obs)).detach().numpy()
+    assert losses[-1] < losses[0] / 10
+    error_before, error_after = np.abs(before - data.actions).mean(), np.abs(after - data.actions).mean()
+    assert error_after < 0.05 < error_before
+
+
+def test_dagger_labels_the_learners_states_with_the_teachers_actions():
+    env = gym.make(ENV, episode_time=1.0)
+    zero = lambda obs: np.zeros(1)  # noqa: E731 - a learner that does nothing
+    data, _ = imitation.collect(env, 1, seeds=[5], beta=0.0, learner=zero)
+    # the states visited are the learner's: the env driven by zero actions
+    replay = gym.make(ENV, episode_time=1.0)
+    obs, _ = replay.reset(seed=5)
+    visited = [obs]
+    middle = imitation.from_unit(np.zeros(1), replay.action_space)
+    while True:
+        obs, _, terminated, truncated, _ = replay.step(middle)
+        if terminated or truncated:
+            break
+        visited.append(obs)
+    np.testing.assert_array_equal(data.obs, np.array(visited, np.float32))
+    # each label is the teacher's action at that state (a fresh teacher run along the same states)
+    teacher = baselines.make(replay)
+    teacher.reset()
+    labels = [imitation.to_unit(teacher.predict(o)[0], replay.action_space) for o in visited]
+    np.testing.assert_allclose(data.actions, np.array(labels, np.float32), atol=1e-6)
+    assert np.abs(data.actions).max() > 0.01  # the teacher asks for something the learner did not do
+
+
+def test_mixing_needs_a_learner_and_beta_in_range():
+    env = gym.make(ENV)
+    with pytest.raises(ValueError, match="learner"):
+        imitation.collect(env, 1, seeds=[0], beta=0.5)
+    with pytest.raises(ValueError, match="beta"):
+        imitation.collect(env, 1, seeds=[0], beta=1.5, learner=lambda o: o)
+
+
+def test_guide_settings_merge_and_refuse_unknown_keys():
+    assert plan.settings("jsrl", "UAct/2kPi-v1")["first"] == 0.75  # the env's entry over the default
+    assert plan.settings("dagger", ENV, {"rounds": 2})["rounds"] == 2
+    with pytest.raises(ValueError, match="not a setting"):
+        plan.settings("bc", ENV, {"roundz": 2})
+    with pytest.raises(ValueError, match="unknown guide"):
+        plan.settings("magic", ENV)

@@ -1,0 +1,155 @@
+"""Honest aggregation of trained agents' scores (Agarwal et al. 2021, ``rliable``): the
+interquartile mean (IQM) over runs with a 95 % stratified-bootstrap confidence interval,
+and learning curves (steps and wall-clock) per env and method.
+
+    python train/aggregate.py runs/campaign/grid1 --plot docs/learning_curves   # table + figures
+
+A run's score is its mean over its evaluation episodes (a success rate for 0/1 successes);
+the IQM is taken over runs (training seeds) and, with several envs, over runs × envs, the
+bootstrap resampling runs within each env (stratified). Per-episode values are never pooled
+as if they were runs: episodes of one seed are not independent trainings.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+
+def run_scores(scores: np.ndarray) -> np.ndarray:
+    """(seeds, episodes) or (seeds, episodes, envs) → per-run scores (seeds, envs)."""
+    scores = np.asarray(scores, dtype=np.float64)
+    if scores.ndim == 2:
+        scores = scores[:, :, None]
+    if scores.ndim != 3 or scores.shape[0] < 1 or scores.shape[1] < 1:
+        raise ValueError(f"scores must be (seeds, episodes) or (seeds, episodes, envs), got shape {scores.shape}")
+    if not np.all(np.isfinite(scores)):
+        raise ValueError("scores must be finite")
+    return scores.mean(axis=1)
+
+
+def iqm_ci(scores: Mapping[str, np.ndarray], reps: int = 20_000, confidence: float = 0.95,
+           seed: int = 0) -> dict[str, dict[str, float]]:
+    """Per method: ``{"iqm", "low", "high", "runs"}`` from its scores (seeds × episodes [× envs]).
+
+    The IQM (rliable's ``aggregate_iqm``: the mean of the middle 50 % of the runs' scores,
+    scipy's ``trim_mean(…, 0.25)``) with rliable's stratified percentile bootstrap interval
+    over runs (``reps`` resamples, ``confidence`` coverage, reproducible by ``seed``).
+    """
+    from rliable import library as rly
+    from rliable import metrics
+
+    if not scores:
+        raise ValueError("no methods to aggregate")
+    runs = {name: run_scores(value) for name, value in scores.items()}
+    point, interval = rly.get_interval_estimates(
+        runs, lambda x: np.array([metrics.aggregate_iqm(x)]), reps=reps, confidence_interval_size=confidence,
+        random_state=np.random.RandomState(seed))
+    return {name: {"iqm": float(point[name][0]), "low": float(interval[name][0, 0]),
+                   "high": float(interval[name][1, 0]), "runs": int(runs[name].shape[0])} for name in runs}
+
+
+def curve(folder: Path) -> dict[str, np.ndarray] | None:
+    """A run folder's learning curve: ``steps``, ``wall_s`` and ``score`` (the periodic
+    evaluations' mean return, or for an imitation run its rounds: samples, CPU seconds so far
+    and the visited episodes' success); ``None`` if it has none."""
+    clock = folder / "eval" / "clock.json"
+    evaluations = folder / "eval" / "evaluations.npz"
+    if evaluations.exists():
+        with np.load(evaluations) as data:
+            steps, score = data["timesteps"], data["results"].mean(axis=1)
+        wall = np.full(len(steps), np.nan)
+        if clock.exists():
+            record = dict((int(k), v) for k, v in json.loads(clock.read_text()))
+            wall = np.array([record.get(int(s), np.nan) for s in steps])
+        return {"steps": steps, "wall_s": wall, "score": score, "label": "mean return"}
+    imitation = folder / "imitation" / "imitation.json"
+    if imitation.exists():
+        rounds = json.loads(imitation.read_text())["rounds"]
+        return {"steps": np.array([r["samples"] for r in rounds]), "wall_s": np.cumsum([r["cpu_s"] for r in rounds]),
+                "score": np.array([r["visited_success"] for r in rounds]), "label": "visited episodes' success"}
+    return None
+
+
+def plot_curves(runs: Mapping[str, list[Path]], path: Path, title: str) -> Path:
+    """One figure (steps | wall-clock) of every method's runs (thin) and their mean (thick)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+    label = "score"
+    for i, (method, folders) in enumerate(sorted(runs.items())):
+        color = f"C{i}"
+        for folder in folders:
+            found = curve(folder)
+            if found is None:
+                continue
+            label = found["label"]
+            axes[0].plot(found["steps"], found["score"], color=color, alpha=0.6, lw=1,
+                         label=method if folder == folders[0] else None)
+            axes[1].plot(found["wall_s"], found["score"], color=color, alpha=0.6, lw=1)
+    axes[0].set_xlabel("environment steps (imitation: samples)")
+    axes[1].set_xlabel("seconds (imitation: CPU seconds)")
+    for ax in axes:
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def collect(root: Path) -> dict[str, dict[str, list[Path]]]:
+    """Run folders under ``root`` (each with a ``meta.json``) as env → method → folders, the
+    method being ``<algo>`` or ``<algo>+<guide>``."""
+    table: dict[str, dict[str, list[Path]]] = {}
+    for meta_path in sorted(Path(root).rglob("meta.json")):
+        meta = json.loads(meta_path.read_text())
+        if "score" not in meta:
+            continue
+        method = meta["algo"] + (f"+{meta['guide']}" if meta.get("guide") else "")
+        table.setdefault(meta["env_id"], {}).setdefault(method, []).append(meta_path.parent)
+    return table
+
+
+def successes(folders: list[Path]) -> np.ndarray:
+    """(runs, episodes) of 0/1 success on the score seeds, from each run's ``meta.json``."""
+    rows = []
+    for folder in folders:
+        meta = json.loads((folder / "meta.json").read_text())
+        rows.append(meta["score"]["per_seed_success"])
+    if len({len(r) for r in rows}) != 1:
+        raise ValueError(f"runs were scored on different numbers of episodes: {[len(r) for r in rows]}")
+    return np.array(rows, dtype=np.float64)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("root", help="a campaign or train folder")
+    parser.add_argument("--plot", default=None, help="folder for one learning-curve figure per env")
+    parser.add_argument("--reps", type=int, default=20_000)
+    args = parser.parse_args(argv)
+    report: dict[str, Any] = {}
+    for env_id, methods in collect(Path(args.root)).items():
+        scored = {m: successes(f) for m, f in methods.items()}
+        report[env_id] = iqm_ci(scored, reps=args.reps)
+        for method, row in report[env_id].items():
+            print(f"{env_id}  {method:16s} success IQM {row['iqm']:.2f} [{row['low']:.2f}, {row['high']:.2f}] "
+                  f"over {row['runs']} runs")
+        if args.plot:
+            plot_curves(methods, Path(args.plot) / f"{env_id.replace('/', '_')}.png", env_id)
+    print(json.dumps(report, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
