@@ -1,5 +1,5 @@
 """The scorecard's figure: success against level, one panel per applicable axis, one line
-per policy, the breaking threshold dashed."""
+per policy, the breaking threshold dashed (levels spread over decades on a symlog axis)."""
 
 from __future__ import annotations
 
@@ -25,6 +25,10 @@ def success_curves(card: dict[str, Any]):
                 panel.plot(*zip(*points), marker="o", markersize=3, label=label)
         panel.axhline(card["protocol"]["breaking_success"], color="grey", linestyle="--", linewidth=0.8)
         panel.axvline(axis["nominal"], color="grey", linestyle=":", linewidth=0.8)
+        positive = [lv for lv in axis["levels"] if lv > 0]
+        if axis["nominal"] == 0 and positive and max(positive) >= 20 * min(positive):
+            panel.set_xscale("symlog", linthresh=min(positive))  # levels spread over decades
+            panel.set_xlim(-0.1 * min(positive), 1.3 * max(positive))
         panel.set_ylim(-0.03, 1.03)
         panel.set_title(name, fontsize=10)
         panel.set_xlabel(axis["label"], fontsize=8)
