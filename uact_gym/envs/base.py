@@ -490,7 +490,7 @@ class UActEnv(gym.Env, EzPickle):
         if self._sim_diverged():
             state = np.full_like(state, np.nan)
         failure = non_finite = None
-        if np.isfinite(state).all():
+        if all_finite(state):
             failure = self._failure(state)
             obs = self._observation(state)
             if all_finite(obs):
@@ -817,12 +817,13 @@ class UActEnv(gym.Env, EzPickle):
 
 
 def all_finite(array: np.ndarray) -> bool:
-    """Whether every entry of ``array`` is finite. For float32 (an observation) it sums the
-    values as Python floats, which cannot overflow (|x| < 3.5e38): the sum is finite
-    exactly when every entry is, at a fifth of ``np.isfinite(array).all()``'s time."""
-    if array.dtype.itemsize <= 4:
-        return math.isfinite(sum(array.tolist()))
-    return bool(np.isfinite(array).all())
+    """Whether every entry of ``array`` is finite. It sums the values as Python floats: a
+    NaN or infinite entry makes the sum non-finite, so a finite sum means every entry is
+    (at a fifth of ``np.isfinite(array).all()``'s time); float32 values cannot overflow
+    it (|x| < 3.5e38), and a non-finite float64 sum is told apart by the exact test."""
+    if math.isfinite(sum(array.tolist())):
+        return True
+    return array.dtype.itemsize > 4 and bool(np.isfinite(array).all())
 
 
 def wrench_steps(duration: float, dt: float) -> tuple[int, float]:

@@ -171,41 +171,55 @@ class HeavyTopEnv(MujocoSimEnv):
     def _observation(self, state: np.ndarray) -> np.ndarray:
         return np.concatenate([state[model.OMEGA], self._gamma(state), state[model.ROTOR_RATE]]).astype(np.float32)
 
+    @per_state
+    def _tilt(self, state: np.ndarray) -> float:
+        return model.tilt_angle(self._gamma(state))
+
     def _reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
         gamma, task = self._gamma(state), self.task
         cos_fall = np.cos(task.fall_angle)
-        tilt = model.tilt_angle(gamma)
+        tilt = self._tilt(state)
+        # the means of two squares as floats: (a² + b²) / 2, numpy's sum and division exactly
+        r1, r2 = (state[model.ROTOR_RATE] / task.max_rotor_speed).tolist()
+        u1, u2 = (action / task.max_torque).tolist()
         terms = {
             "upright": UPRIGHT_WEIGHT * float((gamma[2] - cos_fall) / (1.0 - cos_fall)),
             "precision": PRECISION_WEIGHT * float(np.exp(-((tilt / task.tilt_scale) ** 2))),
-            "rotor_rates": -ROTOR_RATE_WEIGHT * float(np.mean((state[model.ROTOR_RATE] / task.max_rotor_speed) ** 2)),
-            "effort": -EFFORT_WEIGHT * float(np.mean((action / task.max_torque) ** 2)),
+            "rotor_rates": -ROTOR_RATE_WEIGHT * ((r1 * r1 + r2 * r2) / 2.0),
+            "effort": -EFFORT_WEIGHT * ((u1 * u1 + u2 * u2) / 2.0),
         }
         return float(sum(terms.values())), terms
 
     def _metrics(self, state: np.ndarray) -> dict[str, float]:
         gamma, omega, rates = self._gamma(state), state[model.OMEGA], state[model.ROTOR_RATE]
+        momentum = model.vertical_momentum(self.params, omega, gamma, rates)
         return {
-            "tilt": model.tilt_angle(gamma),
-            "rotor_speed": float(np.max(np.abs(rates))),
+            "tilt": self._tilt(state),
+            "rotor_speed": self._rotor_speed(state),
             "transverse_rate": float(np.hypot(omega[0], omega[1])),
-            "vertical_momentum": model.vertical_momentum(self.params, omega, gamma, rates),
-            "equilibrium_spin": model.equilibrium_spin(self.params, omega, gamma, rates),
+            "vertical_momentum": momentum,
+            "equilibrium_spin": momentum / self.params.I3bar,  # model.equilibrium_spin, its Π·Γ read once
             "energy": model.energy(self.params, omega, gamma, rates),
         }
 
+    @staticmethod
+    def _rotor_speed(state: np.ndarray) -> float:
+        """max |θ̇ᵢ| of the two rotors, rad/s."""
+        r1, r2 = state[model.ROTOR_RATE].tolist()
+        return max(abs(r1), abs(r2))
+
     def _failure(self, state: np.ndarray) -> str | None:
-        if model.tilt_angle(self._gamma(state)) > self.task.fall_angle:
+        if self._tilt(state) > self.task.fall_angle:
             return "fell"
-        if np.max(np.abs(state[model.ROTOR_RATE])) > self.task.max_rotor_speed:
+        if self._rotor_speed(state) > self.task.max_rotor_speed:
             return "rotor overspeed"
         return None
 
     def _is_success(self, state: np.ndarray) -> bool:
-        return model.tilt_angle(self._gamma(state)) < self.task.success_tilt
+        return self._tilt(state) < self.task.success_tilt
 
     def _task_held(self, state: np.ndarray) -> bool:
-        return model.tilt_angle(self._gamma(state)) < self.task.success_tilt
+        return self._tilt(state) < self.task.success_tilt
 
     # ------------------------------------------------------------------ MuJoCo model
     @property
@@ -266,15 +280,14 @@ class HeavyTopEnv(MujocoSimEnv):
         self._ball_qvel = int(m.jnt_dofadr[m.joint("pivot").id])
         self._rotor_qpos = [int(m.jnt_qposadr[m.joint(n).id]) for n in ("rotor1", "rotor2")]
         self._rotor_qvel = [int(m.jnt_dofadr[m.joint(n).id]) for n in ("rotor1", "rotor2")]
+        ball_q, ball_v, nq = self._ball_qpos, self._ball_qvel, m.nq
+        self._state_index = np.array([*range(ball_q, ball_q + 4), *(nq + i for i in range(ball_v, ball_v + 3)),
+                                      *self._rotor_qpos, *(nq + i for i in self._rotor_qvel)])
 
     def get_state(self) -> np.ndarray:
+        # [quaternion, Ω, rotor angles, rotor rates]: one gather from qpos ++ qvel
         d = self.data
-        return np.concatenate([
-            d.qpos[self._ball_qpos:self._ball_qpos + 4],
-            d.qvel[self._ball_qvel:self._ball_qvel + 3],
-            d.qpos[self._rotor_qpos],
-            d.qvel[self._rotor_qvel],
-        ]).astype(np.float64)
+        return np.concatenate((d.qpos, d.qvel))[self._state_index]
 
     def set_state(self, state: np.ndarray) -> None:
         state = np.asarray(state, dtype=np.float64)

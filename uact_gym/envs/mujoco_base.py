@@ -14,6 +14,7 @@ than semi-implicit Euler at the same step.
 
 from __future__ import annotations
 
+import operator
 import os
 import sys
 from typing import Any, ClassVar
@@ -54,6 +55,7 @@ def check_display() -> None:
 
 
 _BAD_STATE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQACC)
+_bad_state_counts = operator.itemgetter(*(int(k) for k in _BAD_STATE_WARNINGS))  # their counters, of a list
 
 
 class MujocoSimEnv(UActEnv):
@@ -153,8 +155,7 @@ class MujocoSimEnv(UActEnv):
             self._renderer = None  # the failed reset's rebuild closed it; made anew when needed
 
     def _bad_state_warnings(self) -> int:
-        counts = self._warning_counts.tolist()
-        return sum(counts[k] for k in _BAD_STATE_WARNINGS)
+        return sum(_bad_state_counts(self._warning_counts.tolist()))
 
     def _advance(self, action: np.ndarray) -> None:
         # MuJoCo silently resets the data when it meets a non-finite or huge state; its

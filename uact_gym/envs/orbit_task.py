@@ -36,6 +36,15 @@ TURN_HYSTERESIS = 0.25
 STALE_AFTER = 0.75
 
 
+def _mean_square(values: np.ndarray) -> float:
+    """``float(np.mean(values ** 2))``: for one or two entries as floats (the same squares,
+    sum and division, so the same bits, without NumPy's per-call cost), else NumPy's."""
+    if len(values) <= 2:
+        squares = [v * v for v in values.tolist()]
+        return sum(squares) / len(squares)
+    return float(np.mean(values**2))
+
+
 class SwingMeter:
     """The turning points of swing angles (as many as the first sample has), measured one
     sample at a time.
@@ -147,7 +156,7 @@ class OrbitTaskEnv:
         terms = {
             "upright": UPRIGHT_WEIGHT * (1.0 - min(1.0, self._tilt_fraction(state))),
             "orbit": (1.0 - UPRIGHT_WEIGHT) * float(np.exp(-self._orbit_distance(state) / task.distance_scale)),
-            "force": -task.force_cost * float(np.mean((action / task.force_limit) ** 2)),
+            "force": -task.force_cost * _mean_square(action / task.force_limit),
         }
         return float(sum(terms.values())), terms
 

@@ -188,13 +188,20 @@ class SphericalPendulumEnv(OrbitTaskEnv, MujocoSimEnv):
         return abs(float(state[3]))
 
     def _tilt_fraction(self, state: np.ndarray) -> float:
-        return (max(abs(state[2]), abs(state[3])) / self.task.max_tilt) ** 2
+        return (self._tilt(state) / self.task.max_tilt) ** 2
+
+    @staticmethod
+    def _tilt(state: np.ndarray) -> float:
+        """max(|ε₁|, |ε₂|), rad."""
+        eps1, eps2 = state[2:4].tolist()
+        return max(abs(eps1), abs(eps2))
 
     def _failure(self, state: np.ndarray) -> str | None:
         task = self.task
-        if max(abs(state[2]), abs(state[3])) > task.max_tilt:
+        if self._tilt(state) > task.max_tilt:
             return "pendulum fell"
-        if max(abs(state[0]), abs(state[1])) > task.arena_half_size:
+        x1, x2 = state[:2].tolist()
+        if max(abs(x1), abs(x2)) > task.arena_half_size:
             return "puck left the arena"
         return None
 

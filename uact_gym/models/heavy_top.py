@@ -266,7 +266,7 @@ def quaternion_to_matrix(q: np.ndarray) -> np.ndarray:
 def gamma_from_quaternion(q: np.ndarray) -> np.ndarray:
     """Γ = Rᵀ e_z: the upward unit vertical in the body frame, (3,) — the third row of
     ``quaternion_to_matrix(q)``, computed alone (it runs several times per env step)."""
-    w, x, y, z = (float(c) for c in q)
+    w, x, y, z = np.asarray(q, dtype=np.float64).tolist()
     norm2 = w * w + x * x + y * y + z * z
     if norm2 == 0.0:  # not an attitude
         return np.full(3, np.nan)
