@@ -9,7 +9,7 @@ import pymunk
 
 from uact_gym.envs.base import per_state
 from uact_gym.envs import pymunk_links as links
-from uact_gym.envs.pymunk_base import PymunkEnv
+from uact_gym.envs.pymunk_base import PymunkEnv, chipmunk
 from uact_gym.models import diver as model
 from uact_gym.models._params import Bound, check_value
 from uact_gym.models.diver import TASKS
@@ -446,17 +446,16 @@ class DiverEnv(PymunkEnv):
             links.set_rod_state(self.space, body, r, v, angle, rate)
         self._theta0 = float(q[2])
 
-    def _hold(self, action: np.ndarray) -> tuple[float, float, float]:
-        # the body torques once per control period (the action is held)
-        return model.body_torque_values(*np.asarray(action, dtype=np.float64).tolist())
+    def _hold(self, action: np.ndarray) -> list[tuple[Any, float]]:
+        # once per control period (the action is held): each link's Chipmunk body and its torque
+        torques = model.body_torque_values(*np.asarray(action, dtype=np.float64).tolist())
+        return [(body._body, torque) for body, torque in zip(self._bodies, torques)]
 
-    def _apply_forces(self, torques: tuple[float, float, float]) -> None:
-        # called at every substep: plain floats and pymunk's bare setter
-        legs, trunk, arms = self._bodies
-        t1, t2, t3 = torques
-        links.set_torque(legs, t1)
-        links.set_torque(trunk, t2)
-        links.set_torque(arms, t3)
+    def _apply_forces(self, held: list[tuple[Any, float]]) -> None:
+        # body.torque = torque at every substep, as the C call the property makes
+        set_body_torque = chipmunk.cpBodySetTorque
+        for body, torque in held:
+            set_body_torque(body, torque)
 
     def _view_centre(self) -> tuple[float, float]:
         if not self._bodies:

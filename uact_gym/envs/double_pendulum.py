@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-from typing import Sequence
+from typing import Any, Sequence
 
 import numpy as np
 import pymunk
 
 from uact_gym.envs import pymunk_links as links
 from uact_gym.envs.base import per_state
-from uact_gym.envs.pymunk_base import PymunkEnv, set_torque
+from uact_gym.envs.pymunk_base import PymunkEnv, chipmunk
 from uact_gym.models import double_pendulum as model
 from uact_gym.models.double_pendulum import DEPRECATED_TASKS, TASKS
 
@@ -277,12 +277,15 @@ class DoublePendulumEnv(PymunkEnv):
         for body, r, v, angle, rate in zip(self._bodies, centres, velocities, (q[0], q[0] + q[1]), rates):
             links.set_rod_state(self.space, body, r, v, angle, rate)
 
-    def _hold(self, action: np.ndarray) -> list[tuple[pymunk.Body, float]]:
-        return [(body, float(torque)) for body, torque in zip(self._bodies, model.body_torques(action))]
+    def _hold(self, action: np.ndarray) -> list[tuple[Any, float]]:
+        # once per control period: each link's Chipmunk body and its torque as a float
+        return [(body._body, torque) for body, torque in zip(self._bodies, model.body_torques(action).tolist())]
 
-    def _apply_forces(self, held: list[tuple[pymunk.Body, float]]) -> None:
+    def _apply_forces(self, held: list[tuple[Any, float]]) -> None:
+        # body.torque = torque at every substep, as the C call the property makes
+        set_body_torque = chipmunk.cpBodySetTorque
         for body, torque in held:
-            set_torque(body, torque)
+            set_body_torque(body, torque)
 
     def _view_centre(self) -> tuple[float, float]:
         return (0.0, 0.0)

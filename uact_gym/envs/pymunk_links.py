@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pymunk
 
-from uact_gym.envs.pymunk_base import set_torque  # re-exported for the link envs
+from uact_gym.envs.pymunk_base import chipmunk, set_torque  # set_torque: re-exported for the link envs
 
 #: Chipmunk's ``error_bias`` of the pivot joints: the fraction of a joint's separation left
 #: uncorrected after one second. 0 removes the whole separation at every step; Chipmunk's
@@ -56,8 +56,14 @@ def joint_anchors(joints) -> list[tuple[pymunk.Body, pymunk.Vec2d, pymunk.Body, 
 
 
 def anchor_separation(anchors) -> float:
-    """:func:`joint_separation` from :func:`joint_anchors`, m."""
-    gaps = [(a.local_to_world(anchor_a) - b.local_to_world(anchor_b)).length for a, anchor_a, b, anchor_b in anchors]
+    """:func:`joint_separation` from :func:`joint_anchors`, m: for each joint
+    ``(a.local_to_world(anchor_a) - b.local_to_world(anchor_b)).length``, with the C call
+    ``local_to_world`` makes (``cpBodyLocalToWorld``) and the difference taken on its floats."""
+    to_world = chipmunk.cpBodyLocalToWorld
+    gaps = []
+    for a, anchor_a, b, anchor_b in anchors:
+        pa, pb = to_world(a._body, anchor_a), to_world(b._body, anchor_b)
+        gaps.append(pymunk.Vec2d(pa.x - pb.x, pa.y - pb.y).length)
     return float(max(gaps)) if gaps else 0.0
 
 
