@@ -49,3 +49,14 @@ def test_unicycle_friction_law_is_friction_torques_bit_for_bit(reaction):
         assert [v.hex() for v in fast] == [float(v).hex() for v in clear]
     # and the law is friction: it opposes the bearing's relative rate
     assert law(1.0, 0.0)[0] > 0.0 > law(-1.0, 0.0)[0]
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 5, 12])
+def test_mean_square_is_numpys_mean_of_squares_bit_for_bit(n):
+    from uact_gym.envs.orbit_task import mean_square
+
+    rng = np.random.default_rng(n)
+    for _ in range(300):
+        values = rng.uniform(-1.0, 1.0, size=n) * rng.choice([1e-8, 1e-3, 1.0, 3.0], size=n)
+        assert mean_square(values).hex() == float(np.mean(values**2)).hex()
+    assert mean_square(np.full(n, -0.5)) == 0.25

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 import pymunk
 
-from uact_gym.envs.orbit_task import OrbitTaskEnv
+from uact_gym.envs.orbit_task import OrbitTaskEnv, mean_square
 from uact_gym.envs.pymunk_base import PymunkEnv, chipmunk
 from uact_gym.models import cart_pendulum as model
 
@@ -208,14 +208,16 @@ class CartPendulumSyncEnv(OrbitTaskEnv, PymunkEnv):
 
     def _tilt_fraction(self, state: np.ndarray) -> float:
         n = self.task.n_carts
-        return float(np.mean((state[n : 2 * n] / self.task.max_angle) ** 2))
+        return mean_square(state[n : 2 * n] / self.task.max_angle)
 
     def _failure(self, state: np.ndarray) -> str | None:
+        # on floats: the state is finite here, so "any |v| > limit" is "max |v| > limit"
         task = self.task
         n = task.n_carts
-        if np.any(np.abs(state[n : 2 * n]) > task.max_angle):
+        values = state[: 2 * n].tolist()
+        if max(map(abs, values[n:])) > task.max_angle:
             return "pendulum fell"
-        if np.any(np.abs(state[:n]) > task.track_half_length):
+        if max(map(abs, values[:n])) > task.track_half_length:
             return "cart left its track"
         return None
 

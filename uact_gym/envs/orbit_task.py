@@ -36,7 +36,7 @@ TURN_HYSTERESIS = 0.25
 STALE_AFTER = 0.75
 
 
-def _mean_square(values: np.ndarray) -> float:
+def mean_square(values: np.ndarray) -> float:
     """``float(np.mean(values ** 2))``: for one or two entries as floats (the same squares,
     sum and division, so the same bits, without NumPy's per-call cost), else NumPy's."""
     if len(values) <= 2:
@@ -156,7 +156,7 @@ class OrbitTaskEnv:
         terms = {
             "upright": UPRIGHT_WEIGHT * (1.0 - min(1.0, self._tilt_fraction(state))),
             "orbit": (1.0 - UPRIGHT_WEIGHT) * float(np.exp(-self._orbit_distance(state) / task.distance_scale)),
-            "force": -task.force_cost * _mean_square(action / task.force_limit),
+            "force": -task.force_cost * mean_square(action / task.force_limit),
         }
         return float(sum(terms.values())), terms
 
