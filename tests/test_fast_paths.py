@@ -60,3 +60,24 @@ def test_mean_square_is_numpys_mean_of_squares_bit_for_bit(n):
         values = rng.uniform(-1.0, 1.0, size=n) * rng.choice([1e-8, 1e-3, 1.0, 3.0], size=n)
         assert mean_square(values).hex() == float(np.mean(values**2)).hex()
     assert mean_square(np.full(n, -0.5)) == 0.25
+
+
+@pytest.mark.parametrize("env_id, kwargs", [("UAct/SphericalPendulum-v1", {}), ("UAct/CartPendulumSync-v1", {}),
+                                            ("UAct/CartPendulumSync-v1", {"n_carts": 2, "amplitude": 0.15})])
+def test_affine_transverse_coordinates_are_the_general_ones_bit_for_bit(env_id, kwargs):
+    import gymnasium as gym
+
+    import uact_gym  # noqa: F401
+
+    env = gym.make(env_id, **kwargs)
+    orbit = env.unwrapped.orbit
+    rng = np.random.default_rng(3)
+    size = 2 * orbit.n
+    for state in rng.uniform(-0.5, 0.5, size=(300, size)) * rng.choice([1e-7, 1e-2, 1.0], size=(300, size)):
+        fast = orbit._affine_transverse_coordinates(state)
+        assert fast.tobytes() == orbit._transverse_coordinates(state).tobytes()
+        assert fast.shape == (orbit.dim,)
+    # on the orbit itself every coordinate vanishes (up to the tabulated invariant)
+    for t in np.linspace(0.0, orbit.period, 7):
+        assert np.allclose(orbit._affine_transverse_coordinates(orbit.state(t)), 0.0, atol=1e-6)
+    env.close()

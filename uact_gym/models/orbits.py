@@ -471,6 +471,15 @@ class VHCOrbit:
         key = s.tobytes()
         if key == self._last_state:  # the envs ask twice per step (reward, metrics)
             return self._last_transverse.copy()
+        if type(self.constraint) is AffineConstraint:
+            out = self._affine_transverse_coordinates(s)
+        else:
+            out = self._transverse_coordinates(s)
+        self._last_state, self._last_transverse = key, out.copy()
+        return out
+
+    def _transverse_coordinates(self, s: np.ndarray) -> np.ndarray:
+        """:meth:`transverse_coordinates` of a float64 state, for any constraint."""
         q, qd = s[: self.n], s[self.n :]
         theta, theta_dot = q[self.generator], qd[self.generator]
         phi, dphi, _ = self.constraint.evaluate(theta)
@@ -478,8 +487,19 @@ class VHCOrbit:
         out[0] = self.conserved_quantity(theta, theta_dot)
         out[1 : self.n] = q[self.others] - phi[self.others]
         out[self.n :] = qd[self.others] - dphi[self.others] * theta_dot
-        self._last_state, self._last_transverse = key, out.copy()
         return out
+
+    def _affine_transverse_coordinates(self, s: np.ndarray) -> np.ndarray:
+        """:meth:`_transverse_coordinates` for an :class:`AffineConstraint` (every run of an
+        env step: both envs' constraints are affine) on plain floats: the same products,
+        sums and differences, entry by entry, so the same bits."""
+        n, g, others = self.n, self.generator, self.others.tolist()
+        x = s.tolist()
+        theta, theta_dot = x[g], x[n + g]
+        offset, slope = self.constraint.offset.tolist(), self.constraint.slope.tolist()
+        return np.array([self.conserved_quantity(theta, theta_dot),
+                         *(x[j] - (offset[j] + slope[j] * theta) for j in others),
+                         *(x[n + j] - slope[j] * theta_dot for j in others)])
 
     def orbit_distance(self, state: np.ndarray) -> float:
         """``‖x⊥‖₂`` (mixed units: rad²/s², m or rad, m/s or rad/s): zero exactly on the orbit."""
