@@ -243,7 +243,7 @@ class SphericalPendulumEnv(OrbitTaskEnv, MujocoSimEnv):
 """
 
     def get_state(self) -> np.ndarray:
-        return np.concatenate([self.data.qpos, self.data.qvel]).astype(np.float64)
+        return np.concatenate((self.data.qpos, self.data.qvel))  # a new float64 array
 
     def set_state(self, state: np.ndarray) -> None:
         self.data.qpos[:] = state[:4]
