@@ -55,3 +55,59 @@ def test_env_wrappers_are_applied_in_order_with_their_kwargs():
     assert isinstance(env, ObservationNoise) and env.std.tolist() == [0.25] * 4
     assert isinstance(env.env, ActionDelay) and env.env.delay == 3
     assert trainer.wrapper_factory(None)(env) is env
+
+
+@pytest.mark.parametrize("algo", ["tqc", "crossq"])
+def test_sb3_contrib_algorithms_train_checkpoint_and_resume(tmp_path, algo):
+    """A tiny TQC/CrossQ run from the real v1 entry (smaller buffer, early learning start)."""
+    import json
+
+    import yaml
+
+    env_id = "UAct/Diver-v1"
+    entry = {**trainer.load_hyperparams(env_id, algo), "buffer_size": 2000, "learning_starts": 150}
+    entry["policy_kwargs"] = "dict(net_arch=[32, 32])"
+    hyperparams = tmp_path / f"{algo}.yml"
+    hyperparams.write_text(yaml.safe_dump({env_id: entry}))
+    out = tmp_path / "run"
+    common = ["--env", env_id, "--algo", algo, "--hyperparams", str(hyperparams), "--out", str(out),
+              "--eval-freq", "150", "--checkpoint-freq", "150", "--eval-episodes", "1", "--no-progress"]
+    first = trainer.train(trainer.parse_args(common + ["--timesteps", "300"]))
+    assert first["timesteps"] == 300 and (out / "checkpoints" / "model_300_steps.zip").exists()
+    assert (out / "checkpoints" / "model_replay_buffer_300_steps.pkl").exists()
+    second = trainer.train(trainer.parse_args(common + ["--timesteps", "450", "--resume"]))
+    assert second["resumed_from"] == 300 and second["timesteps"] == 450
+    assert json.loads((out / "meta.json").read_text())["algo"] == algo
+    assert [row[0] for row in json.loads((out / "eval" / "clock.json").read_text())] == [150, 300, 450]
+
+
+def test_a_v1_id_without_its_own_entry_trains_from_its_systems_entry():
+    assert trainer.load_hyperparams("UAct/HeavyTop-v1", "ppo") == trainer.load_hyperparams("UAct/HeavyTop-v0", "ppo")
+    assert trainer.load_hyperparams("UAct/2kPi-v1", "tqc")["gamma"] == 0.997  # its own entry
+    with pytest.raises(KeyError, match="no entry"):
+        trainer.load_hyperparams("UAct/Nothing-v1", "ppo")
+
+
+def test_imitation_alone_trains_no_rl_steps_and_records_its_rounds(tmp_path):
+    meta = trainer.train(trainer.parse_args([
+        "--env", "UAct/Unicycle-v1", "--algo", "td3", "--guide", "dagger", "--timesteps", "0", "--out", str(tmp_path),
+        "--eval-episodes", "1", "--no-progress", "--env-kwarg", "episode_time=1.0",
+        "--guide-kwarg", "demos=1", "--guide-kwarg", "rounds=1", "--guide-kwarg", "episodes_per_round=1",
+        "--guide-kwarg", "gradient_steps=200"]))
+    assert meta["timesteps"] == 0 and meta["guide"] == "dagger"
+    rounds = meta["guide_record"]["rounds"]
+    assert [r["beta"] for r in rounds] == [1.0, 0.5] and rounds[1]["samples"] > rounds[0]["samples"]
+    assert len(meta["score"]["per_seed_success"]) == 1
+
+
+def test_campaign_plans_one_run_per_guide_with_its_folder_and_arguments(tmp_path):
+    import campaign
+
+    args = campaign.parse_args(["--name", "g", "--envs", "UAct/CartPendulumSync-v1", "--algos", "td3",
+                                "--guides", "none", "dagger", "--seeds", "0", "1", "--root", str(tmp_path),
+                                "--guide-kwarg", "rounds=3"])
+    units = campaign.plan_grid(args)
+    assert [Path(u.out).name for u in units] == ["td3_seed0", "td3_seed1", "td3_dagger_seed0", "td3_dagger_seed1"]
+    guided = trainer.parse_args(list(units[2].argv))
+    assert guided.guide == "dagger" and guided.guide_overrides == {"rounds": 3} and guided.seed == 0
+    assert trainer.parse_args(list(units[0].argv)).guide is None

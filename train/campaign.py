@@ -4,6 +4,11 @@
     python train/campaign.py --name grid1 ... --resume            # after an interruption: continue every run
     python train/campaign.py --name grid1 ... --backend ray --address auto      # the same grid on a Ray cluster
     python train/campaign.py --name tune1 --envs UAct/HeavyTop-v0 --algos ppo --optimize --trials 40
+    python train/campaign.py --name guided1 --envs UAct/CartPendulumSync-v1 --algos td3 --guides dagger jsrl --seeds 0 1 2
+
+``--guides`` trains each (env, algorithm, seed) once per guide (``none`` is plain RL; the
+others are ``train.py --guide``: ``jsrl``, ``bc``, ``dagger``, ``residual``), in folders
+``<algo>_<guide>_seed<k>``; ``--guide-kwarg`` is passed to every guided run.
 
 Every run is one unit of ``uact_gym.execution.run_units`` (local processes by default,
 ``--workers`` of them, or Ray tasks), trained by ``train.py``'s own ``train()`` with one
@@ -70,10 +75,12 @@ class TrainUnit:
     target_steps: int
     trial: int | None = None
     train_dir: str = str(TRAIN_DIR)
+    guide: str | None = None
 
     def describe(self) -> str:
         trial = f", trial {self.trial}" if self.trial is not None else ""
-        return f"env {self.env_id}, algo {self.algo}, seed {self.seed}{trial}, out {self.out}"
+        guide = f", guide {self.guide}" if self.guide else ""
+        return f"env {self.env_id}, algo {self.algo}{guide}, seed {self.seed}{trial}, out {self.out}"
 
 
 def run_train_unit(unit: TrainUnit) -> dict[str, Any]:
@@ -91,7 +98,8 @@ def run_train_unit(unit: TrainUnit) -> dict[str, Any]:
 
 def _row(unit: TrainUnit, meta: dict[str, Any], status: str) -> dict[str, Any]:
     score = meta.get("score", {})
-    return {"env_id": unit.env_id, "algo": unit.algo, "seed": unit.seed, "trial": unit.trial, "status": status,
+    return {"env_id": unit.env_id, "algo": unit.algo, "guide": unit.guide, "seed": unit.seed, "trial": unit.trial,
+            "status": status, "cpu_s": meta.get("cpu_s"),
             "worker_pid": os.getpid() if status in ("trained", "resumed") else None,
             "timesteps": meta.get("timesteps"), "resumed_from": meta.get("resumed_from"),
             "wall_clock_s": meta.get("wall_clock_s"), "mean_return": score.get("mean_return"),
@@ -117,8 +125,12 @@ def _hyperparams_path(args, algo: str) -> Path:
     return path
 
 
-def _train_argv(args, env_id: str, algo: str, seed: int, out: Path, hyperparams: Path) -> tuple[str, ...]:
-    argv = ["--env", env_id, "--algo", algo, "--seed", str(seed), "--out", str(out), "--hyperparams", str(hyperparams),
+def _train_argv(args, env_id: str, algo: str, seed: int, out: Path, hyperparams: Path,
+               guide: str | None = None) -> tuple[str, ...]:
+    argv = ["--guide", guide] if guide else []
+    for pair in (getattr(args, "guide_kwarg", None) or []) if guide else []:
+        argv += ["--guide-kwarg", pair]
+    argv += ["--env", env_id, "--algo", algo, "--seed", str(seed), "--out", str(out), "--hyperparams", str(hyperparams),
             "--eval-freq", str(args.eval_freq), "--eval-episodes", str(args.eval_episodes),
             "--checkpoint-freq", str(args.checkpoint_freq), "--threads", "1", "--no-progress"]
     if args.timesteps is not None:
@@ -142,10 +154,13 @@ def plan_grid(args) -> list[TrainUnit]:
         for algo in args.algos:
             hyperparams = _hyperparams_path(args, algo)
             budget = _budget(args, env_id, algo, hyperparams)
-            for seed in args.seeds:
-                out = _campaign_dir(args) / env_id.replace("/", "_") / f"{algo}_seed{seed}"
-                units.append(TrainUnit(env_id, algo, seed, str(out), _train_argv(args, env_id, algo, seed, out, hyperparams),
-                                       budget))
+            for guide in [None if g == "none" else g for g in getattr(args, "guides", None) or ["none"]]:
+                for seed in args.seeds:
+                    name = f"{algo}_{guide}_seed{seed}" if guide else f"{algo}_seed{seed}"
+                    out = _campaign_dir(args) / env_id.replace("/", "_") / name
+                    units.append(TrainUnit(env_id, algo, seed, str(out),
+                                           _train_argv(args, env_id, algo, seed, out, hyperparams, guide), budget,
+                                           guide=guide))
     return units
 
 
@@ -271,13 +286,14 @@ def print_summary(name: str, rows: list[dict]) -> None:
     from rich.table import Table
 
     table = Table(title=f"campaign {name}: {len(rows)} runs")
-    for column in ("env", "algo", "seed/trial", "status", "steps", "wall s", "mean return", "success"):
+    for column in ("env", "algo", "seed/trial", "status", "steps", "wall s", "CPU s", "mean return", "success"):
         table.add_column(column, justify="left" if column in ("env", "algo", "status") else "right", overflow="fold")
     for row in rows:
         who = f"trial {row['trial']}" if row.get("trial") is not None else str(row["seed"])
         number = lambda v, fmt: "–" if v is None else format(v, fmt)  # noqa: E731
-        table.add_row(row["env_id"], row["algo"], who, row["status"], number(row["timesteps"], "d"),
-                      number(row["wall_clock_s"], ".1f"), number(row["mean_return"], ".4g"),
+        algo = row["algo"] + (f"+{row['guide']}" if row.get("guide") else "")
+        table.add_row(row["env_id"], algo, who, row["status"], number(row["timesteps"], "d"),
+                      number(row["wall_clock_s"], ".1f"), number(row.get("cpu_s"), ".1f"), number(row["mean_return"], ".4g"),
                       "–" if row["success_rate"] is None else f"{100 * row['success_rate']:.0f} %")
     Console().print(table)
 
@@ -286,7 +302,11 @@ def parse_args(argv=None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--name", required=True, help="campaign name: its folder is <root>/<name>")
     parser.add_argument("--envs", nargs="+", required=True)
-    parser.add_argument("--algos", nargs="+", default=["ppo"], choices=["ppo", "sac", "td3", "a2c"])
+    parser.add_argument("--algos", nargs="+", default=["ppo"], choices=list(trainer.ALGOS))
+    parser.add_argument("--guides", nargs="+", default=["none"], choices=["none", "jsrl", "bc", "dagger", "residual"],
+                        help="train each run once per guide (none: plain RL; see train.py --guide)")
+    parser.add_argument("--guide-kwarg", action="append", default=[], metavar="KEY=VALUE",
+                        help="a setting of train/guided/settings.yml for every guided run")
     parser.add_argument("--seeds", nargs="+", type=int, default=[0], help="training seeds (--optimize: the first)")
     parser.add_argument("--timesteps", type=int, default=None, help="steps per run (default: each entry's n_timesteps)")
     parser.add_argument("--hyperparams-dir", default=str(trainer.HYPERPARAMS_DIR), help="folder of <algo>.yml files")

@@ -360,7 +360,9 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
                         guide_kwargs=guide.kwargs)
     command = "python " + " ".join(shlex.quote(a) for a in sys.argv)
     # a resumed run continues the earlier runs in this folder: their commands and time count
-    earlier = _earlier_sessions(out / "meta.json") if resumed_from is not None else []
+    # (an imitation pass resumed from its record also continues them)
+    continued = resumed_from is not None or (args.resume and args.guide in ("bc", "dagger"))
+    earlier = _earlier_sessions(out / "meta.json") if continued else []
     sessions = earlier + [{"command": command, "from_timesteps": resumed_from or 0,
                            "to_timesteps": int(model.num_timesteps), "wall_clock_s": round(wall, 1),
                            "cpu_s": round(cpu, 1)}]

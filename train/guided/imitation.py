@@ -191,7 +191,7 @@ def imitate(model: Any, make_env: Callable[[], gym.Env], config: ImitationConfig
             log: Callable[[str], None] = print) -> dict[str, Any]:
     """BC (``config.rounds == 0``) or DAgger on ``model.policy``, resumable: after the
     demonstrations and after each round the dataset (``data.npz``), the policy
-    (``policy.pt``) and the record (``imitation.json``) are written atomically in ``folder``;
+    (``policy.pt``, and ``policy_round<k>.pt`` to evaluate any round later) and the record (``imitation.json``) are written atomically in ``folder``;
     a call that finds them continues after the last round done. Returns the record
     (per round: samples, β, the visited episodes' success, last loss, CPU seconds)."""
     import json
@@ -226,6 +226,7 @@ def imitate(model: Any, make_env: Callable[[], gym.Env], config: ImitationConfig
                "cpu_s": round(time.process_time() - tic, 1)}
         data.save(folder / "data.npz")
         files.write_atomically(folder / "policy.pt", lambda f: th.save(model.policy.state_dict(), f))
+        files.write_atomically(folder / f"policy_round{k}.pt", lambda f: th.save(model.policy.state_dict(), f))
         record["rounds"].append(row)
         files.write_json(record_path, record)
         log(f"imitation round {k}: beta {beta:.2f}, {len(data)} samples, visited success {row['visited_success']:.0%}, "

@@ -194,6 +194,19 @@ def _loading_snippet(record: dict[str, Any], zip_name: str, seed: int) -> str:
     ])
 
 
+def _guide_row(record: dict[str, Any]) -> str:
+    """The card's row for an agent trained with the reference controller (``train.py --guide``)."""
+    guide = record.get("guide")
+    if not guide:
+        return ""
+    text = f"`--guide {guide}` with {record.get('guide_kwargs') or {}}"
+    rounds = (record.get("guide_record") or {}).get("rounds")
+    if rounds:
+        text += (f"; {len(rounds)} imitation rounds, {rounds[-1]['samples']:,} teacher-labelled samples, "
+                 f"{sum(r['cpu_s'] for r in rounds) / 60:.1f} CPU min")
+    return f"\n| guided by | {text} (docs/learning.md) |"
+
+
 def model_card(record: dict[str, Any], shipped_step: int | None = None) -> str:
     """The model card (markdown) of an agent from its training record."""
     env_id, algo = record["env_id"], record["algo"].lower()
@@ -223,7 +236,7 @@ Generated from `meta.json` by `python -m uact_gym.agents`; do not edit by hand.
 | env | `{env_id}`, env kwargs `{record.get('env_kwargs') or {}}` |
 | wrappers it needs | {wrapper_text} — the agent acts in [-1, 1]; on the plain env those numbers would be read as physical units |
 | algorithm | {algo.upper()} (`{record['hyperparams'].get('policy', 'MlpPolicy')}`), training seed {record['seed']} |
-| steps | {record['timesteps']:,} trained; shipped: {weights} |
+| steps | {record['timesteps']:,} trained; shipped: {weights} |{_guide_row(record)}
 | training time | {record['wall_clock_s'] / 60:.1f} min wall-clock, {record.get('threads', 1)} torch thread(s), {record.get('machine', '?')} |
 | score | success {successes}/{len(seeds)}, mean return {score['mean_return']:.1f} on seeds {seeds[0]}–{seeds[-1]} |
 | versions | {versions} |
