@@ -154,3 +154,17 @@ def test_guide_settings_merge_and_refuse_unknown_keys():
         plan.settings("bc", ENV, {"roundz": 2})
     with pytest.raises(ValueError, match="unknown guide"):
         plan.settings("magic", ENV)
+
+
+def test_jsrl_guides_only_training_and_residual_wraps_training_evaluation_and_score():
+    from uact_gym.wrappers.analytic import ResidualControl
+
+    identity = lambda env: env  # noqa: E731
+    jump = plan.plan("jsrl", ENV)
+    assert isinstance(jump.train_wrap(identity)(gym.make(ENV)), jsrl.JumpStart)
+    assert not isinstance(jump.eval_wrap(identity)(gym.make(ENV)), jsrl.JumpStart)  # the learner is evaluated alone
+    residual = plan.plan("residual", ENV, {"scale": 0.1})
+    for wrap in (residual.train_wrap(identity), residual.eval_wrap(identity)):
+        env = wrap(gym.make(ENV))
+        assert isinstance(env, ResidualControl)
+        np.testing.assert_allclose(env.action_space.high, 0.1 * gym.make(ENV).action_space.high, rtol=1e-6)
