@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import warnings
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -46,9 +47,11 @@ def iqm_ci(scores: Mapping[str, np.ndarray], reps: int = 20_000, confidence: flo
     if not scores:
         raise ValueError("no methods to aggregate")
     runs = {name: run_scores(value) for name, value in scores.items()}
-    point, interval = rly.get_interval_estimates(
-        runs, lambda x: np.array([metrics.aggregate_iqm(x)]), reps=reps, confidence_interval_size=confidence,
-        random_state=np.random.RandomState(seed))
+    with warnings.catch_warnings():  # rliable passes arch a RandomState, which arch calls deprecated
+        warnings.filterwarnings("ignore", message="random_state is deprecated", category=FutureWarning)
+        point, interval = rly.get_interval_estimates(
+            runs, lambda x: np.array([metrics.aggregate_iqm(x)]), reps=reps, confidence_interval_size=confidence,
+            random_state=np.random.RandomState(seed))
     return {name: {"iqm": float(point[name][0]), "low": float(interval[name][0, 0]),
                    "high": float(interval[name][1, 0]), "runs": int(runs[name].shape[0])} for name in runs}
 
@@ -122,11 +125,18 @@ def collect(root: Path) -> dict[str, dict[str, list[Path]]]:
 
 
 def successes(folders: list[Path]) -> np.ndarray:
-    """(runs, episodes) of 0/1 success on the score seeds, from each run's ``meta.json``."""
+    """(runs, episodes) of 0/1 success on the score seeds, from each run's ``meta.json``
+    (a record older than ``per_seed_success`` gives its success count, in seed order unknown:
+    only the run's mean is used)."""
     rows = []
     for folder in folders:
-        meta = json.loads((folder / "meta.json").read_text())
-        rows.append(meta["score"]["per_seed_success"])
+        score = json.loads((folder / "meta.json").read_text())["score"]
+        if "per_seed_success" in score:
+            rows.append(score["per_seed_success"])
+        else:
+            n = len(score["seeds"])
+            hits = int(round(score["success_rate"] * n))
+            rows.append([True] * hits + [False] * (n - hits))
     if len({len(r) for r in rows}) != 1:
         raise ValueError(f"runs were scored on different numbers of episodes: {[len(r) for r in rows]}")
     return np.array(rows, dtype=np.float64)
