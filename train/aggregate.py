@@ -74,7 +74,7 @@ def curve(folder: Path) -> dict[str, np.ndarray] | None:
     if imitation.exists():
         rounds = json.loads(imitation.read_text())["rounds"]
         return {"steps": np.array([r["samples"] for r in rounds]), "wall_s": np.cumsum([r["cpu_s"] for r in rounds]),
-                "score": np.array([r["visited_success"] for r in rounds]), "label": "visited episodes' success"}
+                "score": np.array([r["visited_success"] for r in rounds]), "label": "success of the round's episodes (β-mixed)"}
     return None
 
 
