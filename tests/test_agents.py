@@ -184,3 +184,18 @@ def test_the_wheel_contains_every_shipped_agent_file(tmp_path):
     expected = {p.relative_to(ROOT).as_posix() for p in zoo.ZOO_DIR.rglob("*") if p.is_file()}
     assert len(expected) >= 5 * len(SHIPPED)
     assert expected <= names, sorted(expected - names)
+
+
+def test_a_later_version_is_served_by_the_agent_trained_on_an_earlier_one():
+    """A -v1 id changes success, not the spaces: the -v0 agent serves it (layout checked),
+    and acts in it exactly as in -v0 on the same observation."""
+    from uact_gym.agents import zoo
+
+    assert zoo.trained_on("UAct/HeavyTop-v1", "ppo") == "UAct/HeavyTop-v0"
+    assert zoo.find("UAct/HeavyTop-v1", "ppo") == zoo.find("UAct/HeavyTop-v0", "ppo")
+    later, first = agents.load("UAct/HeavyTop-v1", "ppo"), agents.load("UAct/HeavyTop-v0", "ppo")
+    obs, _ = gym.make("UAct/HeavyTop-v1").reset(seed=3)
+    np.testing.assert_array_equal(later.predict(obs, deterministic=True)[0], first.predict(obs, deterministic=True)[0])
+    assert zoo.trained_on("UAct/HeavyTop-v1", "td3") == "UAct/HeavyTop-v1"  # none shipped: the id itself
+    with pytest.raises(ValueError, match="no shipped td3 agent"):
+        zoo.find("UAct/HeavyTop-v1", "td3")

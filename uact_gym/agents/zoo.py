@@ -68,9 +68,29 @@ def available(zoo: str | Path | None = None) -> dict[str, list[str]]:
     return found
 
 
+def trained_on(env_id: str, algo: str = "ppo", zoo: str | Path | None = None) -> str:
+    """The id whose shipped ``algo`` agent serves ``env_id``: ``env_id`` itself when one
+    was trained on it, else the newest earlier version of the same system that has one
+    (a system's versions share their spaces; the loaders still check the observation
+    layout the agent was trained on). ``env_id`` when none has one."""
+    from uact_gym import systems
+
+    try:
+        versions = [v for v, _, _ in systems.get(env_id).registered()]
+    except ValueError:
+        return env_id
+    if model_path(env_id, algo, zoo).is_file() or env_id not in versions:
+        return env_id
+    for earlier in reversed(versions[:versions.index(env_id)]):
+        if model_path(earlier, algo, zoo).is_file():
+            return earlier
+    return env_id
+
+
 def find(env_id: str, algo: str = "ppo", zoo: str | Path | None = None) -> Path:
-    """The zip of the shipped agent; :class:`PolicyLoadError` naming the shipped ones if none."""
-    path = model_path(env_id, algo, zoo)
+    """The zip of the shipped agent for ``env_id`` (or, see :func:`trained_on`, for an
+    earlier version of its system); :class:`PolicyLoadError` naming the shipped ones if none."""
+    path = model_path(trained_on(env_id, algo, zoo), algo, zoo)
     if not path.is_file():
         shipped = available(zoo).get(env_id, [])
         raise PolicyLoadError(
