@@ -1,7 +1,7 @@
 """Behaviour cloning and DAgger from a reference controller, as a supervised pass on an SB3
 policy's actor (the ``imitation`` library does not install with the pinned stack).
 
-Actions are normalised to [-1, 1] (the agent's side of ``RescaleAction``): the target for an
+Actions are normalized to [-1, 1] (the agent's side of ``RescaleAction``): the target for an
 observation is the teacher's action mapped affinely from the env's bounds, clipped. The
 actor's deterministic action is fitted by mean squared error. DAgger (Ross et al. 2011)
 runs the mixture "teacher with probability β, learner otherwise" step by step, labels every
