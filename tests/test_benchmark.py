@@ -252,6 +252,28 @@ def test_the_leaderboard_reads_full_scorecards_and_copies_the_figures(cli_run, t
         leaderboard.collect(reduced, tmp_path / "docs2")
 
 
+def test_the_leaderboard_merges_an_envs_policies_from_separate_runs(cli_run, tmp_path):
+    """The analytic controller and an agent benchmarked in two runs (the agent with fewer
+    episodes per level): both rows, each with its own episodes, the newest run of each
+    policy counting, one figure for the env."""
+    _, out = cli_run
+    card = json.loads((out / "scorecard.json").read_text())
+    card["level_set"] = "full"
+    analytic = card["policies"]["analytic"]
+    agent_card = dict(card, episodes=1, policies={"ppo": dict(analytic, robustness=0.125)},
+                      timing=dict(card["timing"], created_utc="2999-01-01T00:00:00Z"))
+    older = dict(card, policies={"ppo": dict(analytic, robustness=0.5)}, timing=dict(card["timing"], created_utc="1999-01-01T00:00:00Z"))
+    for name, content in (("analytic", card), ("ppo", agent_card), ("ppo_old", older)):
+        (tmp_path / "cards" / name).mkdir(parents=True)
+        (tmp_path / "cards" / name / "scorecard.json").write_text(json.dumps(content))
+    chosen, _ = leaderboard.collect(tmp_path / "cards", tmp_path / "docs")
+    merged = chosen[ENV][1]
+    assert set(merged["policies"]) == {"analytic", "ppo"} and merged["policies"]["ppo"]["robustness"] == 0.125
+    rows = [line for line in leaderboard.table(chosen).splitlines() if line.startswith(f"| `{ENV}`")]
+    assert len(rows) == 2 and "| 0.12 |" in rows[1] and f"| {card['episodes']} |" in rows[0] and "| 1 |" in rows[1]
+    assert (tmp_path / "docs" / leaderboard.figure_name(ENV)).is_file()
+
+
 def test_compare_scorecards_writes_the_leaderboard_and_refuses_a_readme_without_markers(cli_run, tmp_path, monkeypatch):
     sys.path.insert(0, str(ROOT / "train"))
     try:

@@ -3,9 +3,10 @@ policy), with each env's figure copied next to it.
 
     python train/compare.py --scorecards runs/eval --readme
 
-Every ``scorecard.json`` under the folder is read (links followed once); per env the newest
-full-protocol scorecard counts (``timing.created_utc``; reduced runs are quick checks, not
-scores, and are skipped), so benchmark each env with all its policies in one run. Rows:
+Every ``scorecard.json`` under the folder is read (links followed once); per env and policy
+the newest full-protocol scorecard counts (``timing.created_utc``; reduced runs are quick
+checks, not scores, and are skipped), so an env's policies may come from separate runs (of
+the same levels; e.g. the agents with fewer episodes per level), drawn in one figure. Rows:
 env (system-table order), policy (``analytic`` first), nominal success with its Wilson
 95 % interval, performance IQM, robustness, the weakest axis with its breaking point, and a
 link to the env's figure.
@@ -13,11 +14,10 @@ link to the env's figure.
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 from typing import Any
 
-from uact_gym.benchmark import scorecard
+from uact_gym.benchmark import figure, scorecard
 
 
 def find(folder: Path) -> list[Path]:
@@ -36,9 +36,11 @@ def find(folder: Path) -> list[Path]:
 
 
 def newest_per_env(paths: list[Path]) -> tuple[dict[str, tuple[Path, dict[str, Any]]], list[str]]:
-    """``({env_id: (path, scorecard)}, notes)``: the newest full scorecard of each env, and
-    one note per file skipped (reduced levels, unreadable)."""
-    chosen: dict[str, tuple[Path, dict[str, Any]]] = {}
+    """``({env_id: (path, scorecard)}, notes)``: per env, the newest full scorecard of each
+    of its policies, merged into one scorecard of the env (its ``policies`` from the
+    several runs, each entry keeping its own ``episodes`` per level; ``path`` the newest
+    file), and one note per file skipped (reduced levels, unreadable, other levels)."""
+    newest: dict[tuple[str, str], tuple[tuple[str, str], Path, dict[str, Any]]] = {}
     notes = []
     for path in paths:
         try:
@@ -49,10 +51,23 @@ def newest_per_env(paths: list[Path]) -> tuple[dict[str, tuple[Path, dict[str, A
         if card["level_set"] != "full":
             notes.append(f"{path}: {card['level_set']} levels, not a score (skipped)")
             continue
-        env_id = card["env_id"]
         key = (card["timing"].get("created_utc") or "", str(path))
-        if env_id not in chosen or key > (chosen[env_id][1]["timing"].get("created_utc") or "", str(chosen[env_id][0])):
-            chosen[env_id] = (path, card)
+        for label in card["policies"]:
+            slot = (card["env_id"], label)
+            if slot not in newest or key > newest[slot][0]:
+                newest[slot] = (key, path, card)
+    chosen: dict[str, tuple[Path, dict[str, Any]]] = {}
+    for (env_id, label), (key, path, card) in sorted(newest.items(), key=lambda item: item[1][0]):
+        entry = dict(card["policies"][label], episodes=card["episodes"])
+        if env_id not in chosen:
+            merged = dict(card, policies={})
+            chosen[env_id] = (path, merged)
+        merged_path, merged = chosen[env_id]
+        if merged["protocol"]["axes"] != card["protocol"]["axes"]:
+            notes.append(f"{path}: {env_id} {label} ran other levels than the env's other scorecards (skipped)")
+            continue
+        merged["policies"][label] = entry
+        chosen[env_id] = (path, merged)  # the newest file of the env
     return chosen, notes
 
 
@@ -72,22 +87,24 @@ def _order(env_id: str) -> tuple[int, str]:
 def rows(chosen: dict[str, tuple[Path, dict[str, Any]]], link_prefix: str = "") -> list[str]:
     """The table's lines (header included)."""
     lines = ["| env | policy | success [95 % CI] | performance (IQM) | robustness | weakest axis (breaking point) "
-             "| figure |", "|---|---|---|---|---|---|---|"]
+             "| episodes / level | figure |", "|---|---|---|---|---|---|---|---|"]
     for env_id in sorted(chosen, key=_order):
         path, card = chosen[env_id]
-        link = f"[figure]({link_prefix}{figure_name(env_id)})" if (path.parent / "scorecard.png").is_file() else "—"
+        link = f"[figure]({link_prefix}{figure_name(env_id)})"
         for label in sorted(card["policies"], key=lambda name: (name != "analytic", name)):
             entry = card["policies"][label]
             nominal = entry["nominal"]
+            episodes = entry.get("episodes", card["episodes"])
             if nominal is None:
-                lines.append(f"| `{env_id}` | {label} | failed | — | — | — | {link} |")
+                lines.append(f"| `{env_id}` | {label} | failed | — | — | — | {episodes} | {link} |")
                 continue
             s = nominal["success"]
             weakest = entry["weakest_axis"]
             weak = "—" if weakest is None else scorecard.weakest_text(card, weakest)
             rob = "—" if entry["robustness"] is None else f"{entry['robustness']:.2f}"
             lines.append(f"| `{env_id}` | {label} | {100 * s['mean']:.0f} % [{100 * s['ci'][0]:.0f}, "
-                         f"{100 * s['ci'][1]:.0f}] | {nominal['performance']['iqm']:.2f} | {rob} | {weak} | {link} |")
+                         f"{100 * s['ci'][1]:.0f}] | {nominal['performance']['iqm']:.2f} | {rob} | {weak} | {episodes} "
+                         f"| {link} |")
     return lines
 
 
@@ -100,18 +117,15 @@ def collect(folder: Path, figures_to: Path) -> tuple[dict[str, tuple[Path, dict[
         raise ValueError(f"no full-protocol scorecard under {folder}" + (f" ({'; '.join(notes)})" if notes else ""))
     figures_to = Path(figures_to)
     figures_to.mkdir(parents=True, exist_ok=True)
-    for env_id, (path, _) in chosen.items():
-        picture = path.parent / "scorecard.png"
-        if picture.is_file():
-            shutil.copyfile(picture, figures_to / figure_name(env_id))
+    for env_id, (_, card) in chosen.items():  # one figure per env, a line per policy of every run
+        figure.save(card, figures_to / figure_name(env_id))
     return chosen, notes
 
 
 def table(chosen: dict[str, tuple[Path, dict[str, Any]]], link_prefix: str = "") -> str:
     """The leaderboard's markdown: :func:`rows` (figure links ``link_prefix`` + the figure's
     name) and a note on what the columns mean."""
-    episodes = sorted({card["episodes"] for _, card in chosen.values()})
-    note = (f"\n\n{'/'.join(map(str, episodes))} seeded episodes per level; success is each env's `is_success` at "
+    note = ("\n\nSeeded episodes per level as the column says; success is each env's `is_success` at "
             "the last step, performance the IQM of success × (1 − mean tanh(cost / normalizer)), robustness the mean "
             "success over the axes' levels (docs/benchmark.md). Produced by `python train/compare.py --scorecards "
             "<folder> --readme` from the scorecards of `uact-eval ENV --benchmark`.\n")
