@@ -98,7 +98,7 @@ def _check_shipped_agent_loader(ns: dict, printed: str, folder: Path) -> None:
 
 #: a snippet that identifies a README block -> the check of what the README says about it
 CLAIMS = {
-    'gym.make("UAct/Unicycle-v0", scenario=2': _check_using_an_environment,
+    'gym.make("UAct/Unicycle-v1", scenario=2': _check_using_an_environment,
     "RescaleAction(gym.make(": _check_stock_sb3_training,
     "agents.load(": _check_shipped_agent_loader,
 }
@@ -141,6 +141,8 @@ def _cheap(argv: list[str]) -> list[str]:
             continue
         if word != "--video":
             out.append(word)
+    if "--benchmark" in out:  # the protocol's fixed levels: each axis's nominal and last (a check, not a score)
+        out += ["--levels", "reduced"]
     return out + ["--episodes", "1"]
 
 
@@ -157,6 +159,10 @@ def test_uact_eval_example(argv, tmp_path, monkeypatch):
         pytest.importorskip("stable_baselines3")
     monkeypatch.chdir(tmp_path)
     assert main(_cheap(argv)) == 0
+    if "--benchmark" in argv:  # "writes scorecard.json, scorecard.md and a figure"
+        out = tmp_path / argv[argv.index("--out") + 1]
+        assert all((out / name).is_file() for name in ("scorecard.json", "scorecard.md", "scorecard.png"))
+        return
     latest = tmp_path / "runs" / "eval" / argv[0].replace("/", "_") / "latest"
     summary = json.loads((latest / "summary.json").read_text())  # "a folder of its own, latest points to it"
     for name in ("episodes.csv", "episodes.json", "summary.json"):
@@ -164,7 +170,7 @@ def test_uact_eval_example(argv, tmp_path, monkeypatch):
     for spec in summary["sweeps"]:  # "a CSV and a plot" per sweep
         stem = "sweep_" + spec.split("=")[0].replace(":", "_")
         assert (latest / f"{stem}.csv").is_file() and (latest / f"{stem}.png").is_file()
-    if argv[0] == "UAct/2kPi-v0":  # the quick start: the flagship's figures, and a swing-up that succeeds
+    if argv[0] == "UAct/2kPi-v1":  # the quick start: the flagship's figures, and a swing-up that succeeds
         for name in ("timeseries.png", "paths.png", "tilt_and_distance.png"):
             assert (latest / name).is_file()
         assert summary["results"]["analytic"]["success"]["mean"] == 1.0
