@@ -49,11 +49,19 @@ def iqm_ci(scores: Mapping[str, np.ndarray], reps: int = 20_000, confidence: flo
     runs = {name: run_scores(value) for name, value in scores.items()}
     with warnings.catch_warnings():  # rliable passes arch a RandomState, which arch calls deprecated
         warnings.filterwarnings("ignore", message="random_state is deprecated", category=FutureWarning)
-        point, interval = rly.get_interval_estimates(
-            runs, lambda x: np.array([metrics.aggregate_iqm(x)]), reps=reps, confidence_interval_size=confidence,
-            random_state=np.random.RandomState(seed))
-    return {name: {"iqm": float(point[name][0]), "low": float(interval[name][0, 0]),
-                   "high": float(interval[name][1, 0]), "runs": int(runs[name].shape[0])} for name in runs}
+        result, saved = {}, np.random.get_state()
+        try:
+            for name, values in runs.items():  # each method from the same seed: its interval does not depend on the others
+                # rliable 1.2 draws its resampled indices from NumPy's global generator, not random_state
+                np.random.seed(seed)
+                point, interval = rly.get_interval_estimates(
+                    {name: values}, lambda x: np.array([metrics.aggregate_iqm(x)]), reps=reps,
+                    confidence_interval_size=confidence, random_state=np.random.RandomState(seed))
+                result[name] = {"iqm": float(point[name][0]), "low": float(interval[name][0, 0]),
+                                "high": float(interval[name][1, 0]), "runs": int(values.shape[0])}
+        finally:
+            np.random.set_state(saved)
+    return result
 
 
 def curve(folder: Path) -> dict[str, np.ndarray] | None:
