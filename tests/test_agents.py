@@ -82,7 +82,7 @@ def test_public_loader_succeeds_on_the_plain_env_where_the_card_says():
 def test_available_lists_every_shipped_agent_and_find_names_them():
     shipped = agents.available()
     assert shipped[ENV_ID] == ["ppo"] and shipped["UAct/2kPi-v0"] == ["ppo", "sac"]
-    assert set(shipped) == set(uact_gym.ENV_IDS)
+    assert set(shipped) == set(uact_gym.ENV_IDS) | {"UAct/CartPendulumSync-v1"}  # every v0, and one v1 agent
     with pytest.raises(PolicyLoadError, match="shipped for it: ppo"):
         agents.path(ENV_ID, "td3")
 
@@ -184,6 +184,25 @@ def test_the_wheel_contains_every_shipped_agent_file(tmp_path):
     expected = {p.relative_to(ROOT).as_posix() for p in zoo.ZOO_DIR.rglob("*") if p.is_file()}
     assert len(expected) >= 5 * len(SHIPPED)
     assert expected <= names, sorted(expected - names)
+
+
+def test_an_agent_trained_on_a_later_version_is_found_under_its_id_only():
+    """The td3 agent trained (DAgger) on CartPendulumSync-v1 serves -v1; -v0 has no td3 agent
+    (a later version's agent never serves an earlier one, whose success differs)."""
+    v1, v0 = "UAct/CartPendulumSync-v1", "UAct/CartPendulumSync-v0"
+    assert agents.available()[v1] == ["td3"] and "td3" not in agents.available()[v0]
+    assert zoo.trained_on(v1, "td3") == v1 and zoo.trained_on(v1, "ppo") == v0  # ppo: v0's lends itself
+    assert zoo.meta(v1, "td3")["env_id"] == v1 and zoo.meta(v1, "td3")["guide"] == "dagger"
+    assert zoo.trained_on(v0, "td3") == v0
+    with pytest.raises(PolicyLoadError, match="no shipped td3 agent for UAct/CartPendulumSync-v0"):
+        zoo.find(v0, "td3")
+    from uact_gym import systems
+
+    row = systems.get(v1)
+    assert row.shipped_agents(v1) == ["td3"] and "td3" not in row.shipped_agents()
+    policy = agents.load(v1, "td3")
+    episode = run_episode(gym.make(v1), policy, seed=zoo.meta(v1, "td3")["score"]["seeds"][0])
+    assert episode.success
 
 
 def test_a_later_version_is_served_by_the_agent_trained_on_an_earlier_one():

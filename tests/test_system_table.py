@@ -130,15 +130,23 @@ def test_every_id_has_hyperparameters_for_each_shipped_algorithm_or_a_documented
 
 def test_shipped_agents_are_found_through_the_table_and_none_is_left_out():
     on_disk = {(p.parent.parent.name, p.parent.name) for p in zoo.ZOO_DIR.glob("*/*_1/meta.json")}
-    found = set()
+    found, by_id = set(), {}
     for row in systems.SYSTEMS:
-        for algo in row.shipped_agents():
-            path = agents.path(row.env_id, algo)
-            assert path.is_file() and path.is_relative_to(Path(uact_gym.__file__).parent)  # package data
-            assert json.loads((path.parent / "meta.json").read_text())["env_id"] == row.env_id
-            found.add((algo, path.parent.name))
-    assert found == on_disk and found  # every shipped folder belongs to a row
-    assert agents.available() == {row.env_id: row.shipped_agents() for row in systems.SYSTEMS if row.shipped_agents()}
+        for version_id, _, _ in row.registered():  # every version may have agents trained on it
+            for algo in row.shipped_agents(version_id):
+                path = agents.path(version_id, algo)
+                assert path.is_file() and path.is_relative_to(Path(uact_gym.__file__).parent)  # package data
+                assert json.loads((path.parent / "meta.json").read_text())["env_id"] == version_id
+                found.add((algo, path.parent.name))
+            if row.shipped_agents(version_id):
+                by_id[version_id] = row.shipped_agents(version_id)
+    assert found == on_disk and found  # every shipped folder belongs to a row's version
+    assert agents.available() == by_id
+    assert set(by_id) - set(systems.ids()), "an agent trained on a later version (-v1) is listed"
+    assert systems.get("UAct/Unicycle-v0").shipped_agents() == systems.get("UAct/Unicycle-v0").shipped_agents(
+        "UAct/Unicycle-v0")  # the row's own id by default
+    with pytest.raises(ValueError, match="not a version of UAct/Unicycle-v0"):
+        systems.get("UAct/Unicycle-v0").shipped_agents("UAct/Diver-v0")
 
 
 def _id_literals(path: Path) -> list[tuple[int, str]]:

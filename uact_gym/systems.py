@@ -118,11 +118,17 @@ class System:
     def controller_factory(self) -> Any:
         return resolve(self.controller)
 
-    def shipped_agents(self) -> list[str]:
-        """Algorithms (lower case) with a shipped agent for this id, in ``uact_gym/agents/zoo/``."""
+    def shipped_agents(self, env_id: str | None = None) -> list[str]:
+        """Algorithms (lower case) with a shipped agent trained on ``env_id`` (one of this
+        row's versions; default the row's id), in ``uact_gym/agents/zoo/``. An agent an
+        earlier version lends a later one (``zoo.trained_on``) counts for the earlier only."""
         from uact_gym.agents.zoo import available
 
-        return available().get(self.env_id, [])
+        env_id = self.env_id if env_id is None else env_id
+        versions = [version_id for version_id, _, _ in self.registered()]
+        if env_id not in versions:
+            raise ValueError(f"{env_id!r} is not a version of {self.env_id}; its versions: {', '.join(versions)}")
+        return available().get(env_id, [])
 
 
 _FIGURES = "uact_gym.evaluation.figures"

@@ -55,12 +55,14 @@ def model_path(env_id: str, algo: str, zoo: str | Path | None = None) -> Path:
 
 
 def available(zoo: str | Path | None = None) -> dict[str, list[str]]:
-    """Shipped agents: env id -> sorted algorithm names (lower case), for the ids of the
-    system table (``uact_gym.systems``) that have a zip and its ``meta.json`` in ``zoo``."""
+    """Shipped agents: env id -> sorted algorithm names (lower case), for every registered
+    id of the system table (``uact_gym.systems.all_ids()``, every version) that has a zip
+    and its ``meta.json`` in ``zoo``. An agent is listed under the id it was trained on
+    only; a later version served by an earlier one's agent (:func:`trained_on`) is not."""
     from uact_gym import systems
 
     found: dict[str, list[str]] = {}
-    for env_id in sorted(systems.ids()):
+    for env_id in sorted(systems.all_ids()):
         algos = [a.lower() for a in ALGORITHMS
                  if model_path(env_id, a, zoo).is_file() and (agent_dir(env_id, a, zoo) / "meta.json").is_file()]
         if algos:
@@ -247,6 +249,10 @@ def model_card(record: dict[str, Any], shipped_step: int | None = None) -> str:
 
     hyper = yaml.safe_dump(record["hyperparams"], sort_keys=False).rstrip()
     versions = ", ".join(f"{k} {v}" for k, v in record.get("versions", {}).items())
+    cpu_text = f", {record['cpu_s'] / 60:.1f} CPU min" if record.get("cpu_s") is not None else ""
+    steps_text = f"{record['timesteps']:,} trained"
+    if record["timesteps"] == 0 and record.get("guide") in ("bc", "dagger"):
+        steps_text = "no RL steps (the weights are the imitation's fit, see below)"
     return f"""# {algo.upper()} agent for `{env_id}`
 
 Generated from `meta.json` by `python -m uact_gym.agents`; do not edit by hand.
@@ -256,8 +262,8 @@ Generated from `meta.json` by `python -m uact_gym.agents`; do not edit by hand.
 | env | `{env_id}`, env kwargs `{record.get('env_kwargs') or {}}` |
 | wrappers it needs | {wrapper_text} — the agent acts in [-1, 1]; on the plain env those numbers would be read as physical units |
 | algorithm | {algo.upper()} (`{record['hyperparams'].get('policy', 'MlpPolicy')}`), training seed {record['seed']} |
-| steps | {record['timesteps']:,} trained; shipped: {weights} |{_guide_row(record)}
-| training time | {record['wall_clock_s'] / 60:.1f} min wall-clock, {record.get('threads', 1)} torch thread(s), {record.get('machine', '?')} |
+| steps | {steps_text}; shipped: {weights} |{_guide_row(record)}
+| training time | {record['wall_clock_s'] / 60:.1f} min wall-clock{cpu_text}, {record.get('threads', 1)} torch thread(s), {record.get('machine', '?')} |
 | score | success {successes}/{len(seeds)}, mean return {score['mean_return']:.1f} on seeds {seeds[0]}–{seeds[-1]} |
 | versions | {versions} |
 
