@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import uact_gym  # noqa: F401  (registers the ids)
+from episodes import run_to_end
 from uact_gym import baselines
 from uact_gym.baselines.orbital_stabilization import make_cart_pendulum_sync_controller
 from uact_gym.envs.orbit_task import STALE_AFTER, SwingMeter
@@ -82,12 +83,7 @@ def final_success(env_id, seed, params=None, controller_task=None):
         controller = baselines.make(env)
     else:
         controller = make_cart_pendulum_sync_controller(base.params, controller_task, baselines.control_spec(env))
-    obs, info = env.reset(seed=seed, options=None if params is None else {"params": params})
-    terminated = truncated = False
-    k = 0
-    while not (terminated or truncated):
-        obs, _, terminated, truncated, info = env.step(controller.predict(obs, episode_start=k == 0)[0])
-        k += 1
+    info, terminated = run_to_end(env, controller, seed, None if params is None else {"params": params})
     return info["is_success"], terminated
 
 

@@ -8,6 +8,7 @@ import gymnasium as gym
 import pytest
 
 import uact_gym  # noqa: F401  (registers the ids)
+from episodes import run_to_end
 from uact_gym import baselines
 from uact_gym.baselines.orbital_stabilization import make_spherical_pendulum_controller
 from uact_gym.models import spherical_pendulum as sp
@@ -20,12 +21,7 @@ def final_success(env_id, seed, params=None, controller_task=None, state=None):
     task = env.unwrapped.task if controller_task is None else controller_task
     controller = make_spherical_pendulum_controller(env.unwrapped.params, task, baselines.control_spec(env))
     options = {k: v for k, v in (("params", params), ("state", state)) if v is not None}
-    obs, info = env.reset(seed=seed, options=options or None)
-    terminated = truncated = False
-    k = 0
-    while not (terminated or truncated):
-        obs, _, terminated, truncated, info = env.step(controller.predict(obs, episode_start=k == 0)[0])
-        k += 1
+    info, terminated = run_to_end(env, controller, seed, options or None)
     return info["is_success"], terminated
 
 
