@@ -213,3 +213,30 @@ def test_controller_warns_at_an_observed_spin_outside_the_conditions(controller)
     obs = np.array([0.0, 0.0, 7.5, 0.0, 0.0, 1.0, 0.0, 0.0])
     with pytest.warns(UserWarning, match="outside"):
         fresh.act(obs)
+
+
+def test_built_without_an_env_it_acts_as_the_env_made_one_and_reads_blocks_by_name():
+    """From (Params, Task, ControlSpec) alone the controller gives the env-made one's
+    torques; with the layout's blocks in another order (and the observation permuted to
+    match) the same torques again, so no entry is read by its position."""
+    import gymnasium as gym
+
+    from uact_gym import baselines
+    from uact_gym.models.interface import ObservationLayout
+
+    env = gym.make("UAct/HeavyTop-v1")
+    base = env.unwrapped
+    made = baselines.make(env)
+    alone = make_heavy_top_controller(model.Params(), model.Task(), baselines.control_spec(env))
+    layout = base.observation_layout
+    reordered = ObservationLayout(tuple(reversed(layout.blocks)))
+    permuted = make_heavy_top_controller(model.Params(), model.Task(), ControlSpec(
+        reordered, base.action_space.low, base.action_space.high, base.control_period))
+    order = np.concatenate([np.arange(layout.size)[layout.slice(b.name)] for b in reordered.blocks])
+    obs, _ = env.reset(seed=4)
+    for step in range(50):
+        action = made.predict(obs, episode_start=step == 0)[0]
+        np.testing.assert_array_equal(alone.predict(obs, episode_start=step == 0)[0], action)
+        np.testing.assert_array_equal(permuted.predict(obs[order], episode_start=step == 0)[0], action)
+        obs, *_ = env.step(action)
+    assert np.any(np.abs(action) > 0)
