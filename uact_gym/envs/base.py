@@ -148,10 +148,9 @@ class UActEnv(gym.Env, EzPickle):
     wrench_shape: ClassVar[tuple[int, int]]
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
-        """Record the arguments of the outermost constructor call for pickling (EzPickle:
-        an env is pickled as the call that made it), so no system module repeats them; refuse
-        unknown keyword arguments there, naming every accepted one; add the training note
-        to the class docstring."""
+        """Normalize ``disturbance_bodies``, check every system's ``set_state`` input, and add
+        the training note to the class docstring. (The constructor is the base's: it
+        records its keyword arguments and refuses unknown ones.)"""
         super().__init_subclass__(**kwargs)
         if "push_body" in cls.__dict__ and "disturbance_bodies" not in cls.__dict__:
             cls.disturbance_bodies = () if cls.push_body is None else (cls.push_body,)
@@ -167,21 +166,6 @@ class UActEnv(gym.Env, EzPickle):
             cls.set_state = checked_set_state
         if cls.__doc__ and "## Version History" in cls.__doc__ and "## Training with" not in cls.__doc__:
             cls.__doc__ = cls.__doc__.replace("    ## Version History", TRAINING_NOTE.lstrip("\n") + "\n    ## Version History")
-        init = cls.__dict__.get("__init__")
-        if init is None:
-            return
-
-        @functools.wraps(init)
-        def recording_init(self, *args: Any, **init_kwargs: Any) -> None:
-            if not hasattr(self, "_ezpickle_kwargs"):
-                unknown = set(init_kwargs) - set(type(self).accepted_kwargs())
-                if unknown:
-                    raise UnknownArgumentError(unknown_names_message(
-                        f"keyword argument(s) of {type(self).__name__}", unknown, type(self).accepted_kwargs()))
-                EzPickle.__init__(self, *args, **init_kwargs)
-            init(self, *args, **init_kwargs)
-
-        cls.__init__ = recording_init
 
     def __init__(self, **kwargs: Any):
         """Build the env from keyword arguments: the base's options (:data:`BASE_OPTIONS`),
