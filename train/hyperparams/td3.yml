@@ -127,10 +127,10 @@ UAct/DoublePendulum-v0:
         min_action: -1.0
         max_action: 1.0
 
-# v1 ids listed here have their own entry (the others train from their v0 entry): gamma
-# matched to the task's horizon and a wider actor, which the guided runs (BC/DAgger, JSRL)
-# fit the reference controller with (docs/learning.md).
-UAct/CartPendulumSync-v1:
+# Every v1 id has its own entry (&v1): gamma matched to the task's horizon and a wider
+# actor, which the guided runs (BC/DAgger, JSRL) fit the reference controller with
+# (docs/learning.md).
+UAct/CartPendulumSync-v1: &v1
   n_timesteps: !!float 5e5
   policy: 'MlpPolicy'
   learning_rate: !!float 1e-3
@@ -165,3 +165,23 @@ UAct/2kPi-v1:
     - gymnasium.wrappers.RescaleAction:
         min_action: -1.0
         max_action: 1.0
+
+UAct/Unicycle-v1:
+  <<: *v1
+  gamma: 0.99
+
+UAct/HeavyTop-v1:
+  <<: *v1
+  gamma: 0.99
+
+UAct/SphericalPendulum-v1:
+  <<: *v1
+  gamma: 0.995
+
+UAct/Diver-v1:
+  <<: *v1
+  gamma: 0.995
+
+UAct/DoublePendulum-v1:
+  <<: *v1
+  gamma: 0.995
