@@ -51,15 +51,18 @@ def test_unicycle_friction_law_is_friction_torques_bit_for_bit(reaction):
     assert law(1.0, 0.0)[0] > 0.0 > law(-1.0, 0.0)[0]
 
 
-@pytest.mark.parametrize("n", [1, 2, 3, 5, 12])
+@pytest.mark.parametrize("n", [1, 2, 3, 5, 7, 8, 12])
 def test_mean_square_is_numpys_mean_of_squares_bit_for_bit(n):
     from uact_gym.envs.orbit_task import mean_square
 
     rng = np.random.default_rng(n)
-    for _ in range(300):
+    for _ in range(2000):
         values = rng.uniform(-1.0, 1.0, size=n) * rng.choice([1e-8, 1e-3, 1.0, 3.0], size=n)
         assert mean_square(values).hex() == float(np.mean(values**2)).hex()
+        scale = float(rng.choice([1.0, 0.7, 3.0, 150.0]))
+        assert mean_square(values, scale).hex() == float(np.mean((values / scale) ** 2)).hex()
     assert mean_square(np.full(n, -0.5)) == 0.25
+    assert mean_square(np.full(n, -0.5), 0.5) == 1.0
 
 
 @pytest.mark.parametrize("env_id, kwargs", [("UAct/SphericalPendulum-v1", {}), ("UAct/CartPendulumSync-v1", {}),

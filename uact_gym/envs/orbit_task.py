@@ -36,13 +36,16 @@ TURN_HYSTERESIS = 0.25
 STALE_AFTER = 0.75
 
 
-def mean_square(values: np.ndarray) -> float:
-    """``float(np.mean(values ** 2))``: for one or two entries as floats (the same squares,
-    sum and division, so the same bits, without NumPy's per-call cost), else NumPy's."""
-    if len(values) <= 2:
-        squares = [v * v for v in values.tolist()]
-        return sum(squares) / len(squares)
-    return float(np.mean(values**2))
+def mean_square(values: np.ndarray, scale: float = 1.0) -> float:
+    """``float(np.mean((values / scale) ** 2))``: below 8 entries as floats (the same
+    quotients and squares, summed one at a time from 0 as NumPy's pairwise sum does below 8,
+    and the same division, so the same bits: tests/test_fast_paths.py), without NumPy's
+    per-call cost; else NumPy's."""
+    n = len(values)
+    if 0 < n < 8:
+        squares = [q * q for q in (v / scale for v in values.tolist())]
+        return sum(squares) / n
+    return float(np.mean((values / scale) ** 2))
 
 
 class SwingMeter:
@@ -156,7 +159,7 @@ class OrbitTaskEnv:
         terms = {
             "upright": UPRIGHT_WEIGHT * (1.0 - min(1.0, self._tilt_fraction(state))),
             "orbit": (1.0 - UPRIGHT_WEIGHT) * float(np.exp(-self._orbit_distance(state) / task.distance_scale)),
-            "force": -task.force_cost * mean_square(action / task.force_limit),
+            "force": -task.force_cost * mean_square(action, task.force_limit),
         }
         return float(sum(terms.values())), terms
 
