@@ -9,7 +9,7 @@ import numpy as np
 import pymunk
 
 from uact_gym.envs.orbit_task import OrbitTaskEnv, mean_square
-from uact_gym.envs.pymunk_base import PymunkEnv, chipmunk
+from uact_gym.envs.pymunk_base import PymunkEnv, chipmunk, cp_vect
 from uact_gym.models import cart_pendulum as model
 
 #: drawing sizes relative to the rod length l (the dynamics do not depend on them)
@@ -21,7 +21,7 @@ _TRACK_SPACING = 1.6
 _GROOVE_MARGIN = 1.25
 #: no two shapes of the scene ever collide: the systems share nothing physically
 _NO_COLLISIONS = pymunk.ShapeFilter(group=1)
-_ORIGIN = (0.0, 0.0)  # a cart's force acts at its body origin
+_ORIGIN = cp_vect(0.0, 0.0)  # a cart's force acts at its body origin
 
 
 class CartPendulumSyncEnv(OrbitTaskEnv, PymunkEnv):
@@ -208,7 +208,7 @@ class CartPendulumSyncEnv(OrbitTaskEnv, PymunkEnv):
 
     def _tilt_fraction(self, state: np.ndarray) -> float:
         n = self.task.n_carts
-        return mean_square(state[n : 2 * n] / self.task.max_angle)
+        return mean_square(state[n : 2 * n], self.task.max_angle)
 
     def _failure(self, state: np.ndarray) -> str | None:
         # on floats: the state is finite here, so "any |v| > limit" is "max |v| > limit"
@@ -252,11 +252,12 @@ class CartPendulumSyncEnv(OrbitTaskEnv, PymunkEnv):
     def _disturbance_target(self, name: str) -> pymunk.Body:
         return (self.bobs if name == "bob" else self.carts)[0]
 
-    def _hold(self, action: np.ndarray) -> list[tuple[Any, tuple[float, float]]]:
-        # once per control period: each cart's Chipmunk body and its force as floats
-        return [(cart._body, (force, 0.0)) for cart, force in zip(self.carts, action.tolist())]
+    def _hold(self, action: np.ndarray) -> list[tuple[Any, Any]]:
+        # once per control period: each cart's Chipmunk body and its force (N, as a cpVect:
+        # the same doubles as the tuple (force, 0.0), without cffi converting it every substep)
+        return [(cart._body, cp_vect(force, 0.0)) for cart, force in zip(self.carts, action.tolist())]
 
-    def _apply_forces(self, held: list[tuple[Any, tuple[float, float]]]) -> None:
+    def _apply_forces(self, held: list[tuple[Any, Any]]) -> None:
         # cart.apply_force_at_local_point(force, (0, 0)) at every substep, as the C call it makes
         apply = chipmunk.cpBodyApplyForceAtLocalPoint
         for body, force in held:

@@ -27,9 +27,16 @@ set_torque = pymunk.Body.torque.fset
 #: Chipmunk's C functions as pymunk binds them (``cpBodyApplyForceAtLocalPoint(body._body,
 #: force, point)``...): what pymunk's methods call, without their Python frame, for the
 #: per-substep actuator calls
-from pymunk._chipmunk_cffi import lib as chipmunk  # noqa: E402
+from pymunk._chipmunk_cffi import ffi as _ffi, lib as chipmunk  # noqa: E402
 
 _chipmunk = chipmunk
+_CP_VECT = _ffi.typeof("cpVect *")
+
+
+def cp_vect(x: float, y: float):
+    """Chipmunk's ``cpVect`` struct holding ``(x, y)`` (doubles, the same values): a C call
+    given it skips cffi's conversion of a tuple (≈ 0.1 µs a vector), for per-substep calls."""
+    return _ffi.new(_CP_VECT, (x, y))[0]
 
 _BACKGROUND = (250, 250, 247)
 _COLOURS = [(40, 90, 170), (200, 80, 40), (60, 150, 80), (140, 70, 160), (190, 150, 30)]
