@@ -84,3 +84,32 @@ def test_affine_transverse_coordinates_are_the_general_ones_bit_for_bit(env_id, 
     for t in np.linspace(0.0, orbit.period, 7):
         assert np.allclose(orbit._affine_transverse_coordinates(orbit.state(t)), 0.0, atol=1e-6)
     env.close()
+
+
+def test_space_stepper_is_space_step_bit_for_bit_and_defers_to_it_when_pymunk_has_work():
+    import functools
+
+    import pymunk
+
+    from uact_gym.envs.pymunk_base import space_stepper
+
+    def scene():
+        space = pymunk.Space()
+        space.gravity = (0.0, -9.81)
+        body = pymunk.Body(1.0, 0.1)
+        body.position, body.angular_velocity = (0.3, 1.0), 2.0
+        space.add(body, pymunk.Circle(body, 0.1), pymunk.PivotJoint(space.static_body, body, (0.0, 1.0)))
+        return space, body
+
+    (plain, a), (fast, b) = scene(), scene()
+    assert space_stepper(fast) == fast.step  # a body added since the last step: pymunk checks it
+    for _ in range(200):
+        plain.step(1e-3)
+        space_stepper(fast)(1e-3)
+    assert isinstance(space_stepper(fast), functools.partial)
+    assert (tuple(a.position), tuple(a.velocity), a.angle) == (tuple(b.position), tuple(b.velocity), b.angle)
+    fast.add_post_step_callback(lambda space, key: None, "key")
+    assert space_stepper(fast) == fast.step
+    fast.step(1e-3)
+    fast.on_collision(1, 2)
+    assert space_stepper(fast) == fast.step

@@ -48,11 +48,14 @@ def space_stepper(space: pymunk.Space):
     Python collision handler or post-step callback, nothing queued to add or remove, not
     threaded), else ``space.step``. The same C call either way, so the same bits; it saves
     pymunk's bookkeeping (≈ 1 µs) on every substep. Taken anew every control period."""
-    if _chipmunk is None or getattr(space, "threaded", True):
+    if _chipmunk is None:
         return space.step
-    pending = (getattr(space, name, True) for name in
-               ("_bodies_to_check", "_handlers", "_post_step_callbacks", "_add_later", "_remove_later"))
-    if any(pending):
+    try:  # attribute reads, not a loop of getattr: this runs every control period
+        busy = (space.threaded or space._bodies_to_check or space._handlers or space._post_step_callbacks
+                or space._add_later or space._remove_later)
+    except AttributeError:  # another pymunk's internals: its own step
+        return space.step
+    if busy:
         return space.step
     return functools.partial(_chipmunk.cpSpaceStep, space._space)
 
