@@ -8,6 +8,9 @@ import pymunk
 from uact_gym.envs.pymunk_base import PymunkEnv, chipmunk
 from uact_gym.models import unicycle as model
 
+#: the C functions of pymunk's ``Body.angle``, ``angular_velocity`` and ``torque``, bound once
+_get_angle, _get_rate, _set_torque = chipmunk.cpBodyGetAngle, chipmunk.cpBodyGetAngularVelocity, chipmunk.cpBodySetTorque
+
 #: the slides' scenarios (``models.unicycle.SCENARIOS``) and initial lean, rad
 SCENARIOS = model.SCENARIOS
 PAPER_INITIAL_LEAN = model.PAPER_INITIAL_LEAN
@@ -165,26 +168,28 @@ class UnicycleEnv(PymunkEnv):
         theta_dot = self.np_random.uniform(-task.initial_rate, task.initial_rate)
         return np.array([theta, 0.0, theta_dot, 0.0])
 
+    # the hooks read the state as floats (state.tolist()): the same IEEE operations as on
+    # NumPy's scalars (``x ** 2`` is C's pow on both), without their per-operation cost
     def _observation(self, state: np.ndarray) -> np.ndarray:
-        theta, _, theta_dot, phi_dot = state
+        theta, _, theta_dot, phi_dot = state.tolist()
         return np.array([theta, theta_dot, phi_dot, self.task.commanded_speed(self.time)], dtype=np.float32)
 
     def _reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
-        theta, _, _, phi_dot = state
+        theta, _, _, phi_dot = state.tolist()
         task = self.task
         terms = {
             "upright": 0.5 * (1.0 - (theta / task.fall_angle) ** 2),
             "speed": 0.5 * float(np.exp(-(((phi_dot - task.commanded_speed(self.time)) / task.speed_scale) ** 2))),
-            "effort": -0.1 * float((action[0] / task.max_torque) ** 2),
+            "effort": -0.1 * (action.tolist()[0] / task.max_torque) ** 2,
         }
         return float(sum(terms.values())), terms
 
     def _metrics(self, state: np.ndarray) -> dict[str, float]:
-        theta, _, _, phi_dot = state
+        theta, _, _, phi_dot = state.tolist()
         return {"lean": theta, "speed_error": phi_dot - self.task.commanded_speed(self.time)}
 
     def _failure(self, state: np.ndarray) -> str | None:
-        return "fell" if abs(state[0]) > self.task.fall_angle else None
+        return "fell" if abs(state.item(0)) > self.task.fall_angle else None
 
     def _is_success(self, state: np.ndarray) -> bool:
         return self._on_task(state)
@@ -194,7 +199,8 @@ class UnicycleEnv(PymunkEnv):
 
     def _on_task(self, state: np.ndarray) -> bool:
         command = self.task.commanded_speed(self.time)
-        return self.task.on_task(state[0], state[3] - command, command)
+        theta, _, _, phi_dot = state.tolist()
+        return self.task.on_task(theta, phi_dot - command, command)
 
     # ------------------------------------------------------------------ pymunk scene
     def _build_space(self, space: pymunk.Space) -> None:
@@ -222,7 +228,9 @@ class UnicycleEnv(PymunkEnv):
 
     def get_state(self) -> np.ndarray:
         # pymunk angles are counter-clockwise; θ and φ are positive clockwise (toward +x)
-        return np.array([-self.body.angle, -self.wheel.angle, -self.body.angular_velocity, -self.wheel.angular_velocity])
+        # (the C getters the properties call, on the handles)
+        body, wheel = self._handles
+        return np.array([-_get_angle(body), -_get_angle(wheel), -_get_rate(body), -_get_rate(wheel)])
 
     def set_state(self, state: np.ndarray) -> None:
         theta, phi, theta_dot, phi_dot = (float(v) for v in state)
@@ -241,13 +249,13 @@ class UnicycleEnv(PymunkEnv):
 
     def _apply_forces(self, torque: float) -> None:
         # every substep (the friction follows the rates): Chipmunk's getters and setters as
-        # pymunk's properties call them, on the bodies' handles, and the friction law bound once
+        # pymunk's properties call them (bound once at import), on the bodies' handles, and
+        # the friction law bound once
         body, wheel = self._handles
-        d_theta, d_phi = self._friction(-chipmunk.cpBodyGetAngularVelocity(body),
-                                        -chipmunk.cpBodyGetAngularVelocity(wheel))
+        d_theta, d_phi = self._friction(-_get_rate(body), -_get_rate(wheel))
         # generalized forces on θ: T − D_θ, on φ: −T − D_φ; pymunk torques are their negatives
-        chipmunk.cpBodySetTorque(body, d_theta - torque)
-        chipmunk.cpBodySetTorque(wheel, torque + d_phi)
+        _set_torque(body, d_theta - torque)
+        _set_torque(wheel, torque + d_phi)
 
     def _draw_extras(self, draw, to_pixels) -> None:
         # ground marks every 0.25 m make the rolling visible while the view follows the wheel
