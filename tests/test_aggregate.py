@@ -59,3 +59,41 @@ def test_successes_and_curves_read_a_run_folder(tmp_path):
     found = aggregate.curve(run)
     np.testing.assert_array_equal(found["wall_s"], [1.0, 3.0])
     assert aggregate.plot_curves({"td3+dagger": [run]}, tmp_path / "c.png", "E").stat().st_size > 1000
+
+
+def _run(folder, seed, cpu_s, timesteps, samples=None, success=(True, True)):
+    folder.mkdir(parents=True)
+    meta = {"env_id": "UAct/Diver-v1", "algo": "td3", "seed": seed, "timesteps": timesteps, "cpu_s": cpu_s,
+            "machine": "x86_64", "score": {"per_seed_success": list(success)}}
+    if samples is not None:
+        meta["guide"] = "dagger"
+        meta["guide_record"] = {"rounds": [{"samples": samples // 2}, {"samples": samples}]}
+    (folder / "meta.json").write_text(json.dumps(meta))
+    return folder
+
+
+def test_cost_reads_steps_samples_and_cpu_hours_of_every_run(tmp_path):
+    runs = [_run(tmp_path / "a", 2, 3600.0, 0, samples=1000), _run(tmp_path / "b", 0, 7200.0, 0, samples=3000)]
+    c = aggregate.cost(runs)
+    assert c["seeds"] == [0, 2] and c["steps"] == [0, 0]
+    assert c["samples"] == [1000, 3000]  # the last round's total, not the first's
+    assert c["cpu_h"] == pytest.approx([1.0, 2.0])
+
+
+def test_markdown_table_pools_roots_and_writes_the_readme_block(tmp_path, monkeypatch):
+    _run(tmp_path / "c1" / "x" / "td3_dagger_seed0", 0, 1800.0, 0, samples=500, success=(True, False))
+    _run(tmp_path / "c2" / "x" / "td3_dagger_seed1", 1, 1800.0, 0, samples=500, success=(True, True))
+    _run(tmp_path / "c2" / "x" / "td3_seed0", 0, 5400.0, 500_000, success=(False, False))
+    readme = tmp_path / "README.md"
+    readme.write_text("top\n<!-- learned:start -->\nold\n<!-- learned:end -->\nbottom\n")
+    monkeypatch.setattr(aggregate, "ROOT", tmp_path)
+    out = tmp_path / "learned.md"
+    assert aggregate.main([str(tmp_path / "c1"), str(tmp_path / "c2"), "--markdown", str(out), "--readme",
+                           "--reps", "200"]) == 0
+    table = out.read_text()
+    dagger = next(line for line in table.splitlines() if "td3+dagger" in line)
+    assert "| 0, 1 |" in dagger and "| 500 |" in dagger and "| 0.50 |" in dagger
+    plain = next(line for line in table.splitlines() if "| td3 |" in line)
+    assert "500,000" in plain and "1.50" in plain and "0.00 [0.00, 0.00]" in plain
+    text = readme.read_text()
+    assert text.startswith("top\n<!-- learned:start -->\n| env |") and "old" not in text and text.endswith("bottom\n")

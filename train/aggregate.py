@@ -3,11 +3,18 @@ interquartile mean (IQM) over runs with a 95 % stratified-bootstrap confidence i
 and learning curves (steps and wall-clock) per env and method.
 
     python train/aggregate.py runs/campaign/grid1 --plot docs/learning_curves   # table + figures
+    python train/aggregate.py runs/campaign/guided runs/campaign/jsrl --markdown docs/learned.md --readme
 
 A run's score is its mean over its evaluation episodes (a success rate for 0/1 successes);
 the IQM is taken over runs (training seeds) and, with several envs, over runs × envs, the
 bootstrap resampling runs within each env (stratified). Per-episode values are never pooled
 as if they were runs: episodes of one seed are not independent trainings.
+
+``--markdown FILE`` writes the table of every (env, method): its training seeds, what each
+run cost (environment steps and, for imitation, teacher-labelled samples; CPU hours per
+run from its ``meta.json``, every resumed session included; the machine) and the success
+IQM with its interval; ``--readme`` puts the same table between README.md's
+``<!-- learned:start -->`` and ``<!-- learned:end -->`` markers.
 """
 
 from __future__ import annotations
@@ -19,6 +26,11 @@ from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
+
+from uact_gym.agents import files
+
+ROOT = Path(__file__).resolve().parents[1]
+README_MARKERS = ("<!-- learned:start -->", "<!-- learned:end -->")
 
 
 def run_scores(scores: np.ndarray) -> np.ndarray:
@@ -150,22 +162,91 @@ def successes(folders: list[Path]) -> np.ndarray:
     return np.array(rows, dtype=np.float64)
 
 
+def cost(folders: list[Path]) -> dict[str, Any]:
+    """What the runs cost, from their ``meta.json``: ``steps`` (env steps of RL, per run),
+    ``samples`` (teacher-labelled samples of an imitation pass, per run, else ``None``),
+    ``cpu_h`` (CPU hours per run), ``seeds`` and ``machines``."""
+    steps, samples, cpu_h, seeds, machines = [], [], [], [], set()
+    for folder in folders:
+        meta = json.loads((folder / "meta.json").read_text())
+        steps.append(int(meta.get("timesteps") or 0))
+        rounds = (meta.get("guide_record") or {}).get("rounds")
+        samples.append(int(rounds[-1]["samples"]) if rounds else None)
+        cpu_h.append(float(meta.get("cpu_s") or np.nan) / 3600.0)
+        seeds.append(int(meta["seed"]))
+        machines.add(str(meta.get("machine", "?")))
+    return {"steps": steps, "samples": samples, "cpu_h": cpu_h, "seeds": sorted(seeds), "machines": sorted(machines)}
+
+
+def _table_order(env_id: str) -> tuple[int, str]:
+    """The system table's order (unknown ids last, by name)."""
+    from uact_gym import systems
+
+    ids = systems.all_ids()
+    return (ids.index(env_id) if env_id in ids else len(ids), env_id)
+
+
+def _span(values: list[float], fmt: str) -> str:
+    """``a`` when all runs agree (to the format), else ``a–b``."""
+    low, high = fmt.format(min(values)), fmt.format(max(values))
+    return low if low == high else f"{low}–{high}"
+
+
+def markdown(report: Mapping[str, Mapping[str, dict[str, Any]]],
+             costs: Mapping[str, Mapping[str, dict[str, Any]]], episodes: Mapping[str, Mapping[str, int]]) -> str:
+    """The table of every (env, method): seeds, cost per run, success IQM [95 % CI]."""
+    machines = sorted({m for env in costs.values() for c in env.values() for m in c["machines"]})
+    lines = ["| env | method | seeds | env steps per run | teacher-labelled samples per run | CPU h per run "
+             "| success IQM [95 % CI] | episodes per seed |", "|---|---|---|---|---|---|---|---|"]
+    for env_id in report:
+        for method, row in report[env_id].items():
+            c = costs[env_id][method]
+            samples = [s for s in c["samples"] if s is not None]
+            lines.append(
+                f"| `{env_id}` | {method} | {', '.join(map(str, c['seeds']))} | {_span(c['steps'], '{:,}')} "
+                f"| {_span(samples, '{:,}') if samples else '—'} | {_span(c['cpu_h'], '{:.2f}')} "
+                f"| {row['iqm']:.2f} [{row['low']:.2f}, {row['high']:.2f}] | {episodes[env_id][method]} |")
+    lines.append("")
+    lines.append(f"Success of the policy acting alone on each run's held-out score seeds; IQM over the runs (training "
+                 f"seeds) with rliable's 95 % stratified-bootstrap interval. CPU hours: each run's process CPU time, one "
+                 f"torch thread, every resumed session included; machine: {', '.join(machines)}.")
+    return "\n".join(lines) + "\n"
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("root", help="a campaign or train folder")
+    parser.add_argument("roots", nargs="+", help="campaign or train folders (their runs are pooled per env and method)")
     parser.add_argument("--plot", default=None, help="folder for one learning-curve figure per env")
     parser.add_argument("--reps", type=int, default=20_000)
+    parser.add_argument("--markdown", default=None, metavar="FILE", help="write the table of methods, costs and IQMs")
+    parser.add_argument("--readme", action="store_true", help="also put that table into README.md")
     args = parser.parse_args(argv)
+    found: dict[str, dict[str, list[Path]]] = {}
+    for root in args.roots:
+        for env_id, methods in collect(Path(root)).items():
+            for method, folders in methods.items():
+                found.setdefault(env_id, {}).setdefault(method, []).extend(folders)
     report: dict[str, Any] = {}
-    for env_id, methods in collect(Path(args.root)).items():
+    costs: dict[str, dict[str, Any]] = {}
+    episodes: dict[str, dict[str, int]] = {}
+    for env_id, methods in sorted(found.items(), key=lambda item: _table_order(item[0])):
         scored = {m: successes(f) for m, f in methods.items()}
         report[env_id] = iqm_ci(scored, reps=args.reps)
+        costs[env_id] = {m: cost(f) for m, f in methods.items()}
+        episodes[env_id] = {m: int(v.shape[1]) for m, v in scored.items()}
         for method, row in report[env_id].items():
             print(f"{env_id}  {method:16s} success IQM {row['iqm']:.2f} [{row['low']:.2f}, {row['high']:.2f}] "
                   f"over {row['runs']} runs")
         if args.plot:
             plot_curves(methods, Path(args.plot) / f"{env_id.replace('/', '_')}.png", env_id)
     print(json.dumps(report, indent=1))
+    if args.markdown or args.readme:
+        table = markdown(report, costs, episodes)
+        if args.markdown:
+            files.write_text(args.markdown, table)
+        if args.readme:
+            readme = ROOT / "README.md"
+            files.write_text(readme, files.replace_between(readme.read_text(), README_MARKERS, table, "README.md"))
     return 0
 
 

@@ -43,6 +43,7 @@ import numpy as np
 import uact_gym
 from uact_gym import agents
 from uact_gym.agents import files
+from uact_gym.agents.files import replace_between
 from uact_gym.evaluation.summary import episode_row
 from uact_gym.execution import BACKENDS, plan_episode_units, run_episode_unit, run_units
 
@@ -205,15 +206,6 @@ def main(argv=None) -> str:
         files.write_text(ROOT / "README.md", readme[:start] + "\n" + table + note + readme[end:])
     print(table + note)
     return table
-
-
-def replace_between(text: str, markers: tuple[str, str], body: str, name: str) -> str:
-    """``text`` with what lies between the two markers replaced by ``body``; ``ValueError``
-    naming the markers if ``text`` lacks them."""
-    if markers[0] not in text or markers[1] not in text:
-        raise ValueError(f"{name} has no {markers[0]} ... {markers[1]} markers to put the table between")
-    start, end = text.index(markers[0]) + len(markers[0]), text.index(markers[1])
-    return text[:start] + "\n" + body + text[end:]
 
 
 def leaderboard_main(parser: argparse.ArgumentParser, args: argparse.Namespace) -> str:

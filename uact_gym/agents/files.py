@@ -38,6 +38,15 @@ def write_text(path: str | Path, text: str) -> Path:
     return write_bytes(path, text.encode("utf-8"))
 
 
+def replace_between(text: str, markers: tuple[str, str], body: str, name: str) -> str:
+    """``text`` with what lies between the two markers replaced by ``body``; ``ValueError``
+    naming the markers and ``name`` (the file, for the message) if ``text`` lacks them."""
+    if markers[0] not in text or markers[1] not in text:
+        raise ValueError(f"{name} has no {markers[0]} ... {markers[1]} markers to put the table between")
+    start, end = text.index(markers[0]) + len(markers[0]), text.index(markers[1])
+    return text[:start] + "\n" + body + text[end:]
+
+
 def write_json(path: str | Path, obj: Any) -> Path:
     return write_text(path, json.dumps(obj, indent=1, default=str) + "\n")
 
