@@ -113,3 +113,18 @@ def test_space_stepper_is_space_step_bit_for_bit_and_defers_to_it_when_pymunk_ha
     fast.step(1e-3)
     fast.on_collision(1, 2)
     assert space_stepper(fast) == fast.step
+
+
+def test_double_pendulum_held_torques_are_the_models_body_torques_bit_for_bit():
+    import gymnasium as gym
+
+    import uact_gym  # noqa: F401
+
+    env = gym.make("UAct/DoublePendulum-v0")
+    env.reset(seed=0)
+    base = env.unwrapped
+    rng = np.random.default_rng(4)
+    for action in rng.uniform(-150.0, 150.0, size=(300, 2)) * rng.choice([1e-9, 1e-3, 1.0], size=(300, 2)):
+        held = [torque for _, torque in base._hold(action)]
+        assert [t.hex() for t in held] == [float(t).hex() for t in dp.body_torques(action)]
+    env.close()

@@ -9,7 +9,7 @@ import pymunk
 
 from uact_gym.envs.base import per_state
 from uact_gym.envs import pymunk_links as links
-from uact_gym.envs.pymunk_base import PymunkEnv, chipmunk
+from uact_gym.envs.pymunk_base import PymunkEnv
 from uact_gym.models import diver as model
 from uact_gym.models._params import Bound, check_value
 from uact_gym.models.diver import TASKS
@@ -448,14 +448,9 @@ class DiverEnv(PymunkEnv):
 
     def _hold(self, action: np.ndarray) -> list[tuple[Any, float]]:
         # once per control period (the action is held): each link's Chipmunk body and its torque
-        torques = model.body_torque_values(*np.asarray(action, dtype=np.float64).tolist())
-        return [(body._body, torque) for body, torque in zip(self._bodies, torques)]
+        return links.held_torques(self._bodies, model.body_torque_values(*action.tolist()))
 
-    def _apply_forces(self, held: list[tuple[Any, float]]) -> None:
-        # body.torque = torque at every substep, as the C call the property makes
-        set_body_torque = chipmunk.cpBodySetTorque
-        for body, torque in held:
-            set_body_torque(body, torque)
+    _apply_forces = staticmethod(links.apply_held_torques)  # each link's torque, every substep
 
     def _view_centre(self) -> tuple[float, float]:
         if not self._bodies:

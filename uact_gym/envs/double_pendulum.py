@@ -9,7 +9,7 @@ import pymunk
 
 from uact_gym.envs import pymunk_links as links
 from uact_gym.envs.base import per_state
-from uact_gym.envs.pymunk_base import PymunkEnv, chipmunk
+from uact_gym.envs.pymunk_base import PymunkEnv
 from uact_gym.models import double_pendulum as model
 from uact_gym.models.double_pendulum import DEPRECATED_TASKS, TASKS
 
@@ -191,7 +191,7 @@ class DoublePendulumEnv(PymunkEnv):
     def _reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
         e1, e2 = self._errors(state)
         error2 = e1 * e1 + e2 * e2
-        u1, u2 = (action / self.task.max_torque).tolist()
+        u1, u2 = (a / self.task.max_torque for a in action.tolist())  # NumPy's quotients, on floats
         terms = {
             "tracking": (1.0 - EFFORT_WEIGHT) * float(np.exp(-error2 / TRACKING_SCALE**2)),
             "effort": EFFORT_WEIGHT * (1.0 - (u1 * u1 + u2 * u2) / 2.0),
@@ -210,7 +210,8 @@ class DoublePendulumEnv(PymunkEnv):
 
     def _failure(self, state: np.ndarray) -> str | None:
         fall = self.task.fall_angle
-        if abs(float(state[0])) > fall or abs(float(state[1])) > fall:
+        theta1, theta2 = state.tolist()[:2]
+        if abs(theta1) > fall or abs(theta2) > fall:
             return "fell"
         if self._separation(state) > MAX_JOINT_SEPARATION * min(self.params.l1, self.params.l2):
             return "constraint failure"
@@ -278,14 +279,12 @@ class DoublePendulumEnv(PymunkEnv):
             links.set_rod_state(self.space, body, r, v, angle, rate)
 
     def _hold(self, action: np.ndarray) -> list[tuple[Any, float]]:
-        # once per control period: each link's Chipmunk body and its torque as a float
-        return [(body._body, torque) for body, torque in zip(self._bodies, model.body_torques(action).tolist())]
+        # once per control period: each link's Chipmunk body and its torque, model.body_torques
+        # on floats (the same subtraction; tests/test_fast_paths.py)
+        tau1, tau2 = action.tolist()
+        return links.held_torques(self._bodies, (tau1 - tau2, tau2))
 
-    def _apply_forces(self, held: list[tuple[Any, float]]) -> None:
-        # body.torque = torque at every substep, as the C call the property makes
-        set_body_torque = chipmunk.cpBodySetTorque
-        for body, torque in held:
-            set_body_torque(body, torque)
+    _apply_forces = staticmethod(links.apply_held_torques)  # each link's torque, every substep
 
     def _view_centre(self) -> tuple[float, float]:
         return (0.0, 0.0)

@@ -8,6 +8,8 @@ angle measured from the upward vertical, the convention of ``models.diver`` and
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pymunk
 
@@ -19,6 +21,8 @@ from uact_gym.envs.pymunk_base import chipmunk, set_torque  # set_torque: re-exp
 #: reference manoeuvre, and the constraint impulses, applied at separated points, then
 #: change its angular momentum about the centre of mass by 0.7 % (measured; 1e-5 with 0)
 JOINT_ERROR_BIAS = 0.0
+
+_set_body_torque = chipmunk.cpBodySetTorque
 
 
 
@@ -67,6 +71,19 @@ def anchor_separation(anchors) -> float:
     return float(max(gaps)) if gaps else 0.0
 
 
+def held_torques(bodies, torques) -> list[tuple[Any, float]]:
+    """What a link env's ``_hold`` returns: each body's Chipmunk handle with its torque
+    (N·m, counter-clockwise, a float), once per control period."""
+    return [(body._body, torque) for body, torque in zip(bodies, torques)]
+
+
+def apply_held_torques(held: list[tuple[Any, float]]) -> None:
+    """``body.torque = torque`` for each pair of :func:`held_torques`, as the C call the
+    property makes (every substep: pymunk clears torques after each step)."""
+    for body, torque in held:
+        _set_body_torque(body, torque)
+
+
 def set_rod_state(space: pymunk.Space, body: pymunk.Body, position, velocity, angle: float, rate: float) -> None:
     """Place a rod's centre (m, m/s) and orientation (rad, rad/s, counter-clockwise)."""
     body.position = (float(position[0]), float(position[1]))
@@ -100,4 +117,4 @@ def angular_momentum(bodies, about=None) -> float:
 
 
 __all__ = ["JOINT_ERROR_BIAS", "set_torque", "add_rod", "add_pivot", "joint_separation", "joint_anchors",
-           "anchor_separation", "set_rod_state", "centre_of_mass", "angular_momentum"]
+           "anchor_separation", "held_torques", "apply_held_torques", "set_rod_state", "centre_of_mass", "angular_momentum"]
