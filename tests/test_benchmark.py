@@ -274,6 +274,25 @@ def test_the_leaderboard_merges_an_envs_policies_from_separate_runs(cli_run, tmp
     assert (tmp_path / "docs" / leaderboard.figure_name(ENV)).is_file()
 
 
+def test_a_guided_agent_is_named_by_its_training_method_in_the_leaderboard(cli_run, tmp_path):
+    """The shipped CartPendulumSync-v1 td3 was imitated (DAgger): its row says td3+dagger; a
+    plain-RL agent keeps its algorithm's name, the controller ``analytic``."""
+    from uact_gym.benchmark import scorecard
+
+    assert scorecard.policy_method("UAct/CartPendulumSync-v1", "td3") == "td3+dagger"
+    assert scorecard.policy_method("UAct/Unicycle-v1", "ppo") == "ppo"  # served by its -v0 agent
+    assert scorecard.policy_method(ENV, "analytic") == "analytic"
+    _, out = cli_run
+    card = json.loads((out / "scorecard.json").read_text())
+    card["level_set"] = "full"
+    card["policies"]["td3"] = dict(card["policies"]["analytic"], policy="td3", method="td3+dagger")
+    (tmp_path / "cards").mkdir()
+    (tmp_path / "cards" / "scorecard.json").write_text(json.dumps(card))
+    chosen, _ = leaderboard.collect(tmp_path / "cards", tmp_path / "docs")
+    rows = [line for line in leaderboard.table(chosen).splitlines() if line.startswith(f"| `{ENV}`")]
+    assert [row.split(" | ")[1] for row in rows] == ["analytic", "td3+dagger"]
+
+
 def test_compare_scorecards_writes_the_leaderboard_and_refuses_a_readme_without_markers(cli_run, tmp_path, monkeypatch):
     sys.path.insert(0, str(ROOT / "train"))
     try:

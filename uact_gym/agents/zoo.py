@@ -107,6 +107,13 @@ def meta(env_id: str, algo: str = "ppo", zoo: str | Path | None = None) -> dict[
     return json.loads((find(env_id, algo, zoo).parent / "meta.json").read_text())
 
 
+def method(env_id: str, algo: str, zoo: str | Path | None = None) -> str:
+    """How the shipped ``algo`` agent for ``env_id`` was trained, as ``train/aggregate.py``
+    names methods: ``<algo>`` for plain RL, ``<algo>+<guide>`` for ``train.py --guide``."""
+    guide = meta(env_id, algo, zoo).get("guide")
+    return f"{algo.lower()}+{guide}" if guide else algo.lower()
+
+
 def env_layout(env: Any) -> Any:
     """The ``ObservationLayout`` of ``env`` (wrapped or not); ``None`` for an env that
     declares none (a system without a ``Task``)."""

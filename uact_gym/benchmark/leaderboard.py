@@ -93,16 +93,17 @@ def rows(chosen: dict[str, tuple[Path, dict[str, Any]]], link_prefix: str = "") 
         link = f"[figure]({link_prefix}{figure_name(env_id)})"
         for label in sorted(card["policies"], key=lambda name: (name != "analytic", name)):
             entry = card["policies"][label]
+            name = entry.get("method", label)
             nominal = entry["nominal"]
             episodes = entry.get("episodes", card["episodes"])
             if nominal is None:
-                lines.append(f"| `{env_id}` | {label} | failed | — | — | — | {episodes} | {link} |")
+                lines.append(f"| `{env_id}` | {name} | failed | — | — | — | {episodes} | {link} |")
                 continue
             s = nominal["success"]
             weakest = entry["weakest_axis"]
             weak = "—" if weakest is None else scorecard.weakest_text(card, weakest)
             rob = "—" if entry["robustness"] is None else f"{entry['robustness']:.2f}"
-            lines.append(f"| `{env_id}` | {label} | {100 * s['mean']:.0f} % [{100 * s['ci'][0]:.0f}, "
+            lines.append(f"| `{env_id}` | {name} | {100 * s['mean']:.0f} % [{100 * s['ci'][0]:.0f}, "
                          f"{100 * s['ci'][1]:.0f}] | {nominal['performance']['iqm']:.2f} | {rob} | {weak} | {episodes} "
                          f"| {link} |")
     return lines

@@ -83,6 +83,20 @@ def nominal_summary(result: BenchmarkResult, label: str) -> dict[str, Any] | Non
             "costs": costs, "costs_used": costs_used(outcomes), "episode_scores": scores}
 
 
+def policy_method(env_id: str, argument: str) -> str:
+    """What the leaderboard calls a policy: ``analytic``, a shipped agent's training method
+    (``td3+dagger``: :func:`uact_gym.agents.zoo.method`), or the argument itself (a file)."""
+    from uact_gym.agents import zoo
+    from uact_gym.agents.sb3 import ALGORITHMS
+
+    if argument.lower() in (a.lower() for a in ALGORITHMS):
+        try:
+            return zoo.method(env_id, argument)
+        except (OSError, ValueError):
+            return argument
+    return argument
+
+
 def build(result: BenchmarkResult, extra_timing: dict[str, Any] | None = None) -> dict[str, Any]:
     """The scorecard (a JSON-ready dict) of a run; see the module docstring."""
     protocol = {
@@ -99,7 +113,7 @@ def build(result: BenchmarkResult, extra_timing: dict[str, Any] | None = None) -
     for label, argument in result.labels.items():
         curves = {name: axis_curve(result, label, name) for name in AXES if name in result.levels}
         complete = result.nominal.get(label) is not None and all(c["complete"] for c in curves.values())
-        entry: dict[str, Any] = {"policy": argument, "nominal": nominal_summary(result, label), "axes": curves,
+        entry: dict[str, Any] = {"policy": argument, "method": policy_method(result.env_id, argument), "nominal": nominal_summary(result, label), "axes": curves,
                                  "complete": complete, "robustness": None, "weakest_axis": None}
         if complete and curves:
             entry["robustness"] = robustness({n: c["success"] for n, c in curves.items()})
