@@ -97,3 +97,18 @@ def test_markdown_table_pools_roots_and_writes_the_readme_block(tmp_path, monkey
     assert "500,000" in plain and "1.50" in plain and "0.00 [0.00, 0.00]" in plain
     text = readme.read_text()
     assert text.startswith("top\n<!-- learned:start -->\n| env |") and "old" not in text and text.endswith("bottom\n")
+
+
+def test_runs_on_differently_set_envs_are_separate_methods_and_curves_can_show_success(tmp_path):
+    for name, kwargs in (("a", {"reward": "v0"}), ("b", {})):
+        run = tmp_path / name
+        (run / "eval").mkdir(parents=True)
+        (run / "meta.json").write_text(json.dumps({"env_id": "E", "algo": "ppo", "env_kwargs": kwargs,
+                                                   "score": {"per_seed_success": [False]}}))
+        np.savez(run / "eval" / "evaluations.npz", timesteps=np.array([10, 20]),
+                 results=np.array([[5.0, 7.0], [9.0, 9.0]]), successes=np.array([[0.0, 0.0], [1.0, 0.0]]))
+    assert aggregate.collect(tmp_path) == {"E": {"ppo (reward=v0)": [tmp_path / "a"], "ppo": [tmp_path / "b"]}}
+    np.testing.assert_array_equal(aggregate.curve(tmp_path / "a")["score"], [6.0, 9.0])
+    np.testing.assert_array_equal(aggregate.curve(tmp_path / "a", "success")["score"], [0.0, 0.5])
+    with pytest.raises(ValueError, match="metric"):
+        aggregate.curve(tmp_path / "a", "reward")

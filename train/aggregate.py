@@ -76,20 +76,27 @@ def iqm_ci(scores: Mapping[str, np.ndarray], reps: int = 20_000, confidence: flo
     return result
 
 
-def curve(folder: Path) -> dict[str, np.ndarray] | None:
-    """A run folder's learning curve: ``steps``, ``wall_s`` and ``score`` (the periodic
-    evaluations' mean return, or for an imitation run its rounds: samples, CPU seconds so far
-    and the visited episodes' success); ``None`` if it has none."""
+def curve(folder: Path, metric: str = "return") -> dict[str, np.ndarray] | None:
+    """A run folder's learning curve: ``steps``, ``wall_s`` and ``score`` — the periodic
+    evaluations' mean return (``metric="return"``) or success rate (``"success"``; the
+    comparable one across rewards), or for an imitation run its rounds: samples, CPU
+    seconds so far and the visited episodes' success; ``None`` if it has none."""
+    if metric not in ("return", "success"):
+        raise ValueError(f"metric must be 'return' or 'success', not {metric!r}")
     clock = folder / "eval" / "clock.json"
     evaluations = folder / "eval" / "evaluations.npz"
     if evaluations.exists():
         with np.load(evaluations) as data:
-            steps, score = data["timesteps"], data["results"].mean(axis=1)
+            steps = data["timesteps"]
+            if metric == "success" and "successes" in data:
+                score, label = data["successes"].mean(axis=1), "success rate (learner alone)"
+            else:
+                score, label = data["results"].mean(axis=1), "mean return"
         wall = np.full(len(steps), np.nan)
         if clock.exists():
             record = dict((int(k), v) for k, v in json.loads(clock.read_text()))
             wall = np.array([record.get(int(s), np.nan) for s in steps])
-        return {"steps": steps, "wall_s": wall, "score": score, "label": "mean return"}
+        return {"steps": steps, "wall_s": wall, "score": score, "label": label}
     imitation = folder / "imitation" / "imitation.json"
     if imitation.exists():
         rounds = json.loads(imitation.read_text())["rounds"]
@@ -98,7 +105,7 @@ def curve(folder: Path) -> dict[str, np.ndarray] | None:
     return None
 
 
-def plot_curves(runs: Mapping[str, list[Path]], path: Path, title: str) -> Path:
+def plot_curves(runs: Mapping[str, list[Path]], path: Path, title: str, metric: str = "return") -> Path:
     """One figure (steps | wall-clock) of every method's runs (thin) and their mean (thick)."""
     import matplotlib
 
@@ -110,7 +117,7 @@ def plot_curves(runs: Mapping[str, list[Path]], path: Path, title: str) -> Path:
     for i, (method, folders) in enumerate(sorted(runs.items())):
         color = f"C{i}"
         for folder in folders:
-            found = curve(folder)
+            found = curve(folder, metric)
             if found is None:
                 continue
             label = found["label"]
@@ -133,13 +140,16 @@ def plot_curves(runs: Mapping[str, list[Path]], path: Path, title: str) -> Path:
 
 def collect(root: Path) -> dict[str, dict[str, list[Path]]]:
     """Run folders under ``root`` (each with a ``meta.json``) as env → method → folders, the
-    method being ``<algo>`` or ``<algo>+<guide>``."""
+    method being ``<algo>`` or ``<algo>+<guide>``, followed by the run's env kwargs when it
+    had any (``ppo (reward=v0)``): runs of one method on differently set envs are not pooled."""
     table: dict[str, dict[str, list[Path]]] = {}
     for meta_path in sorted(Path(root).rglob("meta.json")):
         meta = json.loads(meta_path.read_text())
         if "score" not in meta:
             continue
         method = meta["algo"] + (f"+{meta['guide']}" if meta.get("guide") else "")
+        if meta.get("env_kwargs"):
+            method += " (" + ", ".join(f"{k}={v}" for k, v in sorted(meta["env_kwargs"].items())) + ")"
         table.setdefault(meta["env_id"], {}).setdefault(method, []).append(meta_path.parent)
     return table
 
@@ -218,6 +228,8 @@ def main(argv=None) -> int:
     parser.add_argument("roots", nargs="+", help="campaign or train folders (their runs are pooled per env and method)")
     parser.add_argument("--plot", default=None, help="folder for one learning-curve figure per env")
     parser.add_argument("--reps", type=int, default=20_000)
+    parser.add_argument("--curve", choices=("return", "success"), default="return",
+                        help="what the learning curves plot: the evaluations' mean return or success rate")
     parser.add_argument("--markdown", default=None, metavar="FILE", help="write the table of methods, costs and IQMs")
     parser.add_argument("--readme", action="store_true", help="also put that table into README.md")
     args = parser.parse_args(argv)
@@ -238,7 +250,7 @@ def main(argv=None) -> int:
             print(f"{env_id}  {method:16s} success IQM {row['iqm']:.2f} [{row['low']:.2f}, {row['high']:.2f}] "
                   f"over {row['runs']} runs")
         if args.plot:
-            plot_curves(methods, Path(args.plot) / f"{env_id.replace('/', '_')}.png", env_id)
+            plot_curves(methods, Path(args.plot) / f"{env_id.replace('/', '_')}.png", env_id, args.curve)
     print(json.dumps(report, indent=1))
     if args.markdown or args.readme:
         table = markdown(report, costs, episodes)

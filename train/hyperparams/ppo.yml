@@ -1,7 +1,7 @@
 # rl-zoo3 format, keyed by env id. Actions are rescaled to [-1, 1] for the agent by a wrapper.
 # python train/train.py --env <id> --algo ppo   or   python -m rl_zoo3.train --gym-packages uact_gym --env <id> --algo ppo -conf train/hyperparams/ppo.yml
 
-UAct/Unicycle-v0:
+UAct/Unicycle-v0: &unicycle
   n_timesteps: !!float 3e5
   policy: 'MlpPolicy'
   n_envs: 4
@@ -19,7 +19,7 @@ UAct/Unicycle-v0:
         min_action: -1.0
         max_action: 1.0
 
-UAct/HeavyTop-v0:
+UAct/HeavyTop-v0: &heavytop
   n_timesteps: !!float 3e5
   policy: 'MlpPolicy'
   n_envs: 4
@@ -37,7 +37,7 @@ UAct/HeavyTop-v0:
         min_action: -1.0
         max_action: 1.0
 
-UAct/CartPendulumSync-v0:
+UAct/CartPendulumSync-v0: &cart_pendulumsync
   n_timesteps: !!float 3e5
   policy: 'MlpPolicy'
   n_envs: 4
@@ -55,7 +55,7 @@ UAct/CartPendulumSync-v0:
         min_action: -1.0
         max_action: 1.0
 
-UAct/SphericalPendulum-v0:
+UAct/SphericalPendulum-v0: &spherical_pendulum
   n_timesteps: !!float 3e5
   policy: 'MlpPolicy'
   n_envs: 4
@@ -73,7 +73,7 @@ UAct/SphericalPendulum-v0:
         min_action: -1.0
         max_action: 1.0
 
-UAct/Diver-v0:
+UAct/Diver-v0: &diver
   n_timesteps: !!float 3e5
   policy: 'MlpPolicy'
   n_envs: 4
@@ -91,7 +91,7 @@ UAct/Diver-v0:
         min_action: -1.0
         max_action: 1.0
 
-UAct/2kPi-v0:
+UAct/2kPi-v0: &2kpi
   n_timesteps: !!float 3e5
   policy: 'MlpPolicy'
   n_envs: 4
@@ -109,7 +109,7 @@ UAct/2kPi-v0:
         min_action: -1.0
         max_action: 1.0
 
-UAct/DoublePendulum-v0:
+UAct/DoublePendulum-v0: &double_pendulum
   n_timesteps: !!float 3e5
   policy: 'MlpPolicy'
   n_envs: 4
@@ -126,3 +126,33 @@ UAct/DoublePendulum-v0:
     - gymnasium.wrappers.RescaleAction:
         min_action: -1.0
         max_action: 1.0
+
+# v1 ids: their system's v0 entry with gamma matched to the task's horizon (docs/learning.md).
+
+UAct/Unicycle-v1:
+  <<: *unicycle
+  gamma: 0.99
+
+UAct/HeavyTop-v1:
+  <<: *heavytop
+  gamma: 0.99
+
+UAct/CartPendulumSync-v1:
+  <<: *cart_pendulumsync
+  gamma: 0.995
+
+UAct/SphericalPendulum-v1:
+  <<: *spherical_pendulum
+  gamma: 0.995
+
+UAct/Diver-v1:
+  <<: *diver
+  gamma: 0.995
+
+UAct/2kPi-v1:
+  <<: *2kpi
+  gamma: 0.997
+
+UAct/DoublePendulum-v1:
+  <<: *double_pendulum
+  gamma: 0.995
