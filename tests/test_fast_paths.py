@@ -128,3 +128,75 @@ def test_double_pendulum_held_torques_are_the_models_body_torques_bit_for_bit():
         held = [torque for _, torque in base._hold(action)]
         assert [t.hex() for t in held] == [float(t).hex() for t in dp.body_torques(action)]
     env.close()
+
+
+def test_metrics_dict_computes_deferred_values_on_first_read_and_reads_as_a_plain_dict():
+    import copy
+    import json
+    import pickle
+
+    from uact_gym.envs.base import Deferred, Metrics
+
+    calls = []
+
+    def both(a, b):
+        calls.append((a, b))
+        return {"x": a + b, "y": a * b}
+
+    def lazy():
+        later = Deferred(both, 2.0, 3.0)
+        return Metrics({"a": 1.0, "x": later, "y": later, "b": 4.0})
+
+    eager = {"a": 1.0, "x": 5.0, "y": 6.0, "b": 4.0}
+    m = lazy()
+    assert len(m) == 4 and list(m) == list(eager) and "y" in m and not calls  # keys cost nothing
+    reads = [lambda m: m["x"], lambda m: m.get("y"), lambda m: list(m.values()), lambda m: list(m.items()),
+             dict, lambda m: {**m}, lambda m: {0: 0} | m, lambda m: m | {}, repr, json.dumps,
+             lambda m: pickle.loads(pickle.dumps(m)), lambda m: m == eager, lambda m: eager == m,
+             lambda m: not m != eager]
+    for read in reads:
+        m, calls[:] = lazy(), []
+        out = read(m)
+        assert calls == [(2.0, 3.0)]  # one call fills every deferred value
+        assert dict.__eq__(m, eager) and all(type(v) is float for v in dict.values(m))
+        assert out is not False and "Deferred" not in repr(out)
+    m = lazy()
+    target = {}
+    target.update(m)
+    assert target == eager and type(pickle.loads(pickle.dumps(m))) is dict
+    assert lazy() == lazy() and lazy() != {**eager, "a": 2.0}
+    # copies (SB3's DummyVecEnv deep-copies each info) stay deferred and share one computation
+    m, calls[:] = lazy(), []
+    copies = [copy.copy(m), copy.deepcopy(m), m.copy(), copy.deepcopy({"metrics": m})["metrics"]]
+    assert not calls and all(isinstance(c, Metrics) for c in copies)
+    assert all(c == eager for c in copies) and m == eager and calls == [(2.0, 3.0)]
+
+
+@pytest.mark.parametrize("env_id", ["UAct/DoublePendulum-v0", "UAct/CartPendulumSync-v0", "UAct/SphericalPendulum-v0",
+                                    "UAct/Diver-v0", "UAct/HeavyTop-v0", "UAct/2kPi-v0", "UAct/CartPendulumSync-v1"])
+def test_metrics_read_after_the_episode_are_those_read_at_each_step(env_id):
+    """Deferred metrics capture what they need at the step: read long after (later steps, a
+    reset with other params) they are the values an eager read gave."""
+    import gymnasium as gym
+
+    import uact_gym  # noqa: F401
+
+    def run(read_now: bool) -> list[dict]:
+        env = gym.make(env_id)
+        env.action_space.seed(5)
+        infos = []
+        for episode, params in enumerate((None, {"g": 9.5})):
+            _, info = env.reset(seed=episode, options=None if params is None else {"params": params})
+            infos.append(dict(info["metrics"]) if read_now else info["metrics"])
+            for _ in range(40):
+                _, _, terminated, truncated, info = env.step(0.3 * env.action_space.sample())
+                infos.append(dict(info["metrics"]) if read_now else info["metrics"])
+                if terminated or truncated:
+                    break
+        env.close()
+        return infos
+
+    now, later = run(True), run(False)
+    assert len(now) == len(later)
+    for a, b in zip(now, later):
+        assert list(a) == list(b) and [v.hex() for v in a.values()] == [float(v).hex() for v in b.values()]

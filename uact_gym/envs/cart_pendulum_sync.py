@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 import pymunk
 
+from uact_gym.envs.base import Deferred
 from uact_gym.envs.orbit_task import OrbitTaskEnv, mean_square
 from uact_gym.envs.pymunk_base import PymunkEnv, chipmunk, cp_vect
 from uact_gym.models import cart_pendulum as model
@@ -196,7 +197,7 @@ class CartPendulumSyncEnv(OrbitTaskEnv, PymunkEnv):
         return {
             **self._orbit_metrics(state),
             "sync_error": max(theta) - min(theta),
-            "amplitude": sum(self.orbit.amplitudes_of(theta, state[3 * n :])) / n,
+            "amplitude": Deferred(_mean_amplitude, self.orbit, theta, state[3 * n :]),  # when read
         }
 
     def _swing_angles(self, state: np.ndarray) -> list[float]:
@@ -291,6 +292,11 @@ class CartPendulumSyncEnv(OrbitTaskEnv, PymunkEnv):
     def _draw_extras(self, draw, to_pixels) -> None:
         for cart, bob in zip(self.carts, self.bobs):
             draw.line([to_pixels(*cart.position), to_pixels(*bob.position)], fill=(60, 60, 60), width=2)
+
+
+def _mean_amplitude(orbit, theta: list[float], theta_dot: np.ndarray) -> dict[str, float]:
+    """The ``amplitude`` metric: the mean over the pendulums of ``orbit.amplitudes_of``, rad."""
+    return {"amplitude": sum(orbit.amplitudes_of(theta, theta_dot)) / len(theta)}
 
 
 __all__ = ["CartPendulumSyncEnv"]

@@ -8,7 +8,7 @@ import numpy as np
 import pymunk
 
 from uact_gym.envs import pymunk_links as links
-from uact_gym.envs.base import per_state
+from uact_gym.envs.base import Deferred, per_state
 from uact_gym.envs.pymunk_base import PymunkEnv
 from uact_gym.models import double_pendulum as model
 from uact_gym.models.double_pendulum import DEPRECATED_TASKS, TASKS
@@ -200,11 +200,11 @@ class DoublePendulumEnv(PymunkEnv):
 
     def _metrics(self, state: np.ndarray) -> dict[str, float]:
         e1, e2 = self._errors(state)
-        energy, tip_height = model.energy_and_tip_height(state[:2], state[2:], self.params)
+        later = Deferred(_energy_and_tip_height, state, self.params)  # when the metrics are read
         return {
             "tracking_error": max(abs(e1), abs(e2)),
-            "tip_height": tip_height,
-            "energy": energy,
+            "tip_height": later,
+            "energy": later,
             "joint_separation": self._separation(state),
         }
 
@@ -288,6 +288,12 @@ class DoublePendulumEnv(PymunkEnv):
 
     def _view_centre(self) -> tuple[float, float]:
         return (0.0, 0.0)
+
+
+def _energy_and_tip_height(state: np.ndarray, params: model.Params) -> dict[str, float]:
+    """The ``energy`` (J) and ``tip_height`` (m) metrics of ``state``."""
+    energy, tip_height = model.energy_and_tip_height(state[:2], state[2:], params)
+    return {"energy": energy, "tip_height": tip_height}
 
 
 __all__ = ["DoublePendulumEnv", "TASKS", "DEPRECATED_TASKS"]

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from uact_gym.envs.base import per_state
+from uact_gym.envs.base import Deferred, per_state
 from uact_gym.models.orbits import VHCOrbit
 
 #: share of the per-step reward that rewards staying up, whatever the orbit distance: far
@@ -134,6 +134,11 @@ class SwingMeter:
         return True
 
 
+def orbit_phase(orbit: VHCOrbit, state: np.ndarray) -> dict[str, float]:
+    """The ``phase`` metric: the orbit time of ``state`` as a fraction of the period."""
+    return {"phase": orbit.project(state) / orbit.period}
+
+
 class OrbitTaskEnv:
     """Reward ``0.3 (1 − tilt fraction) + 0.7 exp(−d/distance_scale) − force_cost ·
     mean((u/force_limit)²)``, d the distance of the state to the target orbit, in
@@ -164,10 +169,11 @@ class OrbitTaskEnv:
         return float(sum(terms.values())), terms
 
     def _orbit_metrics(self, state: np.ndarray) -> dict[str, float]:
-        """Distance to the orbit and phase on it (fraction of a period)."""
+        """Distance to the orbit and phase on it (fraction of a period; computed when the
+        metrics are read)."""
         return {
             "orbit_distance": self._orbit_distance(state),
-            "phase": self.orbit.project(state) / self.orbit.period,
+            "phase": Deferred(orbit_phase, self.orbit, state),
         }
 
     def _is_success(self, state: np.ndarray) -> bool:

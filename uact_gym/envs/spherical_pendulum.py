@@ -6,6 +6,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from uact_gym.envs.base import Deferred
 from uact_gym.envs.mujoco_base import MujocoSimEnv, mjcf_vector
 from uact_gym.envs.orbit_task import OrbitTaskEnv
 from uact_gym.models import spherical_pendulum as model
@@ -177,7 +178,7 @@ class SphericalPendulumEnv(OrbitTaskEnv, MujocoSimEnv):
     def _metrics(self, state: np.ndarray) -> dict[str, float]:
         return {
             **self._orbit_metrics(state),
-            "amplitude": self.orbit.amplitude_of(state[2], state[6]),
+            "amplitude": Deferred(_amplitude, self.orbit, float(state[2]), float(state[6])),  # when read
             "out_of_plane": abs(float(state[3])),
         }
 
@@ -250,6 +251,11 @@ class SphericalPendulumEnv(OrbitTaskEnv, MujocoSimEnv):
         self.data.qvel[:] = state[4:]
         self.data.ctrl[:] = 0.0
         mujoco.mj_forward(self.model, self.data)
+
+
+def _amplitude(orbit, eps1: float, eps1_dot: float) -> dict[str, float]:
+    """The ``amplitude`` metric: ``orbit.amplitude_of(ε₁, ε̇₁)``, rad."""
+    return {"amplitude": orbit.amplitude_of(eps1, eps1_dot)}
 
 
 __all__ = ["SphericalPendulumEnv", "BOB_RADIUS"]
