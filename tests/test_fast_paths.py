@@ -200,3 +200,23 @@ def test_metrics_read_after_the_episode_are_those_read_at_each_step(env_id):
     assert len(now) == len(later)
     for a, b in zip(now, later):
         assert list(a) == list(b) and [v.hex() for v in a.values()] == [float(v).hex() for v in b.values()]
+
+
+@pytest.mark.parametrize("env_id", ["UAct/DoublePendulum-v0", "UAct/Diver-v0"])
+def test_joint_separation_is_pymunks_anchor_distance_bit_for_bit(env_id):
+    import gymnasium as gym
+
+    import uact_gym  # noqa: F401
+
+    env = gym.make(env_id)
+    env.reset(seed=1)
+    env.action_space.seed(1)
+    base = env.unwrapped
+    separations = []
+    for _ in range(60):
+        env.step(env.action_space.sample())
+        clear = max((j.a.local_to_world(j.anchor_a) - j.b.local_to_world(j.anchor_b)).length for j in base._joints)
+        assert base.joint_separation().hex() == float(clear).hex()
+        separations.append(clear)
+    assert max(separations) > 0.0  # the solver drifts: not a comparison of zeros
+    env.close()

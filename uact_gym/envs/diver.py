@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-from typing import Any, Mapping, NamedTuple, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 import pymunk
 
-from uact_gym.envs.base import per_state
+from uact_gym.envs.base import Deferred, per_state
 from uact_gym.envs import pymunk_links as links
-from uact_gym.envs.pymunk_base import PymunkEnv
+from uact_gym.envs.pymunk_base import PymunkEnv, chipmunk
 from uact_gym.models import diver as model
 from uact_gym.models._params import Bound, check_value
 from uact_gym.models.diver import TASKS
@@ -31,14 +31,13 @@ _DIVER_GROUP = 1
 _LINK_COLOURS = ((40, 90, 170), (200, 80, 40), (60, 150, 80))
 
 
-class _Derived(NamedTuple):
-    """What the metrics and the failure test need of one state (and of the bodies it was
-    read from): feet–hands gap (m), angular momentum about the centre of mass (kg·m²/s) and
-    the largest pivot-joint separation (m)."""
-
-    feet_hands_gap: float
-    angular_momentum: float
-    joint_separation: float
+def _gap_and_momentum(state: np.ndarray, lengths: tuple[float, ...], dynamics: model.ClosedFormDynamics
+                      ) -> dict[str, float]:
+    """The ``feet_hands_gap`` (m) and ``angular_momentum`` (about the centre of mass, kg·m²/s)
+    metrics of ``state`` (``gap_at_half_time`` too, for the steps before t_f/2)."""
+    gap = model.feet_hands_gap(state[:5].tolist(), lengths)
+    return {"feet_hands_gap": gap, "gap_at_half_time": gap,
+            "angular_momentum": dynamics.angular_momentum(state[:5], state[5:])}
 
 
 class DiverEnv(PymunkEnv):
@@ -290,12 +289,10 @@ class DiverEnv(PymunkEnv):
         return cached[1], cached[2]
 
     @per_state
-    def _derived(self, state: np.ndarray) -> _Derived:
-        # the metrics and the failure test both need these at every step (the separation is
-        # the bodies', read with the state: per_state keeps it for this state array only)
-        return _Derived(model.feet_hands_gap(state[:5].tolist(), self._lengths),
-                        self._dynamics.angular_momentum(state[:5], state[5:]),
-                        links.anchor_separation(self._anchors))
+    def _separation(self, state: np.ndarray) -> float:
+        # the metrics and the failure test both need it at every step (the bodies', read with
+        # the state: per_state keeps it for this state array only)
+        return links.anchor_separation(self._anchors)
 
     def _observation(self, state: np.ndarray) -> np.ndarray:
         phi_d, phi_d_dot = self._reference_values()
@@ -335,14 +332,14 @@ class DiverEnv(PymunkEnv):
         return float(sum(terms.values())), terms
 
     def _metrics(self, state: np.ndarray) -> dict[str, float]:
-        derived = self._derived(state)
+        later = Deferred(_gap_and_momentum, state, self._lengths, self._dynamics)  # when the metrics are read
         theta = float(state[2])
         error = self._tracking_error(state)
         self._max_tracking_error = max(self._max_tracking_error, error)
-        gap = derived.feet_hands_gap
+        gap = later
         task = self.task
         if self._gap_at_half_time is None and self.time >= task.t_f / 2.0 - 1e-9:
-            self._gap_at_half_time = gap
+            self._gap_at_half_time = later.value("feet_hands_gap")  # kept: computed at this step
         return {
             "tracking_error": error,
             "total_rotation": theta - self._theta0,
@@ -350,8 +347,8 @@ class DiverEnv(PymunkEnv):
             "gap_at_half_time": gap if self._gap_at_half_time is None else self._gap_at_half_time,
             "body_angle": theta,
             "entry_error": theta - task.entry_angle,
-            "angular_momentum": derived.angular_momentum,
-            "joint_separation": derived.joint_separation,
+            "angular_momentum": later,
+            "joint_separation": self._separation(state),
         }
 
     def _failure(self, state: np.ndarray) -> str | None:
@@ -359,7 +356,7 @@ class DiverEnv(PymunkEnv):
         limit = self.task.joint_limit
         if abs(phi1) > limit or abs(phi3) > limit:
             return "joint limit"
-        if self._derived(state).joint_separation > MAX_JOINT_SEPARATION * min(self._lengths):
+        if self._separation(state) > MAX_JOINT_SEPARATION * min(self._lengths):
             return "constraint failure"
         return None
 
@@ -428,12 +425,14 @@ class DiverEnv(PymunkEnv):
         return links.angular_momentum(self._bodies)
 
     def get_state(self) -> np.ndarray:
-        legs, trunk, arms = self._bodies
-        (y, z), (y_dot, z_dot) = trunk.position, trunk.velocity
-        theta, theta_dot = trunk.angle, trunk.angular_velocity
+        # the C getters pymunk's properties call, on the bodies' handles (no Vec2d built)
+        legs, trunk, arms = (body._body for body in self._bodies)
+        position, velocity = chipmunk.cpBodyGetPosition(trunk), chipmunk.cpBodyGetVelocity(trunk)
+        angle, rate = chipmunk.cpBodyGetAngle, chipmunk.cpBodyGetAngularVelocity
+        theta, theta_dot = angle(trunk), rate(trunk)
         return np.array([
-            y, z, theta, theta - legs.angle, arms.angle - theta,
-            y_dot, z_dot, theta_dot, theta_dot - legs.angular_velocity, arms.angular_velocity - theta_dot,
+            position.x, position.y, theta, theta - angle(legs), angle(arms) - theta,
+            velocity.x, velocity.y, theta_dot, theta_dot - rate(legs), rate(arms) - theta_dot,
         ])
 
     def set_state(self, state: np.ndarray) -> None:

@@ -8,12 +8,13 @@ angle measured from the upward vertical, the convention of ``models.diver`` and
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
 import pymunk
 
-from uact_gym.envs.pymunk_base import chipmunk, set_torque  # set_torque: re-exported for the link envs
+from uact_gym.envs.pymunk_base import chipmunk, cp_vect, set_torque  # set_torque: re-exported for the link envs
 
 #: Chipmunk's ``error_bias`` of the pivot joints: the fraction of a joint's separation left
 #: uncorrected after one second. 0 removes the whole separation at every step; Chipmunk's
@@ -53,22 +54,24 @@ def joint_separation(joints) -> float:
     return anchor_separation(joint_anchors(joints))
 
 
-def joint_anchors(joints) -> list[tuple[pymunk.Body, pymunk.Vec2d, pymunk.Body, pymunk.Vec2d]]:
-    """``(a, anchor_a, b, anchor_b)`` of each pivot joint (fixed body-local points): read once,
-    for :func:`anchor_separation` at every step."""
-    return [(j.a, j.anchor_a, j.b, j.anchor_b) for j in joints]
+def joint_anchors(joints) -> list[tuple[Any, Any, Any, Any]]:
+    """``(a, anchor_a, b, anchor_b)`` of each pivot joint, as Chipmunk handles and ``cpVect``
+    (fixed body-local points, the same doubles): read once, for :func:`anchor_separation` at
+    every step."""
+    return [(j.a._body, cp_vect(*j.anchor_a), j.b._body, cp_vect(*j.anchor_b)) for j in joints]
 
 
 def anchor_separation(anchors) -> float:
     """:func:`joint_separation` from :func:`joint_anchors`, m: for each joint
     ``(a.local_to_world(anchor_a) - b.local_to_world(anchor_b)).length``, with the C call
-    ``local_to_world`` makes (``cpBodyLocalToWorld``) and the difference taken on its floats."""
-    to_world = chipmunk.cpBodyLocalToWorld
+    ``local_to_world`` makes (``cpBodyLocalToWorld``) and ``Vec2d.length``'s
+    ``sqrt(x**2 + y**2)`` on its floats."""
+    to_world, sqrt = chipmunk.cpBodyLocalToWorld, math.sqrt
     gaps = []
     for a, anchor_a, b, anchor_b in anchors:
-        pa, pb = to_world(a._body, anchor_a), to_world(b._body, anchor_b)
-        gaps.append(pymunk.Vec2d(pa.x - pb.x, pa.y - pb.y).length)
-    return float(max(gaps)) if gaps else 0.0
+        pa, pb = to_world(a, anchor_a), to_world(b, anchor_b)
+        gaps.append(sqrt((pa.x - pb.x) ** 2 + (pa.y - pb.y) ** 2))
+    return max(gaps) if gaps else 0.0
 
 
 def held_torques(bodies, torques) -> list[tuple[Any, float]]:
