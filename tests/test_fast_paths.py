@@ -220,3 +220,23 @@ def test_joint_separation_is_pymunks_anchor_distance_bit_for_bit(env_id):
         separations.append(clear)
     assert max(separations) > 0.0  # the solver drifts: not a comparison of zeros
     env.close()
+
+
+def test_action_check_clips_as_numpys_maximum_then_minimum_bit_for_bit():
+    import gymnasium as gym
+
+    import uact_gym  # noqa: F401
+
+    env = gym.make("UAct/DoublePendulum-v0")
+    base = env.unwrapped
+    low, high = base.action_space.low, base.action_space.high
+    rng = np.random.default_rng(6)
+    for _ in range(500):
+        action = rng.uniform(-300.0, 300.0, 2) * rng.choice([1e-9, 1.0, 10.0], 2)
+        action[rng.integers(2)] = rng.choice([150.0, -150.0, 0.0, -0.0, 149.99999999999997])
+        for given in (action, action.astype(np.float32), np.round(action).astype(np.int64), action.tolist()):
+            clear = np.minimum(np.maximum(np.asarray(given), low, dtype=np.float64), high)
+            checked = base._check_action(given)
+            assert checked.dtype == np.float64 and checked.tobytes() == clear.tobytes()
+            assert checked is not given
+    env.close()

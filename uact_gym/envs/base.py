@@ -67,6 +67,11 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.utils import EzPickle
 
+try:  # the ufunc np.clip ends in, without np.clip's Python layers
+    from numpy._core.umath import clip as _clip
+except ImportError:  # NumPy < 2
+    from numpy.core.umath import clip as _clip
+
 from uact_gym.models._params import (ModelParams, ModelTask, check_choice, check_value, check_int, check_vector,
                                      NONNEGATIVE, POSITIVE, Bound, UnknownArgumentError, unknown_names_message)
 from uact_gym.models.interface import ObservationLayout
@@ -625,8 +630,10 @@ class UActEnv(gym.Env, EzPickle):
         # overflowing sum of huge finite ones is told apart by the exact test)
         if not math.isfinite(sum(action.tolist())) and not np.isfinite(action).all():
             raise ValueError(f"action must be finite, got {action}")
-        # np.clip's equivalent, a new float64 array, at half its Python overhead
-        return np.minimum(np.maximum(action, self.action_space.low, dtype=np.float64), self.action_space.high)
+        # np.minimum(np.maximum(action, low, dtype=float64), high) as NumPy's clip ufunc: the
+        # same values for finite actions and nonzero bounds, a new float64 array, in one call
+        # (tests/test_fast_paths.py)
+        return _clip(action, self.action_space.low, self.action_space.high, dtype=np.float64)
 
     def _info(self, state: np.ndarray, reward_terms: Mapping[str, float]) -> dict[str, Any]:
         metrics = {k: v if type(v) is Deferred else float(v) for k, v in self._metrics(state).items()}
