@@ -9,7 +9,7 @@ from typing import Any, Mapping, NamedTuple
 import mujoco
 import numpy as np
 
-from uact_gym.envs.base import per_state
+from uact_gym.envs.base import Deferred, per_state
 from uact_gym.envs.mujoco_base import MujocoSimEnv, mjcf_vector
 from uact_gym.models import two_k_pi as model
 from uact_gym.models._params import NONNEGATIVE, POSITIVE, check_value, check_vector, unknown_names_message
@@ -391,9 +391,6 @@ class TwoKPiEnv(MujocoSimEnv):
 
     def _metrics(self, state: np.ndarray) -> dict[str, float]:
         kin = self._kinematics(state)
-        l_H = self._l_H
-        H_ref = self._reference_centre()
-        error = np.array([s + l_H * u - h for s, u, h in zip(kin.S, kin.u, H_ref)])  # H − H^r, H = S + l_H u
         tilt = math.acos(max(-1.0, min(1.0, kin.u[2])))
         s_dist = kin.s_distance
         holding = self.hold_window[0] <= self.time + 1e-9 < self.hold_window[1]
@@ -402,7 +399,7 @@ class TwoKPiEnv(MujocoSimEnv):
             "s_distance": s_dist,
             "hold_tilt": tilt if holding else 0.0,
             "hold_s_distance": s_dist if holding else 0.0,
-            "centre_error": math.sqrt(error.dot(error)),
+            "centre_error": Deferred(_centre_error, kin.S, kin.u, self._l_H, self._reference_centre()),  # when read
             "joint_speed": max(abs(w) for w in state[5:8].tolist()),
         }
 
@@ -553,6 +550,13 @@ class TwoKPiEnv(MujocoSimEnv):
         while last * dt >= end:
             last -= 1
         return last - k + 1
+
+
+def _centre_error(S: tuple[float, ...], u: tuple[float, ...], l_H: float, H_ref: tuple[float, ...]) -> dict[str, float]:
+    """The ``centre_error`` metric ‖H − H^r‖ (m), H = S + l_H u (``S``, ``u``: the step's
+    kinematics, floats), the norm as np.linalg.norm's (a BLAS dot)."""
+    error = np.array([s + l_H * c - h for s, c, h in zip(S, u, H_ref)])
+    return {"centre_error": math.sqrt(error.dot(error))}
 
 
 __all__ = ["TwoKPiEnv", "TASKS", "ACTUATIONS"]
