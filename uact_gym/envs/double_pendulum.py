@@ -9,7 +9,7 @@ import pymunk
 
 from uact_gym.envs import pymunk_links as links
 from uact_gym.envs.base import Deferred, per_state
-from uact_gym.envs.pymunk_base import PymunkEnv
+from uact_gym.envs.pymunk_base import PymunkEnv, chipmunk
 from uact_gym.models import double_pendulum as model
 from uact_gym.models.double_pendulum import DEPRECATED_TASKS, TASKS
 
@@ -185,8 +185,8 @@ class DoublePendulumEnv(PymunkEnv):
     @per_state
     def _errors(self, state: np.ndarray) -> tuple[float, float]:
         """``θ − θ_d`` now (rad), as floats (the same IEEE differences as the arrays')."""
-        theta_d = self._reference_now()[0]
-        return float(state[0] - theta_d[0]), float(state[1] - theta_d[1])
+        (theta1, theta2), (d1, d2) = state.tolist()[:2], self._reference_now()[0].tolist()
+        return theta1 - d1, theta2 - d2
 
     def _reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
         e1, e2 = self._errors(state)
@@ -266,9 +266,11 @@ class DoublePendulumEnv(PymunkEnv):
         return float(total)
 
     def get_state(self) -> np.ndarray:
-        lower, upper = self._bodies
-        return np.array([lower.angle, upper.angle - lower.angle,
-                         lower.angular_velocity, upper.angular_velocity - lower.angular_velocity])
+        # the C getters pymunk's angle and angular_velocity call, on the bodies' handles
+        lower, upper = (body._body for body in self._bodies)
+        angle, rate = chipmunk.cpBodyGetAngle, chipmunk.cpBodyGetAngularVelocity
+        alpha1, w1 = angle(lower), rate(lower)
+        return np.array([alpha1, angle(upper) - alpha1, w1, rate(upper) - w1])
 
     def set_state(self, state: np.ndarray) -> None:
         state = np.asarray(state, dtype=np.float64)
