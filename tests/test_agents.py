@@ -82,7 +82,9 @@ def test_public_loader_succeeds_on_the_plain_env_where_the_card_says():
 def test_available_lists_every_shipped_agent_and_find_names_them():
     shipped = agents.available()
     assert shipped[ENV_ID] == ["ppo"] and shipped["UAct/2kPi-v0"] == ["ppo", "sac"]
-    assert set(shipped) == set(uact_gym.ENV_IDS) | {"UAct/CartPendulumSync-v1"}  # every v0, and one v1 agent
+    on_disk = {json.loads(m.read_text())["env_id"] for m in agents.ZOO_DIR.glob("*/*_1/meta.json")}
+    assert set(shipped) == on_disk and set(uact_gym.ENV_IDS) <= on_disk  # every v0 id has an agent
+    assert {"UAct/CartPendulumSync-v1", "UAct/SphericalPendulum-v1"} <= on_disk  # the imitated (DAgger) -v1 agents
     with pytest.raises(PolicyLoadError, match="shipped for it: ppo"):
         agents.path(ENV_ID, "td3")
 
