@@ -240,3 +240,19 @@ def test_action_check_clips_as_numpys_maximum_then_minimum_bit_for_bit():
             assert checked.dtype == np.float64 and checked.tobytes() == clear.tobytes()
             assert checked is not given
     env.close()
+
+
+@pytest.mark.parametrize("env_id", ["UAct/SphericalPendulum-v1", "UAct/CartPendulumSync-v1"])
+def test_orbit_distance_is_numpys_norm_of_the_transverse_coordinates_bit_for_bit(env_id):
+    import gymnasium as gym
+
+    import uact_gym  # noqa: F401
+
+    env = gym.make(env_id)
+    orbit = env.unwrapped.orbit
+    rng = np.random.default_rng(7)
+    size = 2 * orbit.n
+    for state in rng.uniform(-0.5, 0.5, size=(300, size)) * rng.choice([1e-7, 1e-2, 1.0], size=(300, size)):
+        clear = float(np.linalg.norm(orbit.transverse_coordinates(state)))
+        assert orbit.orbit_distance(state).hex() == clear.hex()
+    env.close()

@@ -503,7 +503,8 @@ class VHCOrbit:
 
     def orbit_distance(self, state: np.ndarray) -> float:
         """``‖x⊥‖₂`` (mixed units: rad²/s², m or rad, m/s or rad/s): zero exactly on the orbit."""
-        return float(np.linalg.norm(self.transverse_coordinates(state)))
+        x = self.transverse_coordinates(state)
+        return math.sqrt(x.dot(x))  # what np.linalg.norm computes for a vector, without its Python layers
 
     # ------------------------------------------------------------------ moving Poincaré section
     def _build_phase_table(self) -> None:
