@@ -7,7 +7,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from uact_gym.envs.base import per_state
+from uact_gym.envs.base import Deferred, per_state
 from uact_gym.envs.mujoco_base import MujocoSimEnv, mjcf_vector
 from uact_gym.models import heavy_top as model
 
@@ -191,15 +191,14 @@ class HeavyTopEnv(MujocoSimEnv):
         return float(sum(terms.values())), terms
 
     def _metrics(self, state: np.ndarray) -> dict[str, float]:
-        gamma, omega, rates = self._gamma(state), state[model.OMEGA], state[model.ROTOR_RATE]
-        momentum = model.vertical_momentum(self.params, omega, gamma, rates)
+        later = Deferred(_rates_momentum_and_energy, self.params, state, self._gamma(state))  # when read
         return {
             "tilt": self._tilt(state),
             "rotor_speed": self._rotor_speed(state),
-            "transverse_rate": float(np.hypot(omega[0], omega[1])),
-            "vertical_momentum": momentum,
-            "equilibrium_spin": momentum / self.params.I3bar,  # model.equilibrium_spin, its Π·Γ read once
-            "energy": model.energy(self.params, omega, gamma, rates),
+            "transverse_rate": later,
+            "vertical_momentum": later,
+            "equilibrium_spin": later,
+            "energy": later,
         }
 
     @staticmethod
@@ -300,6 +299,16 @@ class HeavyTopEnv(MujocoSimEnv):
         d.qvel[self._rotor_qvel] = state[model.ROTOR_RATE]
         d.ctrl[:] = 0.0
         mujoco.mj_forward(self.model, self.data)
+
+
+def _rates_momentum_and_energy(params: model.Params, state: np.ndarray, gamma: np.ndarray) -> dict[str, float]:
+    """The ``transverse_rate`` (rad/s), ``vertical_momentum`` (kg·m²/s), ``equilibrium_spin``
+    (rad/s) and ``energy`` (J) metrics of ``state`` (``gamma``: its Γ)."""
+    omega, rates = state[model.OMEGA], state[model.ROTOR_RATE]
+    momentum = model.vertical_momentum(params, omega, gamma, rates)
+    return {"transverse_rate": float(np.hypot(omega[0], omega[1])), "vertical_momentum": momentum,
+            "equilibrium_spin": momentum / params.I3bar,  # model.equilibrium_spin, its Π·Γ read once
+            "energy": model.energy(params, omega, gamma, rates)}
 
 
 __all__ = ["HeavyTopEnv"]
