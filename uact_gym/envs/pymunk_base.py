@@ -31,6 +31,7 @@ from pymunk._chipmunk_cffi import ffi as _ffi, lib as chipmunk  # noqa: E402
 
 _chipmunk = chipmunk
 _CP_VECT = _ffi.typeof("cpVect *")
+_set_body_torque = chipmunk.cpBodySetTorque
 
 
 def cp_vect(x: float, y: float):
@@ -58,6 +59,14 @@ def space_stepper(space: pymunk.Space):
     if busy:
         return space.step
     return functools.partial(_chipmunk.cpSpaceStep, space._space)
+
+
+def apply_held_torques(held: list[tuple[Any, float]]) -> None:
+    """``_apply_forces`` of a system whose ``_hold`` returns ``[(Chipmunk body handle, torque
+    N·m), ...]``: ``body.torque = torque`` for each, as the C call the property makes (every
+    substep: pymunk clears torques after each step). ``_advance`` runs it inline."""
+    for body, torque in held:
+        _set_body_torque(body, torque)
 
 
 def _can_show_windows(backend: str) -> bool:
@@ -149,6 +158,12 @@ class PymunkEnv(UActEnv):
                 apply_forces(held)
                 if self._wrenches:
                     self._apply_wrenches()
+                step(dt)
+            return
+        if apply_forces is apply_held_torques:  # its loop inline: no Python call per substep
+            for _ in range(self.substeps):
+                for body, torque in held:
+                    _set_body_torque(body, torque)
                 step(dt)
             return
         for _ in range(self.substeps):

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 import pymunk
 
-from uact_gym.envs.pymunk_base import chipmunk, cp_vect, set_torque  # set_torque: re-exported for the link envs
+from uact_gym.envs.pymunk_base import apply_held_torques, chipmunk, cp_vect, set_torque  # re-exported for the link envs
 
 #: Chipmunk's ``error_bias`` of the pivot joints: the fraction of a joint's separation left
 #: uncorrected after one second. 0 removes the whole separation at every step; Chipmunk's
@@ -22,8 +22,6 @@ from uact_gym.envs.pymunk_base import chipmunk, cp_vect, set_torque  # set_torqu
 #: reference manoeuvre, and the constraint impulses, applied at separated points, then
 #: change its angular momentum about the centre of mass by 0.7 % (measured; 1e-5 with 0)
 JOINT_ERROR_BIAS = 0.0
-
-_set_body_torque = chipmunk.cpBodySetTorque
 
 
 
@@ -76,15 +74,9 @@ def anchor_separation(anchors) -> float:
 
 def held_torques(bodies, torques) -> list[tuple[Any, float]]:
     """What a link env's ``_hold`` returns: each body's Chipmunk handle with its torque
-    (N·m, counter-clockwise, a float), once per control period."""
+    (N·m, counter-clockwise, a float), once per control period; its ``_apply_forces`` is
+    :func:`~uact_gym.envs.pymunk_base.apply_held_torques`."""
     return [(body._body, torque) for body, torque in zip(bodies, torques)]
-
-
-def apply_held_torques(held: list[tuple[Any, float]]) -> None:
-    """``body.torque = torque`` for each pair of :func:`held_torques`, as the C call the
-    property makes (every substep: pymunk clears torques after each step)."""
-    for body, torque in held:
-        _set_body_torque(body, torque)
 
 
 def set_rod_state(space: pymunk.Space, body: pymunk.Body, position, velocity, angle: float, rate: float) -> None:
