@@ -172,9 +172,10 @@ def test_metrics_dict_computes_deferred_values_on_first_read_and_reads_as_a_plai
     assert all(c == eager for c in copies) and m == eager and calls == [(2.0, 3.0)]
 
 
-@pytest.mark.parametrize("env_id", ["UAct/DoublePendulum-v0", "UAct/CartPendulumSync-v0", "UAct/SphericalPendulum-v0",
-                                    "UAct/Diver-v0", "UAct/HeavyTop-v0", "UAct/2kPi-v0", "UAct/CartPendulumSync-v1"])
-def test_metrics_read_after_the_episode_are_those_read_at_each_step(env_id):
+@pytest.mark.parametrize("env_id, kwargs", [
+    ("UAct/DoublePendulum-v0", {"task": "track"}), ("UAct/CartPendulumSync-v0", {}), ("UAct/SphericalPendulum-v0", {}),
+    ("UAct/Diver-v0", {}), ("UAct/HeavyTop-v0", {}), ("UAct/2kPi-v0", {}), ("UAct/CartPendulumSync-v1", {"n_carts": 12})])
+def test_metrics_read_after_the_episode_are_those_read_at_each_step(env_id, kwargs):
     """Deferred metrics capture what they need at the step: read long after (later steps, a
     reset with other params) they are the values an eager read gave."""
     import gymnasium as gym
@@ -182,7 +183,7 @@ def test_metrics_read_after_the_episode_are_those_read_at_each_step(env_id):
     import uact_gym  # noqa: F401
 
     def run(read_now: bool) -> list[dict]:
-        env = gym.make(env_id)
+        env = gym.make(env_id, **kwargs)
         env.action_space.seed(5)
         infos = []
         for episode, params in enumerate((None, {"g": 9.5})):
@@ -255,4 +256,34 @@ def test_orbit_distance_is_numpys_norm_of_the_transverse_coordinates_bit_for_bit
     for state in rng.uniform(-0.5, 0.5, size=(300, size)) * rng.choice([1e-7, 1e-2, 1.0], size=(300, size)):
         clear = float(np.linalg.norm(orbit.transverse_coordinates(state)))
         assert orbit.orbit_distance(state).hex() == clear.hex()
+    env.close()
+
+
+@pytest.mark.parametrize("n_carts", [1, 3, 12])
+def test_cart_pendulum_state_read_is_the_per_cart_arctan2_bit_for_bit(n_carts):
+    import gymnasium as gym
+
+    import uact_gym  # noqa: F401
+
+    env = gym.make("UAct/CartPendulumSync-v0", n_carts=n_carts)
+    env.reset(seed=0)
+    base = env.unwrapped
+    rng = np.random.default_rng(8)
+
+    def clear_state() -> list[float]:  # one np.arctan2 call per cart, on pymunk's properties
+        x, theta, x_dot, theta_dot = [], [], [], []
+        for cart, bob in zip(base.carts, base.bobs):
+            (rx, ry), (vx, vy) = bob.position - cart.position, bob.velocity - cart.velocity
+            x.append(cart.position.x)
+            theta.append(float(np.arctan2(rx, ry)))
+            x_dot.append(cart.velocity.x)
+            theta_dot.append((vx * ry - vy * rx) / (rx * rx + ry * ry))
+        return x + theta + x_dot + theta_dot
+
+    for _ in range(200):
+        state = rng.uniform(-1.0, 1.0, 4 * n_carts) * rng.choice([1e-9, 1e-3, 1.0, 3.0], 4 * n_carts)
+        base.set_state(state)
+        for _ in range(2):
+            assert [v.hex() for v in base.get_state().tolist()] == [v.hex() for v in clear_state()]
+            env.step(rng.uniform(-5.0, 5.0, n_carts))
     env.close()

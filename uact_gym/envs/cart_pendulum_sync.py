@@ -268,15 +268,19 @@ class CartPendulumSyncEnv(OrbitTaskEnv, PymunkEnv):
         # the bodies' positions and velocities as pymunk reads them (cpBodyGetPosition...),
         # without building a Vec2d for each
         position, velocity = chipmunk.cpBodyGetPosition, chipmunk.cpBodyGetVelocity
-        x, theta, x_dot, theta_dot = [], [], [], []
+        x, rod_x, rod_y, x_dot, theta_dot = [], [], [], [], []
         for cart, bob in zip(self.carts, self.bobs):
             cart, bob = cart._body, bob._body
             cp, cv, bp, bv = position(cart), velocity(cart), position(bob), velocity(bob)
             rx, ry, vx, vy = bp.x - cp.x, bp.y - cp.y, bv.x - cv.x, bv.y - cv.y
             x.append(cp.x)
-            theta.append(np.arctan2(rx, ry))
+            rod_x.append(rx)
+            rod_y.append(ry)
             x_dot.append(cv.x)
             theta_dot.append((vx * ry - vy * rx) / (rx * rx + ry * ry))
+        # every θ in one np.arctan2 call: its loop gives each the bits of a call per cart
+        # (tests/test_fast_paths.py), at one call's cost
+        theta = np.arctan2(rod_x, rod_y).tolist()
         return np.array(x + theta + x_dot + theta_dot, dtype=np.float64)
 
     def set_state(self, state: np.ndarray) -> None:
