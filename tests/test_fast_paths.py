@@ -135,7 +135,7 @@ def test_metrics_dict_computes_deferred_values_on_first_read_and_reads_as_a_plai
     import json
     import pickle
 
-    from uact_gym.envs.base import Deferred, Metrics
+    from uact_gym.envs.deferred import Deferred, Metrics
 
     calls = []
 

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 import pymunk
 
-from uact_gym.envs.base import Deferred
+from uact_gym.envs.deferred import Deferred
 from uact_gym.envs.orbit_task import OrbitTaskEnv, mean_square
 from uact_gym.envs.pymunk_base import PymunkEnv, chipmunk, cp_vect
 from uact_gym.models import cart_pendulum as model

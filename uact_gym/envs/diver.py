@@ -7,7 +7,8 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 import pymunk
 
-from uact_gym.envs.base import Deferred, per_state
+from uact_gym.envs.base import per_state
+from uact_gym.envs.deferred import Deferred
 from uact_gym.envs import pymunk_links as links
 from uact_gym.envs.pymunk_base import PymunkEnv, chipmunk
 from uact_gym.models import diver as model

@@ -8,7 +8,8 @@ import numpy as np
 import pymunk
 
 from uact_gym.envs import pymunk_links as links
-from uact_gym.envs.base import Deferred, per_state
+from uact_gym.envs.base import per_state
+from uact_gym.envs.deferred import Deferred
 from uact_gym.envs.pymunk_base import PymunkEnv, chipmunk
 from uact_gym.models import double_pendulum as model
 from uact_gym.models.double_pendulum import DEPRECATED_TASKS, TASKS

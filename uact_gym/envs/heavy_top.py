@@ -7,7 +7,8 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from uact_gym.envs.base import Deferred, per_state
+from uact_gym.envs.base import per_state
+from uact_gym.envs.deferred import Deferred
 from uact_gym.envs.mujoco_base import MujocoSimEnv, mjcf_vector
 from uact_gym.models import heavy_top as model
 

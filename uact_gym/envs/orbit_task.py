@@ -21,7 +21,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from uact_gym.envs.base import Deferred, per_state
+from uact_gym.envs.base import per_state
+from uact_gym.envs.deferred import Deferred
 from uact_gym.models.orbits import VHCOrbit
 
 #: share of the per-step reward that rewards staying up, whatever the orbit distance: far

@@ -6,7 +6,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from uact_gym.envs.base import Deferred
+from uact_gym.envs.deferred import Deferred
 from uact_gym.envs.mujoco_base import MujocoSimEnv, mjcf_vector
 from uact_gym.envs.orbit_task import OrbitTaskEnv
 from uact_gym.models import spherical_pendulum as model

@@ -9,7 +9,8 @@ from typing import Any, Mapping, NamedTuple
 import mujoco
 import numpy as np
 
-from uact_gym.envs.base import Deferred, per_state
+from uact_gym.envs.base import per_state
+from uact_gym.envs.deferred import Deferred
 from uact_gym.envs.mujoco_base import MujocoSimEnv, mjcf_vector
 from uact_gym.models import two_k_pi as model
 from uact_gym.models._params import NONNEGATIVE, POSITIVE, check_value, check_vector, unknown_names_message
