@@ -106,9 +106,11 @@ def test_runs_on_differently_set_envs_are_separate_methods_and_curves_can_show_s
         (run / "meta.json").write_text(json.dumps({"env_id": "E", "algo": "ppo", "env_kwargs": kwargs,
                                                    "score": {"per_seed_success": [False]}}))
         np.savez(run / "eval" / "evaluations.npz", timesteps=np.array([10, 20]),
-                 results=np.array([[5.0, 7.0], [9.0, 9.0]]), successes=np.array([[0.0, 0.0], [1.0, 0.0]]))
+                 results=np.array([[5.0, 7.0], [9.0, 9.0]]), successes=np.array([[0.0, 0.0], [1.0, 0.0]]),
+                 ep_lengths=np.array([[100, 300], [1000, 1000]]))
     assert aggregate.collect(tmp_path) == {"E": {"ppo (reward=v0)": [tmp_path / "a"], "ppo": [tmp_path / "b"]}}
     np.testing.assert_array_equal(aggregate.curve(tmp_path / "a")["score"], [6.0, 9.0])
     np.testing.assert_array_equal(aggregate.curve(tmp_path / "a", "success")["score"], [0.0, 0.5])
+    np.testing.assert_array_equal(aggregate.curve(tmp_path / "a", "length")["score"], [200.0, 1000.0])
     with pytest.raises(ValueError, match="metric"):
         aggregate.curve(tmp_path / "a", "reward")

@@ -31,6 +31,7 @@ from uact_gym.agents import files
 
 ROOT = Path(__file__).resolve().parents[1]
 README_MARKERS = ("<!-- learned:start -->", "<!-- learned:end -->")
+CURVE_METRICS = ("return", "success", "length")
 
 
 def run_scores(scores: np.ndarray) -> np.ndarray:
@@ -78,11 +79,12 @@ def iqm_ci(scores: Mapping[str, np.ndarray], reps: int = 20_000, confidence: flo
 
 def curve(folder: Path, metric: str = "return") -> dict[str, np.ndarray] | None:
     """A run folder's learning curve: ``steps``, ``wall_s`` and ``score`` — the periodic
-    evaluations' mean return (``metric="return"``) or success rate (``"success"``; the
-    comparable one across rewards), or for an imitation run its rounds: samples, CPU
-    seconds so far and the visited episodes' success; ``None`` if it has none."""
-    if metric not in ("return", "success"):
-        raise ValueError(f"metric must be 'return' or 'success', not {metric!r}")
+    evaluations' mean return (``metric="return"``), success rate (``"success"``; comparable
+    across rewards) or episode length in steps (``"length"``: a terminated episode is shorter),
+    or for an imitation run its rounds: samples, CPU seconds so far and the visited episodes'
+    success; ``None`` if it has none."""
+    if metric not in CURVE_METRICS:
+        raise ValueError(f"metric must be one of {', '.join(CURVE_METRICS)}, not {metric!r}")
     clock = folder / "eval" / "clock.json"
     evaluations = folder / "eval" / "evaluations.npz"
     if evaluations.exists():
@@ -90,6 +92,8 @@ def curve(folder: Path, metric: str = "return") -> dict[str, np.ndarray] | None:
             steps = data["timesteps"]
             if metric == "success" and "successes" in data:
                 score, label = data["successes"].mean(axis=1), "success rate (learner alone)"
+            elif metric == "length":
+                score, label = data["ep_lengths"].mean(axis=1), "episode length, steps"
             else:
                 score, label = data["results"].mean(axis=1), "mean return"
         wall = np.full(len(steps), np.nan)
@@ -228,8 +232,8 @@ def main(argv=None) -> int:
     parser.add_argument("roots", nargs="+", help="campaign or train folders (their runs are pooled per env and method)")
     parser.add_argument("--plot", default=None, help="folder for one learning-curve figure per env")
     parser.add_argument("--reps", type=int, default=20_000)
-    parser.add_argument("--curve", choices=("return", "success"), default="return",
-                        help="what the learning curves plot: the evaluations' mean return or success rate")
+    parser.add_argument("--curve", choices=CURVE_METRICS, default="return",
+                        help="what the learning curves plot: the evaluations' mean return, success rate or episode length")
     parser.add_argument("--markdown", default=None, metavar="FILE", help="write the table of methods, costs and IQMs")
     parser.add_argument("--readme", action="store_true", help="also put that table into README.md")
     args = parser.parse_args(argv)
