@@ -145,7 +145,7 @@ def test_metrics_dict_computes_deferred_values_on_first_read_and_reads_as_a_plai
 
     def lazy():
         later = Deferred(both, 2.0, 3.0)
-        return Metrics({"a": 1.0, "x": later, "y": later, "b": 4.0})
+        return Metrics({"a": 1, "x": later, "y": later, "b": np.float64(4.0)})  # the env's raw values
 
     eager = {"a": 1.0, "x": 5.0, "y": 6.0, "b": 4.0}
     m = lazy()

@@ -637,15 +637,17 @@ class UActEnv(gym.Env, EzPickle):
         return _clip(action, self.action_space.low, self.action_space.high, dtype=np.float64)
 
     def _info(self, state: np.ndarray, reward_terms: Mapping[str, float]) -> dict[str, Any]:
-        metrics = {k: v if type(v) is Deferred else float(v) for k, v in self._metrics(state).items()}
+        metrics = self._metrics(state)
+        if Deferred in map(type, metrics.values()):
+            metrics = Metrics(metrics)  # every value a float when first read (Metrics._fill)
+        else:
+            metrics = {k: float(v) for k, v in metrics.items()}
         if self._held_success:
             held_time = self._held_steps * self.control_period
-            metrics["held_time"] = held_time
+            dict.__setitem__(metrics, "held_time", held_time)  # a Metrics stays unfilled
             success = self._held_now and held_time >= self._success_window - 1e-9
         else:
             success = bool(self._is_success(state))
-        if Deferred in map(type, metrics.values()):
-            metrics = Metrics(metrics)
         return {
             "state": np.array(state, dtype=np.float64),
             "time": self.time,

@@ -34,22 +34,20 @@ class Metrics(dict):
     ``len``, ``in``) are there from the start and whose values are computed, all at once,
     on the first read of any of them. Every way of reading values (indexing, ``get``,
     ``values``, ``items``, iteration into ``dict(...)``/``{**m}``/``update``, comparison,
-    ``repr``, pickling, JSON) sees only the computed floats, equal to the eager dict's. A
+    ``repr``, pickling, JSON) sees only the computed floats, equal to the eager dict's (the
+other values, too, become floats then: a ``Metrics`` takes the env's raw values). A
     pickle is a plain dict; a copy (``copy``, ``copy.copy``, ``copy.deepcopy``) is a
     ``Metrics`` sharing the deferred values (they are computed once, for both)."""
 
-    __slots__ = ("_pending",)
-
-    def __init__(self, values: Mapping[str, Any]):
-        super().__init__(values)
-        self._pending = True
+    #: whether the values are still to be computed; a class default, so that ``Metrics(values)``
+    #: is dict's own constructor (no Python ``__init__`` on every step)
+    _pending = True
 
     def _fill(self) -> "Metrics":
         if self._pending:
             self._pending = False
-            for name, value in list(dict.items(self)):
-                if type(value) is Deferred:
-                    dict.__setitem__(self, name, value.value(name))
+            for name, value in list(dict.items(self)):  # every value a float, as the eager dict's
+                dict.__setitem__(self, name, value.value(name) if type(value) is Deferred else float(value))
         return self
 
     def __getitem__(self, name):
@@ -81,7 +79,8 @@ class Metrics(dict):
     def __copy__(self) -> "Metrics":
         # still deferred: SB3's DummyVecEnv deep-copies every info at every step
         copy = Metrics(dict.items(self))  # the stored values (dict.copy would read through __getitem__)
-        copy._pending = self._pending
+        if not self._pending:
+            copy._pending = False
         return copy
 
     def __deepcopy__(self, memo) -> "Metrics":
