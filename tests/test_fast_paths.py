@@ -115,6 +115,43 @@ def test_space_stepper_is_space_step_bit_for_bit_and_defers_to_it_when_pymunk_ha
     assert space_stepper(fast) == fast.step
 
 
+@pytest.mark.parametrize("n_bodies", [1, 2, 3, 4])
+def test_held_torque_substeps_are_body_torque_and_space_step_bit_for_bit(n_bodies):
+    """pymunk_base._step_held_torques (the link envs' substep loop, unrolled for 2 and 3
+    bodies) sets each torque before each step as ``body.torque = t; space.step(dt)`` does."""
+    import pymunk
+
+    from uact_gym.envs import pymunk_links as links
+    from uact_gym.envs.pymunk_base import _step_held_torques, idle_space
+
+    def chain():
+        space = pymunk.Space()
+        space.gravity = (0.0, -9.81)
+        bodies, previous = [], space.static_body
+        for i in range(n_bodies):
+            body = links.add_rod(space, 1.0 + i, 0.1 + 0.05 * i, 1.0, 0.02, (0, 0, 0), 1)
+            body.position, body.angle = (0.0, 0.5 + i), 0.1 * (i + 1)
+            links.add_pivot(space, previous, body, (0.0, 0.5) if i else (0.0, 0.0), (0.0, -0.5))
+            bodies.append(body)
+            previous = body
+        space.step(1e-3)  # pymunk's first step checks the new bodies
+        return space, bodies
+
+    (plain, clear), (fast, quick) = chain(), chain()
+    rng = np.random.default_rng(n_bodies)
+    for torques in rng.uniform(-50.0, 50.0, size=(100, n_bodies)).tolist():
+        for _ in range(10):
+            for body, torque in zip(clear, torques):
+                body.torque = torque
+            plain.step(1e-3)
+        handle = idle_space(fast)
+        assert handle is not None
+        _step_held_torques(handle, 1e-3, 10, links.held_torques(links.body_handles(quick), torques))
+    for a, b in zip(clear, quick):
+        assert [*a.position, *a.velocity, a.angle, a.angular_velocity] == [*b.position, *b.velocity, b.angle, b.angular_velocity]
+        assert (a.torque, b.torque) == (0.0, 0.0)  # Chipmunk cleared them after the last step
+
+
 def test_double_pendulum_held_torques_are_the_models_body_torques_bit_for_bit():
     import gymnasium as gym
 

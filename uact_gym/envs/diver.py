@@ -232,6 +232,7 @@ class DiverEnv(PymunkEnv):
     _bodies: Sequence[pymunk.Body] = ()
     _joints: Sequence[pymunk.PivotJoint] = ()
     _anchors: Sequence = ()
+    _handles: tuple = ()  # links.body_handles(_bodies), for the C calls of every step
     _lengths: tuple[float, ...] = ()
     _dynamics: model.ClosedFormDynamics | None = None
     #: θ at the start, the largest tracking error so far and the gap at t_f/2 (per episode)
@@ -410,6 +411,7 @@ class DiverEnv(PymunkEnv):
             links.add_pivot(space, trunk, arms, (0.0, p.L2 / 2.0), (0.0, -p.L3 / 2.0)),  # shoulder
         ]
         self._anchors = links.joint_anchors(self._joints)
+        self._handles = links.body_handles(self._bodies)
         self._lengths = tuple(p.lengths.tolist())
         self._dynamics = model.ClosedFormDynamics(p)  # the metrics' angular momentum, in closed form
 
@@ -427,7 +429,7 @@ class DiverEnv(PymunkEnv):
 
     def get_state(self) -> np.ndarray:
         # the C getters pymunk's properties call, on the bodies' handles (no Vec2d built)
-        legs, trunk, arms = (body._body for body in self._bodies)
+        legs, trunk, arms = self._handles
         position, velocity = chipmunk.cpBodyGetPosition(trunk), chipmunk.cpBodyGetVelocity(trunk)
         angle, rate = chipmunk.cpBodyGetAngle, chipmunk.cpBodyGetAngularVelocity
         theta, theta_dot = angle(trunk), rate(trunk)
@@ -448,7 +450,7 @@ class DiverEnv(PymunkEnv):
 
     def _hold(self, action: np.ndarray) -> list[tuple[Any, float]]:
         # once per control period (the action is held): each link's Chipmunk body and its torque
-        return links.held_torques(self._bodies, model.body_torque_values(*action.tolist()))
+        return links.held_torques(self._handles, model.body_torque_values(*action.tolist()))
 
     _apply_forces = staticmethod(links.apply_held_torques)  # each link's torque, every substep
 

@@ -155,6 +155,7 @@ class DoublePendulumEnv(PymunkEnv):
     _bodies: Sequence[pymunk.Body] = ()
     _joints: Sequence[pymunk.PivotJoint] = ()
     _anchors: Sequence[tuple] = ()  # links.joint_anchors(_joints), read once per scene
+    _handles: tuple = ()  # links.body_handles(_bodies), for the C calls of every step
 
     # ------------------------------------------------------------------ task
     def reference(self, time: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -249,6 +250,7 @@ class DoublePendulumEnv(PymunkEnv):
             links.add_pivot(space, lower, upper, (0.0, p.l1 / 2.0), (0.0, -p.l2 / 2.0)),  # elbow
         ]
         self._anchors = links.joint_anchors(self._joints)
+        self._handles = links.body_handles(self._bodies)
         base = pymunk.Segment(space.static_body, (-0.15 * p.l1, 0.0), (0.15 * p.l1, 0.0), radius)
         base.filter = pymunk.ShapeFilter(group=_PENDULUM_GROUP)
         base.colour = (120, 120, 120)
@@ -268,7 +270,7 @@ class DoublePendulumEnv(PymunkEnv):
 
     def get_state(self) -> np.ndarray:
         # the C getters pymunk's angle and angular_velocity call, on the bodies' handles
-        lower, upper = (body._body for body in self._bodies)
+        lower, upper = self._handles
         angle, rate = chipmunk.cpBodyGetAngle, chipmunk.cpBodyGetAngularVelocity
         alpha1, w1 = angle(lower), rate(lower)
         return np.array([alpha1, angle(upper) - alpha1, w1, rate(upper) - w1])
@@ -285,7 +287,7 @@ class DoublePendulumEnv(PymunkEnv):
         # once per control period: each link's Chipmunk body and its torque, model.body_torques
         # on floats (the same subtraction; tests/test_fast_paths.py)
         tau1, tau2 = action.tolist()
-        return links.held_torques(self._bodies, (tau1 - tau2, tau2))
+        return links.held_torques(self._handles, (tau1 - tau2, tau2))
 
     _apply_forces = staticmethod(links.apply_held_torques)  # each link's torque, every substep
 

@@ -43,22 +43,30 @@ _BACKGROUND = (250, 250, 247)
 _COLOURS = [(40, 90, 170), (200, 80, 40), (60, 150, 80), (140, 70, 160), (190, 150, 30)]
 
 
-def space_stepper(space: pymunk.Space):
-    """``step(dt)`` for ``space``: Chipmunk's ``cpSpaceStep`` on it when pymunk's
-    ``Space.step`` would do nothing else (no body added since the last step to check, no
-    Python collision handler or post-step callback, nothing queued to add or remove, not
-    threaded), else ``space.step``. The same C call either way, so the same bits; it saves
-    pymunk's bookkeeping (≈ 1 µs) on every substep. Taken anew every control period."""
+def idle_space(space: pymunk.Space):
+    """Chipmunk's handle of ``space`` when pymunk's ``Space.step`` would do nothing but
+    ``cpSpaceStep`` on it (no body added since the last step to check, no Python collision
+    handler or post-step callback, nothing queued to add or remove, not threaded), else
+    ``None``. Asked anew every control period."""
     if _chipmunk is None:
-        return space.step
+        return None
     try:  # attribute reads, not a loop of getattr: this runs every control period
         busy = (space.threaded or space._bodies_to_check or space._handlers or space._post_step_callbacks
                 or space._add_later or space._remove_later)
     except AttributeError:  # another pymunk's internals: its own step
+        return None
+    return None if busy else space._space
+
+
+def space_stepper(space: pymunk.Space):
+    """``step(dt)`` for ``space``: Chipmunk's ``cpSpaceStep`` on it when pymunk's
+    ``Space.step`` would do nothing else (:func:`idle_space`), else ``space.step``. The same
+    C call either way, so the same bits; it saves pymunk's bookkeeping (≈ 1 µs) on every
+    substep. Taken anew every control period."""
+    handle = idle_space(space)
+    if handle is None:
         return space.step
-    if busy:
-        return space.step
-    return functools.partial(_chipmunk.cpSpaceStep, space._space)
+    return functools.partial(_chipmunk.cpSpaceStep, handle)
 
 
 def apply_held_torques(held: list[tuple[Any, float]]) -> None:
@@ -67,6 +75,30 @@ def apply_held_torques(held: list[tuple[Any, float]]) -> None:
     substep: pymunk clears torques after each step). ``_advance`` runs it inline."""
     for body, torque in held:
         _set_body_torque(body, torque)
+
+
+def _step_held_torques(handle, dt: float, substeps: int, held: list[tuple[Any, float]]) -> None:
+    """``substeps`` times: :func:`apply_held_torques` (``held``), then ``cpSpaceStep(handle,
+    dt)``; for two and three bodies without the inner loop (the same calls in the same order)."""
+    space_step = _chipmunk.cpSpaceStep
+    if len(held) == 2:
+        (body1, torque1), (body2, torque2) = held
+        for _ in range(substeps):
+            _set_body_torque(body1, torque1)
+            _set_body_torque(body2, torque2)
+            space_step(handle, dt)
+    elif len(held) == 3:
+        (body1, torque1), (body2, torque2), (body3, torque3) = held
+        for _ in range(substeps):
+            _set_body_torque(body1, torque1)
+            _set_body_torque(body2, torque2)
+            _set_body_torque(body3, torque3)
+            space_step(handle, dt)
+    else:
+        for _ in range(substeps):
+            for body, torque in held:
+                _set_body_torque(body, torque)
+            space_step(handle, dt)
 
 
 def _can_show_windows(backend: str) -> bool:
@@ -138,7 +170,7 @@ class PymunkEnv(UActEnv):
         # as (actions so far, kind, argument), and every action (rows of a growing buffer)
         self._sim_events: list[tuple[int, str, Any]] = []
         self._wrenches = ()
-        self._sim_actions = np.empty((64, len(self.action_names)))
+        self._sim_actions: list[np.ndarray] = []  # each step's checked action (a new array, kept as it is)
         self._sim_count = 0
 
     def _reset_sim(self) -> None:
@@ -146,24 +178,21 @@ class PymunkEnv(UActEnv):
         self._build_sim()
 
     def _advance(self, action: np.ndarray) -> None:
-        k = self._sim_count
-        if k == len(self._sim_actions):
-            self._sim_actions = np.concatenate([self._sim_actions, np.empty_like(self._sim_actions)])
-        self._sim_actions[k] = action
-        self._sim_count = k + 1
-        apply_forces, step, dt = self._apply_forces, space_stepper(self.space), self.physics_dt
+        self._sim_actions.append(action)
+        self._sim_count += 1
+        apply_forces, dt = self._apply_forces, self.physics_dt
         held = self._hold(action)
+        if apply_forces is apply_held_torques and not self._wrenches:
+            handle = idle_space(self.space)
+            if handle is not None:  # apply_held_torques and space.step as their C calls, inline
+                _step_held_torques(handle, dt, self.substeps, held)
+                return
+        step = space_stepper(self.space)
         if self._wrenches:
             for _ in range(self.substeps):
                 apply_forces(held)
                 if self._wrenches:
                     self._apply_wrenches()
-                step(dt)
-            return
-        if apply_forces is apply_held_torques:  # its loop inline: no Python call per substep
-            for _ in range(self.substeps):
-                for body, torque in held:
-                    _set_body_torque(body, torque)
                 step(dt)
             return
         for _ in range(self.substeps):
@@ -214,7 +243,8 @@ class PymunkEnv(UActEnv):
             return
         for name in ("space", *self._sim_attributes, "_sim_events", "_sim_actions", "_sim_count", "_wrenches"):
             state.pop(name, None)
-        state["_sim_replay"] = (self._sim_actions[: self._sim_count].copy(), list(self._sim_events), self.get_state())
+        actions = np.array(self._sim_actions, dtype=np.float64).reshape(self._sim_count, len(self.action_names))
+        state["_sim_replay"] = (actions, list(self._sim_events), self.get_state())
 
     def _restore_sim_copy(self) -> None:
         replay = self.__dict__.pop("_sim_replay", None)

@@ -72,11 +72,17 @@ def anchor_separation(anchors) -> float:
     return max(gaps) if gaps else 0.0
 
 
-def held_torques(bodies, torques) -> list[tuple[Any, float]]:
-    """What a link env's ``_hold`` returns: each body's Chipmunk handle with its torque
-    (N·m, counter-clockwise, a float), once per control period; its ``_apply_forces`` is
-    :func:`~uact_gym.envs.pymunk_base.apply_held_torques`."""
-    return [(body._body, torque) for body, torque in zip(bodies, torques)]
+def body_handles(bodies) -> tuple[Any, ...]:
+    """The bodies' Chipmunk handles (``body._body``), taken once per scene for the C calls of
+    every step."""
+    return tuple(body._body for body in bodies)
+
+
+def held_torques(handles, torques) -> list[tuple[Any, float]]:
+    """What a link env's ``_hold`` returns: each body's Chipmunk handle (:func:`body_handles`)
+    with its torque (N·m, counter-clockwise, a float), once per control period; its
+    ``_apply_forces`` is :func:`~uact_gym.envs.pymunk_base.apply_held_torques`."""
+    return list(zip(handles, torques))
 
 
 def set_rod_state(space: pymunk.Space, body: pymunk.Body, position, velocity, angle: float, rate: float) -> None:
@@ -112,4 +118,4 @@ def angular_momentum(bodies, about=None) -> float:
 
 
 __all__ = ["JOINT_ERROR_BIAS", "set_torque", "add_rod", "add_pivot", "joint_separation", "joint_anchors",
-           "anchor_separation", "held_torques", "apply_held_torques", "set_rod_state", "centre_of_mass", "angular_momentum"]
+           "anchor_separation", "body_handles", "held_torques", "apply_held_torques", "set_rod_state", "centre_of_mass", "angular_momentum"]
