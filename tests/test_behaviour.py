@@ -1,0 +1,44 @@
+"""train/behaviour.py: a trained run's behaviour in one of its env's metrics."""
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "train"))
+import behaviour  # noqa: E402
+
+
+def test_episode_stats_are_mean_min_and_the_fraction_below():
+    stats = behaviour.episode_stats(np.array([3.0, 1.0, 0.5, 2.0]), below=1.5)
+    assert stats == {"mean": 1.625, "min": 0.5, "fraction_below": 0.5, "steps": 4}
+    with pytest.raises(ValueError, match="non-finite"):
+        behaviour.episode_stats(np.array([1.0, np.nan]), below=1.0)
+    with pytest.raises(ValueError, match="non-empty"):
+        behaviour.episode_stats(np.array([]), below=1.0)
+
+
+@pytest.fixture(scope="module")
+def untrained_run(tmp_path_factory):
+    """An untrained PPO on 2kPi-v1 saved as a run folder: it cannot swing up the pendulum."""
+    import gymnasium as gym
+    from gymnasium.wrappers import RescaleAction
+    from stable_baselines3 import PPO
+
+    import uact_gym  # noqa: F401
+
+    folder = tmp_path_factory.mktemp("run")
+    PPO("MlpPolicy", RescaleAction(gym.make("UAct/2kPi-v1"), -1.0, 1.0), seed=0, device="cpu").save(folder / "model.zip")
+    (folder / "meta.json").write_text(json.dumps({"env_id": "UAct/2kPi-v1", "algo": "ppo", "seed": 0, "timesteps": 0}))
+    return folder
+
+
+def test_an_untrained_policy_leaves_the_pendulum_below_the_horizontal(untrained_run):
+    result = behaviour.run_behaviour(untrained_run, "tilt", np.pi / 2, seeds=[5])
+    (episode,) = result["episodes"]
+    assert episode["fraction_below"] == 0.0 and episode["min"] > np.pi / 2  # it starts hanging (tilt ≈ π)
+    with pytest.raises(ValueError, match="no metric 'height'"):
+        behaviour.run_behaviour(untrained_run, "height", 0.0, seeds=[5])

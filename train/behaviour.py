@@ -1,0 +1,81 @@
+"""What trained policies do, in one of the env's own metrics: per run folder, the final
+model acting alone (deterministic) on a few seeded episodes of the env it was trained on,
+and per episode the mean, the minimum and the fraction of steps below a threshold of
+``info["metrics"][metric]``, with the episode's length.
+
+    python train/behaviour.py runs/campaign/reward_v0/UAct_2kPi-v1/ppo_seed* --metric tilt --below 1.5708
+
+This is the comparable measure when two runs were trained on different rewards (their
+returns are not): e.g. 2kπ's ``tilt`` (rad from upright; π hanging) says how high each
+learner brought the pendulum, whatever reward it was paid.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+def episode_stats(values: np.ndarray, below: float) -> dict[str, float]:
+    """Mean, minimum and fraction of steps below ``below`` of one episode's metric values."""
+    if values.ndim != 1 or values.size == 0:
+        raise ValueError(f"expected a non-empty 1-D series of metric values, got shape {values.shape}")
+    if not np.all(np.isfinite(values)):
+        raise ValueError("the metric has non-finite values")
+    return {"mean": float(values.mean()), "min": float(values.min()), "fraction_below": float(np.mean(values < below)),
+            "steps": int(values.size)}
+
+
+def run_behaviour(folder: Path, metric: str, below: float, seeds: list[int]) -> dict[str, Any]:
+    """The final model of the run in ``folder`` on ``seeds``: per-episode :func:`episode_stats`."""
+    import gymnasium as gym
+
+    import uact_gym  # noqa: F401  (registers the ids)
+    from uact_gym.evaluation.policies import load_sb3
+
+    meta = json.loads((folder / "meta.json").read_text())
+    env = gym.make(meta["env_id"], **(meta.get("env_kwargs") or {}))
+    agent = load_sb3(folder / "model.zip", env, meta["algo"])
+    episodes = []
+    for seed in seeds:
+        obs, info = env.reset(seed=seed)
+        values, done = [], False
+        while not done:
+            action, _ = agent.predict(obs, deterministic=True)
+            obs, _, terminated, truncated, info = env.step(action)
+            if metric not in info.get("metrics", {}):
+                raise ValueError(f"{meta['env_id']} has no metric {metric!r}; it has {', '.join(info['metrics'])}")
+            values.append(info["metrics"][metric])
+            done = terminated or truncated
+        episodes.append(episode_stats(np.asarray(values, dtype=np.float64), below))
+    env.close()
+    return {"run": str(folder), "env_id": meta["env_id"], "env_kwargs": meta.get("env_kwargs") or {},
+            "algo": meta["algo"], "seed": meta["seed"], "timesteps": meta["timesteps"], "episodes": episodes}
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("runs", nargs="+", help="run folders (with meta.json and model.zip)")
+    parser.add_argument("--metric", required=True, help="a key of the env's info['metrics']")
+    parser.add_argument("--below", type=float, required=True, help="threshold for the fraction of steps below it")
+    parser.add_argument("--seeds", type=int, nargs="+", default=[30000, 30001, 30002, 30003, 30004])
+    parser.add_argument("--json", default=None, help="also write the results here")
+    args = parser.parse_args(argv)
+    results = [run_behaviour(Path(r), args.metric, args.below, args.seeds) for r in args.runs]
+    for r in results:
+        eps = r["episodes"]
+        print(f"{r['run']}: {args.metric} mean {np.mean([e['mean'] for e in eps]):.3f}, min "
+              f"{min(e['min'] for e in eps):.3f}, below {args.below:g}: {100 * np.mean([e['fraction_below'] for e in eps]):.0f} % "
+              f"of steps, episode length {np.mean([e['steps'] for e in eps]):.0f} (over {len(eps)} episodes)")
+    if args.json:
+        from uact_gym.agents import files
+
+        files.write_json(args.json, results)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
