@@ -324,3 +324,16 @@ def test_cart_pendulum_state_read_is_the_per_cart_arctan2_bit_for_bit(n_carts):
             assert [v.hex() for v in base.get_state().tolist()] == [v.hex() for v in clear_state()]
             env.step(rng.uniform(-5.0, 5.0, n_carts))
     env.close()
+
+
+@pytest.mark.parametrize("amplitude", [(2.0, 2.0), (0.3, -1.7), (0.0, 1e-9)])
+def test_diver_shape_and_rate_are_the_profiles_floats_bit_for_bit(amplitude):
+    from uact_gym.models import diver
+
+    t_f = 1.5
+    times = [*np.linspace(-0.1, t_f + 0.1, 997).tolist(), 0.0, t_f, t_f / 2.0, -0.0, np.nextafter(t_f, 2.0)]
+    for t in times:
+        phi_d, phi_d_dot = diver.sine_squared_shape_and_rate(t, t_f, amplitude)
+        clear = diver.sine_squared_profile(t, t_f, np.array(amplitude))
+        assert [v.hex() for v in (*phi_d, *phi_d_dot)] == [float(v).hex() for v in (*clear[0], *clear[1])]
+        assert (phi_d, phi_d_dot) == diver.sine_squared_profile_values(t, t_f, amplitude)[:2]

@@ -286,7 +286,7 @@ class DiverEnv(PymunkEnv):
         success all need them, so they are kept for the current time."""
         cached = self._reference_now
         if cached[0] != self.time:
-            phi_d, phi_d_dot, _ = self.task.reference_values(self.time)
+            phi_d, phi_d_dot = self.task.shape_values(self.time)  # reference_values' floats
             cached = self._reference_now = (self.time, phi_d, phi_d_dot)
         return cached[1], cached[2]
 
@@ -305,10 +305,16 @@ class DiverEnv(PymunkEnv):
             obs.append(task.entry_angle)
         return np.array(obs, dtype=np.float32)
 
-    def _tracking_error(self, state: np.ndarray) -> float:
+    @per_state
+    def _shape_errors(self, state: np.ndarray) -> tuple[float, float]:
+        """``φ − φ_d`` now (rad), as floats: the reward, metrics and success all need them."""
         (d1, d3), _ = self._reference_values()
         phi1, phi3 = state[3:5].tolist()
-        return max(abs(phi1 - d1), abs(phi3 - d3))
+        return phi1 - d1, phi3 - d3
+
+    def _tracking_error(self, state: np.ndarray) -> float:
+        e1, e3 = self._shape_errors(state)
+        return max(abs(e1), abs(e3))
 
     def _at_end(self) -> bool:
         return self.time >= self.episode_time - 1e-9
@@ -318,9 +324,7 @@ class DiverEnv(PymunkEnv):
         r1, r3 = (a / task.max_torque for a in action.tolist())
         terms = {"effort": EFFORT_WEIGHT * (1.0 - (r1 * r1 + r3 * r3) / 2.0)}
         if task.name == "profile":
-            (d1, d3), _ = self._reference_values()
-            phi1, phi3 = state[3:5].tolist()
-            e1, e3 = phi1 - d1, phi3 - d3
+            e1, e3 = self._shape_errors(state)
             error2 = e1 * e1 + e3 * e3
             # numpy's exp, not math.exp: the two differ in the last bit now and then
             terms["tracking"] = (1.0 - EFFORT_WEIGHT) * float(np.exp(-error2 / TRACKING_SCALE**2))

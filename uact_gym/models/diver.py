@@ -152,6 +152,11 @@ class Task(ModelTask):
         """:meth:`reference` (of scale 1) as tuples of floats, for the env's every step."""
         return sine_squared_profile_values(t, self.t_f, self.profile_amplitude)
 
+    def shape_values(self, t: float) -> tuple[tuple[float, float], tuple[float, float]]:
+        """``(φ_d, φ̇_d)`` of :meth:`reference_values` (the same floats), for the env's every
+        step: :func:`sine_squared_shape_and_rate`."""
+        return sine_squared_shape_and_rate(t, self.t_f, self.profile_amplitude)
+
     def takeoff_centre_velocity(self, params: "Params") -> tuple[float, float]:
         """The centre of mass's take-off velocity (y, z), m/s: ``takeoff_velocity``, or
         (0, g t_f/2) under ``params``."""
@@ -494,6 +499,18 @@ def sine_squared_profile_values(t: float, t_f: float, amplitude) -> tuple[tuple[
             tuple(a * curvature for a in amplitude))
 
 
+def sine_squared_shape_and_rate(t: float, t_f: float, amplitude) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The first two of :func:`sine_squared_profile_values` for two amplitudes ``(A₁, A₃)``
+    (the same floating-point operations, without the curvature and the generators)."""
+    a1, a3 = amplitude
+    if t < 0.0 or t > t_f:
+        return (0.0, 0.0), (0.0, 0.0)
+    w = math.pi / t_f
+    s, c = math.sin(w * t), math.cos(w * t)
+    shape, rate = s * s, 2.0 * w * s * c
+    return (a1 * shape, a3 * shape), (a1 * rate, a3 * rate)
+
+
 def rotation_under_profile(
     H: float, t_f: float, amplitude: np.ndarray, p: Params, n_points: int = 401
 ) -> float:
@@ -519,6 +536,6 @@ __all__ = [
     "centre_of_mass_velocity", "angular_momentum", "mass_matrix", "bias", "mass_matrix_and_bias", "ClosedFormDynamics",
     "generalized_force",
     "body_torques", "body_torque_values", "accelerations", "rhs", "rotational_mass_matrix", "sine_squared_profile",
-    "sine_squared_profile_values",
+    "sine_squared_profile_values", "sine_squared_shape_and_rate",
     "rotation_under_profile",
 ]
