@@ -25,6 +25,7 @@ EFFORT_WEIGHT = 0.1
 #: pivot-joint separation (as a fraction of the shortest link) beyond which the constraint
 #: solver has failed and the episode terminates
 MAX_JOINT_SEPARATION = 0.05
+_TRACKING_SCALE2 = TRACKING_SCALE**2
 #: drawn radius of the links, as a fraction of the trunk length (drawing only: no mass)
 _LINK_DRAW_RADIUS = 0.06
 #: all links share this non-zero shape-filter group: they never collide with each other
@@ -321,13 +322,14 @@ class DiverEnv(PymunkEnv):
 
     def _reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
         task = self.task
-        r1, r3 = (a / task.max_torque for a in action.tolist())
+        tau1, tau3 = action.tolist()
+        r1, r3 = tau1 / task.max_torque, tau3 / task.max_torque
         terms = {"effort": EFFORT_WEIGHT * (1.0 - (r1 * r1 + r3 * r3) / 2.0)}
         if task.name == "profile":
             e1, e3 = self._shape_errors(state)
             error2 = e1 * e1 + e3 * e3
             # numpy's exp, not math.exp: the two differ in the last bit now and then
-            terms["tracking"] = (1.0 - EFFORT_WEIGHT) * float(np.exp(-error2 / TRACKING_SCALE**2))
+            terms["tracking"] = (1.0 - EFFORT_WEIGHT) * float(np.exp(-error2 / _TRACKING_SCALE2))
         else:
             bonus = 0.0
             if self._at_end():
@@ -362,7 +364,7 @@ class DiverEnv(PymunkEnv):
         limit = self.task.joint_limit
         if abs(phi1) > limit or abs(phi3) > limit:
             return "joint limit"
-        if self._separation(state) > MAX_JOINT_SEPARATION * min(self._lengths):
+        if self._separation(state) > self._max_separation:
             return "constraint failure"
         return None
 
@@ -417,6 +419,7 @@ class DiverEnv(PymunkEnv):
         self._anchors = links.joint_anchors(self._joints)
         self._handles = links.body_handles(self._bodies)
         self._lengths = tuple(p.lengths.tolist())
+        self._max_separation = MAX_JOINT_SEPARATION * min(self._lengths)  # the failure test's bound, m
         self._dynamics = model.ClosedFormDynamics(p)  # the metrics' angular momentum, in closed form
 
     def joint_separation(self) -> float:

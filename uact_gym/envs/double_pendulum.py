@@ -20,6 +20,7 @@ TRACKING_SCALE = 0.1
 EFFORT_WEIGHT = 0.1
 #: pivot separation (fraction of the shorter link) beyond which the solver has failed
 MAX_JOINT_SEPARATION = 0.05
+_TRACKING_SCALE2 = TRACKING_SCALE**2
 _LINK_DRAW_RADIUS = 0.03  # fraction of l1, drawing only
 _PENDULUM_GROUP = 1
 _LINK_COLOURS = ((40, 90, 170), (200, 80, 40))
@@ -172,30 +173,34 @@ class DoublePendulumEnv(PymunkEnv):
         offset = self.np_random.uniform(-spread, spread, size=2)
         return np.concatenate([theta_d + offset, theta_d_dot])
 
-    def _reference_now(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``task.reference(self.time)``, computed once per step (the observation, reward,
-        metrics and success all read it); the arrays must not be changed."""
+    def _reference_now(self) -> tuple[float, float, float, float]:
+        """``(θ_d,1, θ_d,2, θ̇_d,1, θ̇_d,2)`` of ``task.reference(self.time)`` as floats,
+        computed once per step (the observation, reward, metrics and success all read it);
+        for ``"stabilize"`` the zeros, once per task (the reference does not move)."""
         cached = self.__dict__.get("_reference_cache")
-        if cached is None or cached[0] != self.time or cached[1] is not self.task:
-            cached = self._reference_cache = (self.time, self.task, self.task.reference(self.time))
+        task = self.task
+        if cached is None or cached[1] is not task or (cached[0] != self.time and task.name != "stabilize"):
+            theta_d, theta_d_dot, _ = task.reference(self.time)
+            cached = self._reference_cache = (self.time, task, (*theta_d.tolist(), *theta_d_dot.tolist()))
         return cached[2]
 
     def _observation(self, state: np.ndarray) -> np.ndarray:
-        theta_d, theta_d_dot, _ = self._reference_now()
-        return np.array([self.time, *state.tolist(), *theta_d.tolist(), *theta_d_dot.tolist()], dtype=np.float32)
+        return np.array([self.time, *state.tolist(), *self._reference_now()], dtype=np.float32)
 
     @per_state
     def _errors(self, state: np.ndarray) -> tuple[float, float]:
         """``θ − θ_d`` now (rad), as floats (the same IEEE differences as the arrays')."""
-        (theta1, theta2), (d1, d2) = state.tolist()[:2], self._reference_now()[0].tolist()
+        theta1, theta2 = state[:2].tolist()
+        d1, d2 = self._reference_now()[:2]
         return theta1 - d1, theta2 - d2
 
     def _reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
         e1, e2 = self._errors(state)
         error2 = e1 * e1 + e2 * e2
-        u1, u2 = (a / self.task.max_torque for a in action.tolist())  # NumPy's quotients, on floats
+        tau1, tau2 = action.tolist()
+        u1, u2 = tau1 / self.task.max_torque, tau2 / self.task.max_torque  # NumPy's quotients, on floats
         terms = {
-            "tracking": (1.0 - EFFORT_WEIGHT) * float(np.exp(-error2 / TRACKING_SCALE**2)),
+            "tracking": (1.0 - EFFORT_WEIGHT) * float(np.exp(-error2 / _TRACKING_SCALE2)),
             "effort": EFFORT_WEIGHT * (1.0 - (u1 * u1 + u2 * u2) / 2.0),
         }
         return float(sum(terms.values())), terms
@@ -215,7 +220,7 @@ class DoublePendulumEnv(PymunkEnv):
         theta1, theta2 = state.tolist()[:2]
         if abs(theta1) > fall or abs(theta2) > fall:
             return "fell"
-        if self._separation(state) > MAX_JOINT_SEPARATION * min(self.params.l1, self.params.l2):
+        if self._separation(state) > self._max_separation:
             return "constraint failure"
         return None
 
@@ -230,7 +235,7 @@ class DoublePendulumEnv(PymunkEnv):
     @per_state
     def _separation(self, state: np.ndarray) -> float:
         """:meth:`joint_separation` in the simulator ``state`` was read from, once per step."""
-        return self.joint_separation()
+        return links.anchor_separation(self._anchors)
 
     # ------------------------------------------------------------------ pymunk scene
     def _disturbance_target(self, name: str) -> pymunk.Body:
@@ -251,6 +256,7 @@ class DoublePendulumEnv(PymunkEnv):
         ]
         self._anchors = links.joint_anchors(self._joints)
         self._handles = links.body_handles(self._bodies)
+        self._max_separation = MAX_JOINT_SEPARATION * min(p.l1, p.l2)  # the failure test's bound, m
         base = pymunk.Segment(space.static_body, (-0.15 * p.l1, 0.0), (0.15 * p.l1, 0.0), radius)
         base.filter = pymunk.ShapeFilter(group=_PENDULUM_GROUP)
         base.colour = (120, 120, 120)
