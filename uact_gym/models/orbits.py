@@ -493,17 +493,31 @@ class VHCOrbit:
         """:meth:`_transverse_coordinates` for an :class:`AffineConstraint` (every run of an
         env step: both envs' constraints are affine) on plain floats: the same products,
         sums and differences, entry by entry, so the same bits."""
-        n, g, others = self.n, self.generator, self.others.tolist()
-        x = s.tolist()
+        return self._affine_transverse_values(s.tolist())
+
+    def _affine_transverse_values(self, x: list[float]) -> np.ndarray:
+        """:meth:`_affine_transverse_coordinates` of the state's floats ``x``, with the
+        constraint's indices and coefficients as floats read once per orbit."""
+        terms = self.__dict__.get("_affine_terms")
+        if terms is None or terms[0] is not self.constraint:
+            constraint = self.constraint
+            offset, slope = constraint.offset.tolist(), constraint.slope.tolist()
+            terms = self._affine_terms = (constraint, self.n, self.generator,
+                                          [(j, offset[j], slope[j]) for j in self.others.tolist()])
+        _, n, g, others = terms
         theta, theta_dot = x[g], x[n + g]
-        offset, slope = self.constraint.offset.tolist(), self.constraint.slope.tolist()
-        return np.array([self.conserved_quantity(theta, theta_dot),
-                         *(x[j] - (offset[j] + slope[j] * theta) for j in others),
-                         *(x[n + j] - slope[j] * theta_dot for j in others)])
+        return np.array([theta_dot * theta_dot + self._J(theta),  # conserved_quantity(θ, θ̇)
+                         *[x[j] - (b + a * theta) for j, b, a in others],
+                         *[x[n + j] - a * theta_dot for j, b, a in others]])
 
     def orbit_distance(self, state: np.ndarray) -> float:
         """``‖x⊥‖₂`` (mixed units: rad²/s², m or rad, m/s or rad/s): zero exactly on the orbit."""
-        x = self.transverse_coordinates(state)
+        if type(self.constraint) is AffineConstraint:
+            # transverse_coordinates' vector without its one-state cache and copies (the same
+            # floats: tests/test_fast_paths.py); the envs keep the distance per step
+            x = self._affine_transverse_values(np.asarray(state, float).tolist())
+        else:
+            x = self.transverse_coordinates(state)
         return math.sqrt(x.dot(x))  # what np.linalg.norm computes for a vector, without its Python layers
 
     # ------------------------------------------------------------------ moving Poincaré section
