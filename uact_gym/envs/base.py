@@ -24,7 +24,8 @@ the keyword arguments: base options (:data:`BASE_OPTIONS`), engine options
 ``_observation(state)``        float32 observation, ordered as the layout
 ``_reward(state, action)``     ``(reward, {term: value})``
 ``_metrics(state)``            task metrics for ``info`` (floats; a costly one may be a
-                               :class:`~uact_gym.envs.deferred.Deferred`, computed when read)
+                               :class:`~uact_gym.envs.deferred.Deferred`, computed when read;
+                               returned in a ``Metrics``, the dict is taken as it is)
 ``_failure(state)``            ``None`` or a short reason (leaving the documented envelope)
 ``_is_success(state)``         the task's criterion at the current step (``success="step"``)
 ``_task_held(state)``          optional: the task's tolerance at this step (``success="held"``,
@@ -638,10 +639,11 @@ class UActEnv(gym.Env, EzPickle):
 
     def _info(self, state: np.ndarray, reward_terms: Mapping[str, float]) -> dict[str, Any]:
         metrics = self._metrics(state)
-        if Deferred in map(type, metrics.values()):
-            metrics = Metrics(metrics)  # every value a float when first read (Metrics._fill)
-        else:
-            metrics = {k: float(v) for k, v in metrics.items()}
+        if type(metrics) is not Metrics:  # an env's Metrics is taken as it is
+            if Deferred in map(type, metrics.values()):
+                metrics = Metrics(metrics)  # every value a float when first read (Metrics._fill)
+            else:
+                metrics = {k: float(v) for k, v in metrics.items()}
         if self._held_success:
             held_time = self._held_steps * self.control_period
             dict.__setitem__(metrics, "held_time", held_time)  # a Metrics stays unfilled

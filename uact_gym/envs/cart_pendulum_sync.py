@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 import pymunk
 
-from uact_gym.envs.deferred import Deferred
+from uact_gym.envs.deferred import Deferred, Metrics
 from uact_gym.envs.orbit_task import OrbitTaskEnv, mean_square
 from uact_gym.envs.pymunk_base import PymunkEnv, chipmunk, cp_vect
 from uact_gym.models import cart_pendulum as model
@@ -194,11 +194,11 @@ class CartPendulumSyncEnv(OrbitTaskEnv, PymunkEnv):
     def _metrics(self, state: np.ndarray) -> dict[str, float]:
         n = self.task.n_carts
         theta = state[n : 2 * n].tolist()  # plain floats: n is small, NumPy's per-call cost dominates
-        return {
+        return Metrics({  # the base takes it as it is (no search for Deferred values)
             **self._orbit_metrics(state),
             "sync_error": max(theta) - min(theta),
             "amplitude": Deferred(_mean_amplitude, self.orbit, theta, state[3 * n :]),  # when read
-        }
+        })
 
     def _swing_angles(self, state: np.ndarray) -> list[float]:
         n = self.task.n_carts

@@ -8,7 +8,7 @@ import numpy as np
 import pymunk
 
 from uact_gym.envs.base import per_state
-from uact_gym.envs.deferred import Deferred
+from uact_gym.envs.deferred import Deferred, Metrics
 from uact_gym.envs import pymunk_links as links
 from uact_gym.envs.pymunk_base import PymunkEnv, chipmunk
 from uact_gym.models import diver as model
@@ -348,7 +348,7 @@ class DiverEnv(PymunkEnv):
         task = self.task
         if self._gap_at_half_time is None and self.time >= task.t_f / 2.0 - 1e-9:
             self._gap_at_half_time = later.value("feet_hands_gap")  # kept: computed at this step
-        return {
+        return Metrics({  # the base takes it as it is (no search for Deferred values)
             "tracking_error": error,
             "total_rotation": theta - self._theta0,
             "feet_hands_gap": gap,
@@ -357,7 +357,7 @@ class DiverEnv(PymunkEnv):
             "entry_error": theta - task.entry_angle,
             "angular_momentum": later,
             "joint_separation": self._separation(state),
-        }
+        })
 
     def _failure(self, state: np.ndarray) -> str | None:
         phi1, phi3 = state[3:5].tolist()

@@ -9,7 +9,7 @@ import pymunk
 
 from uact_gym.envs import pymunk_links as links
 from uact_gym.envs.base import per_state
-from uact_gym.envs.deferred import Deferred
+from uact_gym.envs.deferred import Deferred, Metrics
 from uact_gym.envs.pymunk_base import PymunkEnv, chipmunk
 from uact_gym.models import double_pendulum as model
 from uact_gym.models.double_pendulum import DEPRECATED_TASKS, TASKS
@@ -208,12 +208,12 @@ class DoublePendulumEnv(PymunkEnv):
     def _metrics(self, state: np.ndarray) -> dict[str, float]:
         e1, e2 = self._errors(state)
         later = Deferred(_energy_and_tip_height, state, self.params)  # when the metrics are read
-        return {
+        return Metrics({  # the base takes it as it is (no search for Deferred values)
             "tracking_error": max(abs(e1), abs(e2)),
             "tip_height": later,
             "energy": later,
             "joint_separation": self._separation(state),
-        }
+        })
 
     def _failure(self, state: np.ndarray) -> str | None:
         fall = self.task.fall_angle

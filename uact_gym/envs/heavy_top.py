@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 
 from uact_gym.envs.base import per_state
-from uact_gym.envs.deferred import Deferred
+from uact_gym.envs.deferred import Deferred, Metrics
 from uact_gym.envs.mujoco_base import MujocoSimEnv, mjcf_vector
 from uact_gym.models import heavy_top as model
 
@@ -193,14 +193,14 @@ class HeavyTopEnv(MujocoSimEnv):
 
     def _metrics(self, state: np.ndarray) -> dict[str, float]:
         later = Deferred(_rates_momentum_and_energy, self.params, state, self._gamma(state))  # when read
-        return {
+        return Metrics({  # the base takes it as it is (no search for Deferred values)
             "tilt": self._tilt(state),
             "rotor_speed": self._rotor_speed(state),
             "transverse_rate": later,
             "vertical_momentum": later,
             "equilibrium_spin": later,
             "energy": later,
-        }
+        })
 
     @staticmethod
     def _rotor_speed(state: np.ndarray) -> float:

@@ -6,7 +6,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from uact_gym.envs.deferred import Deferred
+from uact_gym.envs.deferred import Deferred, Metrics
 from uact_gym.envs.mujoco_base import MujocoSimEnv, mjcf_vector
 from uact_gym.envs.orbit_task import OrbitTaskEnv
 from uact_gym.models import spherical_pendulum as model
@@ -176,11 +176,11 @@ class SphericalPendulumEnv(OrbitTaskEnv, MujocoSimEnv):
         return np.asarray(state, dtype=np.float32)
 
     def _metrics(self, state: np.ndarray) -> dict[str, float]:
-        return {
+        return Metrics({  # the base takes it as it is (no search for Deferred values)
             **self._orbit_metrics(state),
             "amplitude": Deferred(_amplitude, self.orbit, float(state[2]), float(state[6])),  # when read
             "out_of_plane": abs(float(state[3])),
-        }
+        })
 
     def _swing_angles(self, state: np.ndarray) -> list[float]:
         return [float(state[2])]

@@ -10,7 +10,7 @@ import mujoco
 import numpy as np
 
 from uact_gym.envs.base import per_state
-from uact_gym.envs.deferred import Deferred
+from uact_gym.envs.deferred import Deferred, Metrics
 from uact_gym.envs.mujoco_base import MujocoSimEnv, mjcf_vector
 from uact_gym.models import two_k_pi as model
 from uact_gym.models._params import NONNEGATIVE, POSITIVE, check_value, check_vector, unknown_names_message
@@ -395,14 +395,14 @@ class TwoKPiEnv(MujocoSimEnv):
         tilt = math.acos(max(-1.0, min(1.0, kin.u[2])))
         s_dist = kin.s_distance
         holding = self.hold_window[0] <= self.time + 1e-9 < self.hold_window[1]
-        return {
+        return Metrics({  # the base takes it as it is (no search for Deferred values)
             "tilt": tilt,
             "s_distance": s_dist,
             "hold_tilt": tilt if holding else 0.0,
             "hold_s_distance": s_dist if holding else 0.0,
             "centre_error": Deferred(_centre_error, kin.S, kin.u, self._l_H, self._reference_centre()),  # when read
             "joint_speed": max(abs(w) for w in state[5:8].tolist()),
-        }
+        })
 
     def _failure(self, state: np.ndarray) -> str | None:
         for angle, (low, high), name in zip(state[0:3].tolist(), self._joint_ranges, self._ARM_JOINTS):
