@@ -291,11 +291,6 @@ class DiverEnv(PymunkEnv):
             cached = self._reference_now = (self.time, phi_d, phi_d_dot)
         return cached[1], cached[2]
 
-    @per_state
-    def _separation(self, state: np.ndarray) -> float:
-        # the metrics and the failure test both need it at every step (the bodies', read with
-        # the state: per_state keeps it for this state array only)
-        return links.anchor_separation(self._anchors)
 
     def _observation(self, state: np.ndarray) -> np.ndarray:
         phi_d, phi_d_dot = self._reference_values()
@@ -307,15 +302,19 @@ class DiverEnv(PymunkEnv):
         return np.array(obs, dtype=np.float32)
 
     @per_state
-    def _shape_errors(self, state: np.ndarray) -> tuple[float, float]:
-        """``φ − φ_d`` now (rad), as floats: the reward, metrics and success all need them."""
+    def _step_values(self, state: np.ndarray) -> tuple[float, float, float, float]:
+        """``(φ₁ − φ_d,1, φ₃ − φ_d,3, tracking error, joint separation)`` of this state (rad,
+        rad, rad, m), floats computed once: the failure test, reward, metrics and success
+        all need them (the separation is the bodies', read with the state: per_state keeps
+        it for this state array only)."""
         (d1, d3), _ = self._reference_values()
         phi1, phi3 = state[3:5].tolist()
-        return phi1 - d1, phi3 - d3
+        e1, e3 = phi1 - d1, phi3 - d3
+        return e1, e3, max(abs(e1), abs(e3)), links.anchor_separation(self._anchors)
 
     def _tracking_error(self, state: np.ndarray) -> float:
-        e1, e3 = self._shape_errors(state)
-        return max(abs(e1), abs(e3))
+        """max |φᵢ − φ_d,i| now, rad."""
+        return self._step_values(state)[2]
 
     def _at_end(self) -> bool:
         return self.time >= self.episode_time - 1e-9
@@ -326,7 +325,7 @@ class DiverEnv(PymunkEnv):
         r1, r3 = tau1 / task.max_torque, tau3 / task.max_torque
         terms = {"effort": EFFORT_WEIGHT * (1.0 - (r1 * r1 + r3 * r3) / 2.0)}
         if task.name == "profile":
-            e1, e3 = self._shape_errors(state)
+            e1, e3, _, _ = self._step_values(state)
             error2 = e1 * e1 + e3 * e3
             # numpy's exp, not math.exp: the two differ in the last bit now and then
             terms["tracking"] = (1.0 - EFFORT_WEIGHT) * float(np.exp(-error2 / _TRACKING_SCALE2))
@@ -342,7 +341,7 @@ class DiverEnv(PymunkEnv):
     def _metrics(self, state: np.ndarray) -> dict[str, float]:
         later = Deferred(_gap_and_momentum, state, self._lengths, self._dynamics)  # when the metrics are read
         theta = float(state[2])
-        error = self._tracking_error(state)
+        _, _, error, separation = self._step_values(state)
         self._max_tracking_error = max(self._max_tracking_error, error)
         gap = later
         task = self.task
@@ -356,7 +355,7 @@ class DiverEnv(PymunkEnv):
             "body_angle": theta,
             "entry_error": theta - task.entry_angle,
             "angular_momentum": later,
-            "joint_separation": self._separation(state),
+            "joint_separation": separation,
         })
 
     def _failure(self, state: np.ndarray) -> str | None:
@@ -364,14 +363,14 @@ class DiverEnv(PymunkEnv):
         limit = self.task.joint_limit
         if abs(phi1) > limit or abs(phi3) > limit:
             return "joint limit"
-        if self._separation(state) > self._max_separation:
+        if self._step_values(state)[3] > self._max_separation:
             return "constraint failure"
         return None
 
     def _is_success(self, state: np.ndarray) -> bool:
         task = self.task
         if task.name == "profile":
-            return max(self._max_tracking_error, self._tracking_error(state)) < task.success_tracking
+            return max(self._max_tracking_error, self._step_values(state)[2]) < task.success_tracking
         return self._at_end() and self._entered(state)
 
     def _entered(self, state: np.ndarray) -> bool:

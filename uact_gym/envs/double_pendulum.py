@@ -188,14 +188,17 @@ class DoublePendulumEnv(PymunkEnv):
         return np.array([self.time, *state.tolist(), *self._reference_now()], dtype=np.float32)
 
     @per_state
-    def _errors(self, state: np.ndarray) -> tuple[float, float]:
-        """``θ − θ_d`` now (rad), as floats (the same IEEE differences as the arrays')."""
+    def _step_values(self, state: np.ndarray) -> tuple[float, float, float]:
+        """``(θ₁ − θ_d,1, θ₂ − θ_d,2, joint separation)`` of this state (rad, rad, m), floats
+        computed once (the same IEEE differences as the arrays'): the failure test, reward,
+        metrics and success all need them (the separation is the bodies', read with the
+        state: per_state keeps it for this state array only)."""
         theta1, theta2 = state[:2].tolist()
         d1, d2 = self._reference_now()[:2]
-        return theta1 - d1, theta2 - d2
+        return theta1 - d1, theta2 - d2, links.anchor_separation(self._anchors)
 
     def _reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
-        e1, e2 = self._errors(state)
+        e1, e2, _ = self._step_values(state)
         error2 = e1 * e1 + e2 * e2
         tau1, tau2 = action.tolist()
         u1, u2 = tau1 / self.task.max_torque, tau2 / self.task.max_torque  # NumPy's quotients, on floats
@@ -206,13 +209,13 @@ class DoublePendulumEnv(PymunkEnv):
         return float(sum(terms.values())), terms
 
     def _metrics(self, state: np.ndarray) -> dict[str, float]:
-        e1, e2 = self._errors(state)
+        e1, e2, separation = self._step_values(state)
         later = Deferred(_energy_and_tip_height, state, self.params)  # when the metrics are read
         return Metrics({  # the base takes it as it is (no search for Deferred values)
             "tracking_error": max(abs(e1), abs(e2)),
             "tip_height": later,
             "energy": later,
-            "joint_separation": self._separation(state),
+            "joint_separation": separation,
         })
 
     def _failure(self, state: np.ndarray) -> str | None:
@@ -220,22 +223,17 @@ class DoublePendulumEnv(PymunkEnv):
         theta1, theta2 = state.tolist()[:2]
         if abs(theta1) > fall or abs(theta2) > fall:
             return "fell"
-        if self._separation(state) > self._max_separation:
+        if self._step_values(state)[2] > self._max_separation:
             return "constraint failure"
         return None
 
     def _is_success(self, state: np.ndarray) -> bool:
-        e1, e2 = self._errors(state)
+        e1, e2, _ = self._step_values(state)
         tolerance = self.task.success_error
         return abs(e1) < tolerance and abs(e2) < tolerance
 
     def _task_held(self, state: np.ndarray) -> bool:
         return self._is_success(state)
-
-    @per_state
-    def _separation(self, state: np.ndarray) -> float:
-        """:meth:`joint_separation` in the simulator ``state`` was read from, once per step."""
-        return links.anchor_separation(self._anchors)
 
     # ------------------------------------------------------------------ pymunk scene
     def _disturbance_target(self, name: str) -> pymunk.Body:

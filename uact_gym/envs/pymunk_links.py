@@ -65,11 +65,13 @@ def anchor_separation(anchors) -> float:
     ``local_to_world`` makes (``cpBodyLocalToWorld``) and ``Vec2d.length``'s
     ``sqrt(x**2 + y**2)`` on its floats."""
     to_world, sqrt = chipmunk.cpBodyLocalToWorld, math.sqrt
-    gaps = []
+    largest = None
     for a, anchor_a, b, anchor_b in anchors:
         pa, pb = to_world(a, anchor_a), to_world(b, anchor_b)
-        gaps.append(sqrt((pa.x - pb.x) ** 2 + (pa.y - pb.y) ** 2))
-    return max(gaps) if gaps else 0.0
+        gap = sqrt((pa.x - pb.x) ** 2 + (pa.y - pb.y) ** 2)
+        if largest is None or gap > largest:  # max()'s rule: the first of equals, a later one only if greater
+            largest = gap
+    return 0.0 if largest is None else largest
 
 
 def body_handles(bodies) -> tuple[Any, ...]:
