@@ -44,8 +44,8 @@ def mean_square(values: np.ndarray, scale: float = 1.0) -> float:
     per-call cost; else NumPy's."""
     n = len(values)
     if 0 < n < 8:
-        squares = [q * q for q in (v / scale for v in values.tolist())]
-        return sum(squares) / n
+        quotients = [v / scale for v in values.tolist()]
+        return sum([q * q for q in quotients]) / n
     return float(np.mean((values / scale) ** 2))
 
 

@@ -176,10 +176,11 @@ class SphericalPendulumEnv(OrbitTaskEnv, MujocoSimEnv):
         return np.asarray(state, dtype=np.float32)
 
     def _metrics(self, state: np.ndarray) -> dict[str, float]:
+        _, _, eps1, eps2, _, _, eps1_dot, _ = state.tolist()
         return Metrics({  # the base takes it as it is (no search for Deferred values)
             **self._orbit_metrics(state),
-            "amplitude": Deferred(_amplitude, self.orbit, float(state[2]), float(state[6])),  # when read
-            "out_of_plane": abs(float(state[3])),
+            "amplitude": Deferred(_amplitude, self.orbit, eps1, eps1_dot),  # when read
+            "out_of_plane": abs(eps2),
         })
 
     def _swing_angles(self, state: np.ndarray) -> list[float]:

@@ -374,7 +374,8 @@ class TwoKPiEnv(MujocoSimEnv):
 
     def _reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
         kin = self._kinematics(state)
-        r1, r2, r3 = (a / b for a, b in zip(action.tolist(), self.action_space.high.tolist()))
+        (a1, a2, a3), (b1, b2, b3) = action.tolist(), self.action_space.high.tolist()
+        r1, r2, r3 = a1 / b1, a2 / b2, a3 / b3
         if self.task.reward == "upright_gated":
             upright = 0.5 * (1.0 + self._target_sign() * kin.u[2])
             terms = {
@@ -392,6 +393,7 @@ class TwoKPiEnv(MujocoSimEnv):
 
     def _metrics(self, state: np.ndarray) -> dict[str, float]:
         kin = self._kinematics(state)
+        w1, w2, w3 = state[5:8].tolist()
         tilt = math.acos(max(-1.0, min(1.0, kin.u[2])))
         s_dist = kin.s_distance
         holding = self.hold_window[0] <= self.time + 1e-9 < self.hold_window[1]
@@ -401,7 +403,7 @@ class TwoKPiEnv(MujocoSimEnv):
             "hold_tilt": tilt if holding else 0.0,
             "hold_s_distance": s_dist if holding else 0.0,
             "centre_error": Deferred(_centre_error, kin.S, kin.u, self._l_H, self._reference_centre()),  # when read
-            "joint_speed": max(abs(w) for w in state[5:8].tolist()),
+            "joint_speed": max(abs(w1), abs(w2), abs(w3)),
         })
 
     def _failure(self, state: np.ndarray) -> str | None:
