@@ -506,9 +506,12 @@ class VHCOrbit:
                                           [(j, offset[j], slope[j]) for j in self.others.tolist()])
         _, n, g, others = terms
         theta, theta_dot = x[g], x[n + g]
-        return np.array([theta_dot * theta_dot + self._J(theta),  # conserved_quantity(θ, θ̇)
-                         *[x[j] - (b + a * theta) for j, b, a in others],
-                         *[x[n + j] - a * theta_dot for j, b, a in others]])
+        values = [theta_dot * theta_dot + self._J(theta)]  # conserved_quantity(θ, θ̇)
+        for j, b, a in others:  # y = q_E − (offset + slope θ)
+            values.append(x[j] - (b + a * theta))
+        for j, b, a in others:  # ẏ = q̇_E − slope θ̇
+            values.append(x[n + j] - a * theta_dot)
+        return np.array(values)
 
     def orbit_distance(self, state: np.ndarray) -> float:
         """``‖x⊥‖₂`` (mixed units: rad²/s², m or rad, m/s or rad/s): zero exactly on the orbit."""
