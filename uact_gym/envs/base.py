@@ -623,7 +623,11 @@ class UActEnv(gym.Env, EzPickle):
                 action = np.asarray(action)
             except (TypeError, ValueError):
                 action = np.asarray(None)
-        if action.shape != self.action_space.shape or action.dtype.kind not in "fiu":
+        space = self.action_space
+        bounds = self.__dict__.get("_clip_bounds")
+        if bounds is None or bounds[0] is not space:  # the space's float32 bounds as float64 (exact), once
+            bounds = self._clip_bounds = (space, space.low.astype(np.float64), space.high.astype(np.float64))
+        if action.shape != space.shape or action.dtype.kind not in "fiu":
             raise ValueError(
                 f"action must be a real-valued array of shape {self.action_space.shape} ({', '.join(self.action_names)}), "
                 f"float or int dtype, got {type(action).__name__} of shape {action.shape} and dtype {action.dtype}"
@@ -634,8 +638,8 @@ class UActEnv(gym.Env, EzPickle):
             raise ValueError(f"action must be finite, got {action}")
         # np.minimum(np.maximum(action, low, dtype=float64), high) as NumPy's clip ufunc: the
         # same values for finite actions and nonzero bounds, a new float64 array, in one call
-        # (tests/test_fast_paths.py)
-        return _clip(action, self.action_space.low, self.action_space.high, dtype=np.float64)
+        # (tests/test_fast_paths.py); float64 bounds spare the ufunc a cast of each
+        return _clip(action, bounds[1], bounds[2], dtype=np.float64)
 
     def _info(self, state: np.ndarray, reward_terms: Mapping[str, float]) -> dict[str, Any]:
         metrics = self._metrics(state)
