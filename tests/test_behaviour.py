@@ -42,3 +42,14 @@ def test_an_untrained_policy_leaves_the_pendulum_below_the_horizontal(untrained_
     assert episode["fraction_below"] == 0.0 and episode["min"] > np.pi / 2  # it starts hanging (tilt ≈ π)
     with pytest.raises(ValueError, match="no metric 'height'"):
         behaviour.run_behaviour(untrained_run, "height", 0.0, seeds=[5])
+
+
+def test_the_checkpoint_curve_scores_every_checkpoint_and_the_final_model(untrained_run, tmp_path):
+    import shutil
+
+    run = tmp_path / "run"
+    shutil.copytree(untrained_run, run)
+    (run / "checkpoints").mkdir()
+    shutil.copy(run / "model.zip", run / "checkpoints" / "model_0_steps.zip")  # saved at step 0, as the final one
+    curve = behaviour.checkpoint_curve(run, "tilt", np.pi / 2, seeds=[5])
+    assert curve == {"label": "ppo (the env's defaults)", "steps": [0], "fraction_below": [0.0]}

@@ -4,6 +4,7 @@ and per episode the mean, the minimum and the fraction of steps below a threshol
 ``info["metrics"][metric]``, with the episode's length.
 
     python train/behaviour.py runs/campaign/reward_v0/UAct_2kPi-v1/ppo_seed* --metric tilt --below 1.5708
+    python train/behaviour.py RUN... --metric tilt --below 1.5708 --curve docs/learning_curves/x.png  # every checkpoint
 
 This is the comparable measure when two runs were trained on different rewards (their
 returns are not): e.g. 2kπ's ``tilt`` (rad from upright; π hanging) says how high each
@@ -29,8 +30,9 @@ def episode_stats(values: np.ndarray, below: float) -> dict[str, float]:
             "steps": int(values.size)}
 
 
-def run_behaviour(folder: Path, metric: str, below: float, seeds: list[int]) -> dict[str, Any]:
-    """The final model of the run in ``folder`` on ``seeds``: per-episode :func:`episode_stats`."""
+def run_behaviour(folder: Path, metric: str, below: float, seeds: list[int], model: Path | None = None) -> dict[str, Any]:
+    """The final model of the run in ``folder`` (or the checkpoint ``model``) on ``seeds``:
+    per-episode :func:`episode_stats`."""
     import gymnasium as gym
 
     import uact_gym  # noqa: F401  (registers the ids)
@@ -38,7 +40,7 @@ def run_behaviour(folder: Path, metric: str, below: float, seeds: list[int]) -> 
 
     meta = json.loads((folder / "meta.json").read_text())
     env = gym.make(meta["env_id"], **(meta.get("env_kwargs") or {}))
-    agent = load_sb3(folder / "model.zip", env, meta["algo"])
+    agent = load_sb3(model or folder / "model.zip", env, meta["algo"])
     episodes = []
     for seed in seeds:
         obs, info = env.reset(seed=seed)
@@ -56,6 +58,48 @@ def run_behaviour(folder: Path, metric: str, below: float, seeds: list[int]) -> 
             "algo": meta["algo"], "seed": meta["seed"], "timesteps": meta["timesteps"], "episodes": episodes}
 
 
+def checkpoint_curve(folder: Path, metric: str, below: float, seeds: list[int]) -> dict[str, Any]:
+    """The run's every checkpoint (``checkpoints/model_<step>_steps.zip``) and its final model
+    on ``seeds``: ``steps`` and the mean ``fraction_below`` over the episodes at each."""
+    from uact_gym.agents import zoo
+
+    models = sorted(((zoo.checkpoint_step(p), p) for p in (folder / "checkpoints").glob("model_*_steps.zip")))
+    meta = json.loads((folder / "meta.json").read_text())
+    models.append((int(meta["timesteps"]), folder / "model.zip"))
+    points = [(step, np.mean([e["fraction_below"] for e in run_behaviour(folder, metric, below, seeds, path)["episodes"]]))
+              for step, path in dict(models).items()]
+    kwargs = sorted((meta.get("env_kwargs") or {}).items())
+    label = meta["algo"] + (" (" + ", ".join(f"{k}={v}" for k, v in kwargs) + ")" if kwargs else " (the env's defaults)")
+    return {"label": label, "steps": [p[0] for p in points], "fraction_below": [float(p[1]) for p in points]}
+
+
+def plot_curves(curves: list[dict[str, Any]], path: Path, title: str, ylabel: str) -> Path:
+    """Each run's curve (thin), coloured by its label (method and env kwargs)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    colors = {label: f"C{i}" for i, label in enumerate(dict.fromkeys(c["label"] for c in curves))}
+    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    seen = set()
+    for c in curves:
+        ax.plot(c["steps"], c["fraction_below"], color=colors[c["label"]], lw=1.2, alpha=0.8,
+                label=None if c["label"] in seen else c["label"])
+        seen.add(c["label"])
+    ax.set_xlabel("environment steps")
+    ax.set_ylabel(ylabel)
+    ax.set_ylim(-0.02, 1.02)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(title, fontsize=10)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("runs", nargs="+", help="run folders (with meta.json and model.zip)")
@@ -63,7 +107,21 @@ def main(argv=None) -> int:
     parser.add_argument("--below", type=float, required=True, help="threshold for the fraction of steps below it")
     parser.add_argument("--seeds", type=int, nargs="+", default=[30000, 30001, 30002, 30003, 30004])
     parser.add_argument("--json", default=None, help="also write the results here")
+    parser.add_argument("--curve", default=None, metavar="PNG",
+                        help="evaluate every checkpoint of each run and plot the fraction of steps below the threshold")
     args = parser.parse_args(argv)
+    if args.curve:
+        curves = [checkpoint_curve(Path(r), args.metric, args.below, args.seeds) for r in args.runs]
+        env_id = json.loads((Path(args.runs[0]) / "meta.json").read_text())["env_id"]
+        plot_curves(curves, Path(args.curve), f"{env_id}: each run's checkpoints on seeds {args.seeds}",
+                    f"fraction of steps with {args.metric} < {args.below:g}")
+        for c in curves:
+            print(c["label"], " ".join(f"{s}:{f:.2f}" for s, f in zip(c["steps"], c["fraction_below"])))
+        if args.json:
+            from uact_gym.agents import files
+
+            files.write_json(args.json, curves)
+        return 0
     results = [run_behaviour(Path(r), args.metric, args.below, args.seeds) for r in args.runs]
     for r in results:
         eps = r["episodes"]
