@@ -108,6 +108,25 @@ def test_rl_zoo3_reads_our_hyperparameter_files(tmp_path):
     np.testing.assert_array_equal(wrapped.action_space.high, [1.0])
 
 
+def test_ship_records_the_methods_other_seeds_and_the_card_shows_them(tmp_path, tiny_run):
+    out, meta = tiny_run
+    campaign = tmp_path / "campaign"
+    mine = campaign / "ppo_seed0"
+    shutil.copytree(out, mine)
+    for name, changes in (("ppo_seed1", {"seed": 1}), ("ppo_seed2", {"seed": 2, "env_kwargs": {"episode_time": 3.0}}),
+                          ("sac_seed0", {"algo": "sac"})):
+        (campaign / name).mkdir()
+        score = dict(meta["score"], success_rate=0.5, mean_return=-1.0)
+        (campaign / name / "meta.json").write_text(json.dumps({**meta, **changes, "score": score}))
+    shipped = trainer.ship(mine, meta, "best", agents_dir=tmp_path / "agents")
+    record = json.loads((shipped.parent / "meta.json").read_text())
+    # only seed 1 is the same method on the same env: seed 2 had other env kwargs, sac_seed0 another algorithm
+    assert [r["seed"] for r in record["sibling_runs"]] == [1] and record["sibling_runs"][0]["success_rate"] == 0.5
+    n = len(meta["score"]["seeds"])
+    assert f"seed 1: success {round(0.5 * n)}/{n}, mean return -1.0" in (shipped.parent / "README.md").read_text()
+
+
+
 @pytest.mark.parametrize("meta_path", SHIPPED, ids=[p.parent.parent.name + "/" + p.parent.name for p in SHIPPED])
 def test_shipped_agent_reaches_its_claimed_score(meta_path):
     import gymnasium as gym

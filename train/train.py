@@ -444,10 +444,27 @@ def ship(out: Path, meta: dict[str, Any], which: str = "best", agents_dir: str |
             )
         if _rank(old_score) > _rank(score):
             print(f"--force: replacing a shipped agent that scores better ({_describe(old_score)})")
-    record = dict(meta, shipped=how, shipped_step=step, score=score)
+    record = dict(meta, shipped=how, shipped_step=step, score=score, sibling_runs=sibling_runs(out, meta))
     shipped = zoo.write_agent(source, record, agents_dir)
     print(f"shipped the {how} (step {step:,} of {meta['timesteps']:,}; {why}) to {shipped}: {_describe(score)}")
     return shipped
+
+
+def sibling_runs(out: Path, meta: dict[str, Any]) -> list[dict[str, Any]]:
+    """The other training seeds of the same method beside ``out`` (its folder's siblings
+    whose ``meta.json`` has the same env, env kwargs, algorithm and guide), each with its own
+    score: a shipped agent's card says how the method fared over seeds, not only its best."""
+    keys = ("env_id", "env_kwargs", "algo", "guide")
+    found = []
+    for path in sorted(out.parent.glob("*/meta.json")):
+        if path.parent.resolve() == out.resolve():
+            continue
+        other = json.loads(path.read_text())
+        if "score" in other and all(other.get(k) == meta.get(k) for k in keys):
+            found.append({"seed": other["seed"], "timesteps": other["timesteps"],
+                          "success_rate": other["score"]["success_rate"], "episodes": len(other["score"]["seeds"]),
+                          "mean_return": other["score"]["mean_return"]})
+    return sorted(found, key=lambda r: r["seed"])
 
 
 def score_agent(path: Path, env_id: str, env_kwargs: dict, algo: str, seeds, guide: str | None = None,

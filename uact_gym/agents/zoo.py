@@ -236,6 +236,16 @@ def _guide_row(record: dict[str, Any]) -> str:
     return f"\n| guided by | {text} (docs/learning.md) |"
 
 
+def _siblings_row(record: dict[str, Any]) -> str:
+    """The card's row of the method's other training seeds (``train.py --ship``'s ``sibling_runs``)."""
+    runs = record.get("sibling_runs")
+    if not runs:
+        return ""
+    text = "; ".join(f"seed {r['seed']}: success {round(r['success_rate'] * r['episodes'])}/{r['episodes']}, "
+                     f"mean return {r['mean_return']:.1f}" for r in runs)
+    return f"\n| other training seeds of this method | {text}, each on its own held-out seeds (docs/learned.md) |"
+
+
 def model_card(record: dict[str, Any], shipped_step: int | None = None) -> str:
     """The model card (markdown) of an agent from its training record."""
     env_id, algo = record["env_id"], record["algo"].lower()
@@ -271,7 +281,7 @@ Generated from `meta.json` by `python -m uact_gym.agents`; do not edit by hand.
 | algorithm | {algo.upper()} (`{record['hyperparams'].get('policy', 'MlpPolicy')}`), training seed {record['seed']} |
 | steps | {steps_text}; shipped: {weights} |{_guide_row(record)}
 | training time | {record['wall_clock_s'] / 60:.1f} min wall-clock{cpu_text}, {record.get('threads', 1)} torch thread(s), {record.get('machine', '?')} |
-| score | success {successes}/{len(seeds)}, mean return {score['mean_return']:.1f} on seeds {seeds[0]}–{seeds[-1]} |
+| score | success {successes}/{len(seeds)}, mean return {score['mean_return']:.1f} on seeds {seeds[0]}–{seeds[-1]} |{_siblings_row(record)}
 | versions | {versions} |
 
 ## Load it with plain Gymnasium and SB3
