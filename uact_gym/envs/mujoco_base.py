@@ -162,16 +162,14 @@ class MujocoSimEnv(UActEnv):
         # warning counters are how we learn of it (the base then ends the episode)
         if self._diverged:
             return
-        warnings_before = self._bad_state_warnings()
-        self._step_physics(action)
-        self._diverged = self._bad_state_warnings() != warnings_before
-
-    def _step_physics(self, action: np.ndarray) -> None:
+        counts = self._warning_counts
+        warnings_before = sum(_bad_state_counts(counts.tolist()))  # _bad_state_warnings(), inline
         self._set_control(action)
         if self._pending_push is None and not self._wrenches and not self._forced_rows:
             mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
         else:
             self._step_disturbed()
+        self._diverged = sum(_bad_state_counts(counts.tolist())) != warnings_before
 
     def _step_disturbed(self) -> None:
         """The physics steps of one control period with pushes: before each, the rows of
