@@ -154,16 +154,13 @@ class MujocoSimEnv(UActEnv):
         if abandoned.get("model") is not self.model:
             self._renderer = None  # the failed reset's rebuild closed it; made anew when needed
 
-    def _bad_state_warnings(self) -> int:
-        return sum(_bad_state_counts(self._warning_counts.tolist()))
-
     def _advance(self, action: np.ndarray) -> None:
         # MuJoCo silently resets the data when it meets a non-finite or huge state; its
         # warning counters are how we learn of it (the base then ends the episode)
         if self._diverged:
             return
         counts = self._warning_counts
-        warnings_before = sum(_bad_state_counts(counts.tolist()))  # _bad_state_warnings(), inline
+        warnings_before = sum(_bad_state_counts(counts.tolist()))  # the bad-state warnings so far
         self._set_control(action)
         if self._pending_push is None and not self._wrenches and not self._forced_rows:
             mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
