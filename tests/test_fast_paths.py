@@ -337,3 +337,37 @@ def test_diver_shape_and_rate_are_the_profiles_floats_bit_for_bit(amplitude):
         clear = diver.sine_squared_profile(t, t_f, np.array(amplitude))
         assert [v.hex() for v in (*phi_d, *phi_d_dot)] == [float(v).hex() for v in (*clear[0], *clear[1])]
         assert (phi_d, phi_d_dot) == diver.sine_squared_profile_values(t, t_f, amplitude)[:2]
+
+
+def test_diver_reward_is_the_sum_of_its_terms_bit_for_bit():
+    """The "profile" reward returns effort + tracking for ``float(sum(terms.values()))``
+    (0 + effort + tracking): the same bits, with actions at the bounds (zero effort), at zero
+    and random, and states far off the profile (the tracking term underflows to 0)."""
+    import gymnasium as gym
+
+    import uact_gym  # noqa: F401
+
+    env = gym.make("UAct/Diver-v0", joint_limit=3.1)
+    env.action_space.seed(2)
+    base = env.unwrapped
+    bound = env.action_space.high
+    actions = [bound, -bound, np.array([bound[0], -bound[1]]), np.zeros(2, dtype=np.float32)]
+    seen_zero_effort = seen_zero_tracking = False
+    for seed in range(3):
+        env.reset(seed=seed)
+        for k in range(60):
+            action = actions[k % 4] if k % 5 else env.action_space.sample()
+            _, reward, terminated, truncated, info = env.step(action)
+            terms = info["reward_terms"]
+            assert reward.hex() == float(sum(terms.values())).hex()
+            seen_zero_effort |= terms["effort"] == 0.0
+            seen_zero_tracking |= terms["tracking"] == 0.0
+            state = base.get_state()
+            state[3:5] += 40.0  # far off the profile: exp underflows
+            far, far_terms = base._reward(state, base._check_action(action))
+            assert far.hex() == float(sum(far_terms.values())).hex()
+            seen_zero_tracking |= far_terms["tracking"] == 0.0
+            if terminated or truncated:
+                break
+    assert seen_zero_effort and seen_zero_tracking
+    env.close()

@@ -302,15 +302,15 @@ class DiverEnv(PymunkEnv):
         return np.array(obs, dtype=np.float32)
 
     @per_state
-    def _step_values(self, state: np.ndarray) -> tuple[float, float, float, float]:
-        """``(φ₁ − φ_d,1, φ₃ − φ_d,3, tracking error, joint separation)`` of this state (rad,
-        rad, rad, m), floats computed once: the failure test, reward, metrics and success
-        all need them (the separation is the bodies', read with the state: per_state keeps
-        it for this state array only)."""
+    def _step_values(self, state: np.ndarray) -> tuple[float, float, float, float, float, float, float]:
+        """``(φ₁ − φ_d,1, φ₃ − φ_d,3, tracking error, joint separation, θ, φ₁, φ₃)`` of this
+        state (rad, rad, rad, m, rad, rad, rad), floats computed once: the failure test,
+        reward, metrics and success all need them (the separation is the bodies', read with
+        the state: per_state keeps it for this state array only)."""
         (d1, d3), _ = self._reference_values()
-        phi1, phi3 = state[3:5].tolist()
+        theta, phi1, phi3 = state[2:5].tolist()
         e1, e3 = phi1 - d1, phi3 - d3
-        return e1, e3, max(abs(e1), abs(e3)), links.anchor_separation(self._anchors)
+        return e1, e3, max(abs(e1), abs(e3)), links.anchor_separation(self._anchors), theta, phi1, phi3
 
     def _tracking_error(self, state: np.ndarray) -> float:
         """max |φᵢ − φ_d,i| now, rad."""
@@ -322,26 +322,28 @@ class DiverEnv(PymunkEnv):
     def _reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
         task = self.task
         tau1, tau3 = action.tolist()
-        r1, r3 = tau1 / task.max_torque, tau3 / task.max_torque
-        terms = {"effort": EFFORT_WEIGHT * (1.0 - (r1 * r1 + r3 * r3) / 2.0)}
+        max_torque = task.max_torque
+        r1, r3 = tau1 / max_torque, tau3 / max_torque
+        effort = EFFORT_WEIGHT * (1.0 - (r1 * r1 + r3 * r3) / 2.0)
         if task.name == "profile":
-            e1, e3, _, _ = self._step_values(state)
+            e1, e3, _, _, _, _, _ = self._step_values(state)
             error2 = e1 * e1 + e3 * e3
             # numpy's exp, not math.exp: the two differ in the last bit now and then
-            terms["tracking"] = (1.0 - EFFORT_WEIGHT) * float(np.exp(-error2 / _TRACKING_SCALE2))
-        else:
-            bonus = 0.0
-            if self._at_end():
-                steps = int(round(self.episode_time / self.control_period))
-                miss2 = (state[2] - task.entry_angle) ** 2 / ENTRY_SCALE**2 + float(np.sum(state[3:5] ** 2)) / TRACKING_SCALE**2
-                bonus = (1.0 - EFFORT_WEIGHT) * steps * float(np.exp(-miss2))
-            terms["entry"] = bonus
+            tracking = (1.0 - EFFORT_WEIGHT) * float(np.exp(-error2 / _TRACKING_SCALE2))
+            # sum(terms.values()) is 0 + effort + tracking: effort + tracking, the same bits
+            # (tracking ≥ +0.0, so a -0.0 effort cannot show; tests/test_fast_paths.py)
+            return effort + tracking, {"effort": effort, "tracking": tracking}
+        bonus = 0.0
+        if self._at_end():
+            steps = int(round(self.episode_time / self.control_period))
+            miss2 = (state[2] - task.entry_angle) ** 2 / ENTRY_SCALE**2 + float(np.sum(state[3:5] ** 2)) / TRACKING_SCALE**2
+            bonus = (1.0 - EFFORT_WEIGHT) * steps * float(np.exp(-miss2))
+        terms = {"effort": effort, "entry": bonus}
         return float(sum(terms.values())), terms
 
     def _metrics(self, state: np.ndarray) -> dict[str, float]:
         later = Deferred(_gap_and_momentum, state, self._lengths, self._dynamics)  # when the metrics are read
-        theta = float(state[2])
-        _, _, error, separation = self._step_values(state)
+        _, _, error, separation, theta, _, _ = self._step_values(state)
         self._max_tracking_error = max(self._max_tracking_error, error)
         gap = later
         task = self.task
@@ -359,11 +361,11 @@ class DiverEnv(PymunkEnv):
         })
 
     def _failure(self, state: np.ndarray) -> str | None:
-        phi1, phi3 = state[3:5].tolist()
+        _, _, _, separation, _, phi1, phi3 = self._step_values(state)
         limit = self.task.joint_limit
         if abs(phi1) > limit or abs(phi3) > limit:
             return "joint limit"
-        if self._step_values(state)[3] > self._max_separation:
+        if separation > self._max_separation:
             return "constraint failure"
         return None
 
