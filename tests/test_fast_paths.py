@@ -371,3 +371,33 @@ def test_diver_reward_is_the_sum_of_its_terms_bit_for_bit():
                 break
     assert seen_zero_effort and seen_zero_tracking
     env.close()
+
+
+def test_diver_step_success_is_the_running_max_of_the_tracking_error():
+    """``_is_success`` ("profile", ``success="step"``) reads the running max that ``_metrics``
+    has just updated: ``is_success`` is max(tracking_error so far, reset included) <
+    ``success_tracking`` at every step, through the reference's tracked flight into random
+    torques that break it."""
+    import gymnasium as gym
+
+    import uact_gym  # noqa: F401
+    from uact_gym import baselines
+
+    env = gym.make("UAct/Diver-v0")
+    controller = baselines.make(env)
+    env.action_space.seed(3)
+    obs, info = env.reset(seed=3)
+    tolerance = env.unwrapped.task.success_tracking
+    running = info["metrics"]["tracking_error"]
+    assert info["is_success"] == (running < tolerance)
+    seen = set()
+    for k in range(100):
+        action = controller.predict(obs, episode_start=k == 0)[0] if k < 40 else env.action_space.sample()
+        obs, _, terminated, truncated, info = env.step(action)
+        running = max(running, info["metrics"]["tracking_error"])
+        assert info["is_success"] == (running < tolerance and "failure" not in info)
+        seen.add(info["is_success"])
+        if terminated or truncated:
+            break
+    assert seen == {True, False}
+    env.close()

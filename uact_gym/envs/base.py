@@ -655,7 +655,8 @@ class UActEnv(gym.Env, EzPickle):
         else:
             success = bool(self._is_success(state))
         return {
-            "state": np.array(state, dtype=np.float64),
+            # a float64 state's copy is np.array(state, dtype=np.float64) at half its cost
+            "state": state.copy() if state.dtype == np.float64 else np.array(state, dtype=np.float64),
             "time": self.time,
             "reward_terms": dict(reward_terms),
             "metrics": metrics,

@@ -372,7 +372,8 @@ class DiverEnv(PymunkEnv):
     def _is_success(self, state: np.ndarray) -> bool:
         task = self.task
         if task.name == "profile":
-            return max(self._max_tracking_error, self._step_values(state)[2]) < task.success_tracking
+            # the base's _info runs _metrics first, which took this state's error into the max
+            return self._max_tracking_error < task.success_tracking
         return self._at_end() and self._entered(state)
 
     def _entered(self, state: np.ndarray) -> bool:
