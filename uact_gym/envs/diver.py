@@ -31,6 +31,9 @@ _LINK_DRAW_RADIUS = 0.06
 #: all links share this non-zero shape-filter group: they never collide with each other
 _DIVER_GROUP = 1
 _LINK_COLOURS = ((40, 90, 170), (200, 80, 40), (60, 150, 80))
+#: the C getters get_state calls, bound once (no lookup on Chipmunk's library per step)
+_get_position, _get_velocity = chipmunk.cpBodyGetPosition, chipmunk.cpBodyGetVelocity
+_get_angle, _get_rate = chipmunk.cpBodyGetAngle, chipmunk.cpBodyGetAngularVelocity
 
 
 def _gap_and_momentum(state: np.ndarray, lengths: tuple[float, ...], dynamics: model.ClosedFormDynamics
@@ -439,8 +442,8 @@ class DiverEnv(PymunkEnv):
     def get_state(self) -> np.ndarray:
         # the C getters pymunk's properties call, on the bodies' handles (no Vec2d built)
         legs, trunk, arms = self._handles
-        position, velocity = chipmunk.cpBodyGetPosition(trunk), chipmunk.cpBodyGetVelocity(trunk)
-        angle, rate = chipmunk.cpBodyGetAngle, chipmunk.cpBodyGetAngularVelocity
+        position, velocity = _get_position(trunk), _get_velocity(trunk)
+        angle, rate = _get_angle, _get_rate
         theta, theta_dot = angle(trunk), rate(trunk)
         return np.array([
             position.x, position.y, theta, theta - angle(legs), angle(arms) - theta,
@@ -458,8 +461,11 @@ class DiverEnv(PymunkEnv):
         self._theta0 = float(q[2])
 
     def _hold(self, action: np.ndarray) -> list[tuple[Any, float]]:
-        # once per control period (the action is held): each link's Chipmunk body and its torque
-        return links.held_torques(self._handles, model.body_torque_values(*action.tolist()))
+        # once per control period (the action is held): each link's Chipmunk body and its
+        # torque, the pairs of links.held_torques built without its call and zip
+        legs, trunk, arms = self._handles
+        legs_torque, trunk_torque, arms_torque = model.body_torque_values(*action.tolist())
+        return [(legs, legs_torque), (trunk, trunk_torque), (arms, arms_torque)]
 
     _apply_forces = staticmethod(links.apply_held_torques)  # each link's torque, every substep
 
