@@ -401,3 +401,34 @@ def test_diver_step_success_is_the_running_max_of_the_tracking_error():
             break
     assert seen == {True, False}
     env.close()
+
+
+@pytest.mark.parametrize("env_id", ["UAct/SphericalPendulum-v0", "UAct/CartPendulumSync-v0"])
+def test_orbit_reward_is_the_sum_of_its_terms_bit_for_bit(env_id):
+    """The orbit tasks' reward returns upright + orbit + force for
+    ``float(sum(terms.values()))`` (0 + upright + orbit + force): the same bits, also with the
+    upright term 0 (tilted past the limit), zero force and the orbit term underflowing."""
+    import gymnasium as gym
+
+    import uact_gym  # noqa: F401
+
+    env = gym.make(env_id)
+    env.action_space.seed(4)
+    base = env.unwrapped
+    seen = set()
+    for seed in range(2):
+        env.reset(seed=seed)
+        for k in range(40):
+            action = np.zeros(env.action_space.shape, dtype=np.float32) if k % 3 == 0 else env.action_space.sample()
+            _, reward, terminated, truncated, info = env.step(action)
+            assert reward.hex() == float(sum(info["reward_terms"].values())).hex()
+            for shift in (0.0, 1.0, 1e4):  # tilted and far off the orbit
+                state = base.get_state()
+                state[len(state) // 2 - 1] += shift
+                value, terms = base._reward(state, base._check_action(action))
+                assert value.hex() == float(sum(terms.values())).hex()
+                seen |= {name for name, term in terms.items() if term == 0.0}
+            if terminated or truncated:
+                break
+    assert seen == {"upright", "orbit", "force"}
+    env.close()

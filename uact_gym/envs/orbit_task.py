@@ -43,6 +43,10 @@ def mean_square(values: np.ndarray, scale: float = 1.0) -> float:
     and the same division, so the same bits: tests/test_fast_paths.py), without NumPy's
     per-call cost; else NumPy's."""
     n = len(values)
+    if n == 2:  # the path below for two entries, unrolled (0 + a² is a²: a² is never -0.0)
+        a, b = values.tolist()
+        a, b = a / scale, b / scale
+        return (a * a + b * b) / 2
     if 0 < n < 8:
         quotients = [v / scale for v in values.tolist()]
         return sum([q * q for q in quotients]) / n
@@ -162,12 +166,12 @@ class OrbitTaskEnv:
 
     def _reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
         task = self.task
-        terms = {
-            "upright": UPRIGHT_WEIGHT * (1.0 - min(1.0, self._tilt_fraction(state))),
-            "orbit": (1.0 - UPRIGHT_WEIGHT) * float(np.exp(-self._orbit_distance(state) / task.distance_scale)),
-            "force": -task.force_cost * mean_square(action, task.force_limit),
-        }
-        return float(sum(terms.values())), terms
+        upright = UPRIGHT_WEIGHT * (1.0 - min(1.0, self._tilt_fraction(state)))
+        orbit = (1.0 - UPRIGHT_WEIGHT) * float(np.exp(-self._orbit_distance(state) / task.distance_scale))
+        force = -task.force_cost * mean_square(action, task.force_limit)
+        # sum(terms.values()) is 0 + upright + orbit + force: upright ≥ +0.0, so the same bits
+        # without the 0 (tests/test_fast_paths.py)
+        return upright + orbit + force, {"upright": upright, "orbit": orbit, "force": force}
 
     def _orbit_metrics(self, state: np.ndarray) -> dict[str, float]:
         """Distance to the orbit and phase on it (fraction of a period; computed when the
