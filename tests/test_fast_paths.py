@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -431,4 +433,58 @@ def test_orbit_reward_is_the_sum_of_its_terms_bit_for_bit(env_id):
             if terminated or truncated:
                 break
     assert seen == {"upright", "orbit", "force"}
+    env.close()
+
+
+@pytest.mark.parametrize("reward", ["v0", "upright_gated"])
+def test_two_k_pi_reward_is_the_sum_of_its_terms_bit_for_bit(reward):
+    """2kPi's reward returns upright + position + effort for ``float(sum(terms.values()))``:
+    the same bits, at the steps and with the pendulum's β turned by π, and with full torques
+    (the effort term 0)."""
+    import gymnasium as gym
+
+    import uact_gym  # noqa: F401
+
+    env = gym.make("UAct/2kPi-v0", reward=reward)
+    env.action_space.seed(5)
+    base = env.unwrapped
+    env.reset(seed=5)
+    seen_zero = False
+    for k in range(30):
+        action = env.action_space.high if k % 4 == 0 else env.action_space.sample()
+        _, value, terminated, _, info = env.step(action)
+        assert value.hex() == float(sum(info["reward_terms"].values())).hex()
+        state = base.get_state()
+        state[4] += math.pi  # β turned by π: another direction of the pendulum
+        flipped, terms = base._reward(state, base._check_action(action))
+        assert flipped.hex() == float(sum(terms.values())).hex()
+        seen_zero |= min(abs(t) for t in terms.values()) < 1e-3
+        if terminated:
+            break
+    assert seen_zero
+    env.close()
+
+
+def test_two_k_pi_failure_names_the_first_joint_out_of_range():
+    """The joint-range test on three floats at once gives the loop's answer: no failure in
+    range, else "joint limit <first joint out of range>"."""
+    import gymnasium as gym
+
+    import uact_gym  # noqa: F401
+
+    env = gym.make("UAct/2kPi-v0")
+    env.reset(seed=0)
+    base = env.unwrapped
+    state = base.get_state()
+    ranges = base._joint_ranges
+    assert base._failure(state.copy()) is None
+    for out in ([0], [1], [2], [1, 2], [0, 2], [0, 1, 2]):
+        for side in (0, 1):
+            bad = state.copy()
+            for j in out:
+                bad[j] = ranges[j][side] + (0.1 if side else -0.1)
+            assert base._failure(bad) == f"joint limit {base._ARM_JOINTS[out[0]]}"
+            at_bound = state.copy()
+            at_bound[out[0]] = ranges[out[0]][side]  # the bound itself is out (strict range)
+            assert base._failure(at_bound) == f"joint limit {base._ARM_JOINTS[out[0]]}"
     env.close()

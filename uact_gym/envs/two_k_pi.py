@@ -383,13 +383,15 @@ class TwoKPiEnv(MujocoSimEnv):
                 "position": POSITION_WEIGHT * upright * math.exp(-((kin.s_distance / self.task.position_scale) ** 2)),
                 "effort": EFFORT_WEIGHT * upright * (1.0 - (r1 * r1 + r2 * r2 + r3 * r3) / 3.0),
             }
-            return float(sum(terms.values())), terms
-        terms = {
-            "upright": UPRIGHT_WEIGHT * 0.5 * (1.0 + self._target_sign() * kin.u[2]),
-            "position": POSITION_WEIGHT * math.exp(-((kin.s_distance / self.task.position_scale) ** 2)),
-            "effort": EFFORT_WEIGHT * (1.0 - (r1 * r1 + r2 * r2 + r3 * r3) / 3.0),
-        }
-        return float(sum(terms.values())), terms
+        else:
+            terms = {
+                "upright": UPRIGHT_WEIGHT * 0.5 * (1.0 + self._target_sign() * kin.u[2]),
+                "position": POSITION_WEIGHT * math.exp(-((kin.s_distance / self.task.position_scale) ** 2)),
+                "effort": EFFORT_WEIGHT * (1.0 - (r1 * r1 + r2 * r2 + r3 * r3) / 3.0),
+            }
+        # sum(terms.values()) is 0 + upright + position + effort: upright >= +0.0 (|u_z| <= 1),
+        # so the same bits without the 0 (tests/test_fast_paths.py)
+        return terms["upright"] + terms["position"] + terms["effort"], terms
 
     def _metrics(self, state: np.ndarray) -> dict[str, float]:
         kin = self._kinematics(state)
@@ -407,9 +409,12 @@ class TwoKPiEnv(MujocoSimEnv):
         })
 
     def _failure(self, state: np.ndarray) -> str | None:
-        for angle, (low, high), name in zip(state[0:3].tolist(), self._joint_ranges, self._ARM_JOINTS):
-            if not low < angle < high:
-                return f"joint limit {name}"
+        yaw, shoulder, elbow = state[0:3].tolist()
+        (yaw_low, yaw_high), (shoulder_low, shoulder_high), (elbow_low, elbow_high) = self._joint_ranges
+        if not (yaw_low < yaw < yaw_high and shoulder_low < shoulder < shoulder_high and elbow_low < elbow < elbow_high):
+            for angle, (low, high), name in zip((yaw, shoulder, elbow), self._joint_ranges, self._ARM_JOINTS):
+                if not low < angle < high:  # the first joint out of its range names the failure
+                    return f"joint limit {name}"
         if self._kinematics(state).s_distance > self.task.workspace_radius:
             return "left the workspace"
         return None
