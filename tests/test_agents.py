@@ -217,6 +217,6 @@ def test_a_later_version_is_served_by_the_agent_trained_on_an_earlier_one():
     later, first = agents.load("UAct/HeavyTop-v1", "ppo"), agents.load("UAct/HeavyTop-v0", "ppo")
     obs, _ = gym.make("UAct/HeavyTop-v1").reset(seed=3)
     np.testing.assert_array_equal(later.predict(obs, deterministic=True)[0], first.predict(obs, deterministic=True)[0])
-    assert zoo.trained_on("UAct/HeavyTop-v1", "td3") == "UAct/HeavyTop-v1"  # none shipped: the id itself
-    with pytest.raises(ValueError, match="no shipped td3 agent"):
-        zoo.find("UAct/HeavyTop-v1", "td3")
+    assert zoo.trained_on("UAct/HeavyTop-v1", "sac") == "UAct/HeavyTop-v1"  # none shipped: the id itself
+    with pytest.raises(ValueError, match="no shipped sac agent"):
+        zoo.find("UAct/HeavyTop-v1", "sac")
