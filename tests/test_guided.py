@@ -139,6 +139,37 @@ def test_dagger_labels_the_learners_states_with_the_teachers_actions():
     assert np.abs(data.actions).max() > 0.01  # the teacher asks for something the learner did not do
 
 
+def test_round_selection_keeps_the_round_that_succeeds_most_alone(tmp_path, monkeypatch):
+    """Each round's saved fit is played alone on the same validation seeds; the most
+    successful is kept, the later one on a tie. Here round k's fit is marked by its own
+    constant action, and a stand-in rollout succeeds in as many of its episodes as the
+    pattern says for that round."""
+    import torch as th
+    from types import SimpleNamespace as NS
+
+    policy = _policy()
+    model = NS(policy=policy)
+    for k in range(4):
+        with th.no_grad():
+            for p in policy.actor.parameters():
+                p.zero_()
+            policy.actor.mu[-2].bias.fill_(0.1 * k)  # tanh(0.1 k): round k acts a constant of its own
+        th.save(policy.state_dict(), tmp_path / f"policy_round{k}.pt")
+    pattern = {0: 0, 1: 3, 2: 1, 3: 3}  # rounds 1 and 3 tie on 3 of 4 episodes
+    seen_seeds = []
+
+    def rollout(env, episodes, seeds, beta, learner, rng):
+        assert beta == 0.0  # the learner alone
+        k = int(round(np.arctanh(float(learner(np.zeros(env.observation_space.shape))[0])) / 0.1))
+        seen_seeds.append(list(seeds))
+        return None, [{"success": i < pattern[k]} for i in range(episodes)]
+
+    monkeypatch.setattr(imitation, "collect", rollout)
+    chosen = imitation.select_round(model, gym.make(ENV), tmp_path, 4, 4, 900_000, np.random.default_rng(0))
+    assert chosen["success"] == [0.0, 0.75, 0.25, 0.75] and chosen["round"] == 3
+    assert all(s == [900_000, 900_001, 900_002, 900_003] for s in seen_seeds)  # the same seeds for every round
+
+
 def test_mixing_needs_a_learner_and_beta_in_range():
     env = gym.make(ENV)
     with pytest.raises(ValueError, match="learner"):

@@ -172,6 +172,10 @@ class ImitationConfig:
     episodes_per_round: learner-visited episodes a round adds.
     beta0, beta_decay: round k (1-based) mixes with β = max(0, beta0 − (k − 1)·beta_decay).
     gradient_steps: Adam steps after the demonstrations and after each round.
+    select_episodes: 0 keeps the last round's fit; n > 0 plays every round's fit alone on n
+        validation episodes (seeds of their own, neither a round's nor the score's) and keeps
+        the one that succeeds most often (ties: the later round) — model selection, since
+        DAgger's fits need not improve from round to round.
     """
 
     demos: int = 40
@@ -182,6 +186,7 @@ class ImitationConfig:
     gradient_steps: int = 20_000
     batch_size: int = 256
     learning_rate: float = 1e-3
+    select_episodes: int = 0
 
     def beta(self, round_number: int) -> float:
         return max(0.0, self.beta0 - (round_number - 1) * self.beta_decay)
@@ -231,4 +236,34 @@ def imitate(model: Any, make_env: Callable[[], gym.Env], config: ImitationConfig
         files.write_json(record_path, record)
         log(f"imitation round {k}: beta {beta:.2f}, {len(data)} samples, visited success {row['visited_success']:.0%}, "
             f"loss {losses[0]:.2e} -> {losses[-1]:.2e}, {row['cpu_s']} CPU s")
+    if config.select_episodes > 0 and "selection" not in record:
+        record["selection"] = select_round(model, env, folder, len(record["rounds"]), config.select_episodes,
+                                           seed_base + VALIDATION_OFFSET, rng)
+        files.write_json(record_path, record)
+        log(f"imitation: kept round {record['selection']['round']} "
+            f"(validation success {record['selection']['success'][record['selection']['round']]:.0%})")
+    if "selection" in record:
+        model.policy.load_state_dict(th.load(folder / f"policy_round{record['selection']['round']}.pt"))
     return record
+
+
+#: validation seeds start here above a run's seed base (its rounds use base + 1000·k, k ≤ 899)
+VALIDATION_OFFSET = 900_000
+
+
+def select_round(model: Any, env: gym.Env, folder: Path, rounds: int, episodes: int, first_seed: int,
+                 rng: np.random.Generator) -> dict[str, Any]:
+    """Play each round's saved fit (``policy_round<k>.pt``, k < ``rounds``) alone on the same
+    ``episodes`` validation seeds from ``first_seed``; returns ``{"round", "success",
+    "seeds"}`` with the success rate per round and the round kept (most successes, the later
+    round on a tie)."""
+    import torch as th
+
+    seeds = list(range(first_seed, first_seed + episodes))
+    success = []
+    for k in range(rounds):
+        model.policy.load_state_dict(th.load(folder / f"policy_round{k}.pt"))
+        _, played = collect(env, episodes, seeds, beta=0.0, learner=policy_actor(model.policy), rng=rng)
+        success.append(float(np.mean([e["success"] for e in played])))
+    best = max(range(rounds), key=lambda k: (success[k], k))
+    return {"round": best, "success": success, "seeds": seeds}
