@@ -114,3 +114,13 @@ def test_runs_on_differently_set_envs_are_separate_methods_and_curves_can_show_s
     np.testing.assert_array_equal(aggregate.curve(tmp_path / "a", "length")["score"], [200.0, 1000.0])
     with pytest.raises(ValueError, match="metric"):
         aggregate.curve(tmp_path / "a", "reward")
+
+
+def test_an_imitation_run_that_selected_its_round_is_its_own_method(tmp_path):
+    _run(tmp_path / "a", 0, 60.0, 0, samples=100)
+    selected = _run(tmp_path / "b", 0, 60.0, 0, samples=100)
+    meta = json.loads((selected / "meta.json").read_text())
+    meta["guide_record"]["selection"] = {"round": 1, "success": [0.0, 1.0], "seeds": [1, 2]}
+    (selected / "meta.json").write_text(json.dumps(meta))
+    assert aggregate.collect(tmp_path) == {"UAct/Diver-v1": {"td3+dagger": [tmp_path / "a"],
+                                                            "td3+dagger (round selected)": [selected]}}

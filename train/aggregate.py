@@ -145,13 +145,16 @@ def plot_curves(runs: Mapping[str, list[Path]], path: Path, title: str, metric: 
 def collect(root: Path) -> dict[str, dict[str, list[Path]]]:
     """Run folders under ``root`` (each with a ``meta.json``) as env → method → folders, the
     method being ``<algo>`` or ``<algo>+<guide>``, followed by the run's env kwargs when it
-    had any (``ppo (reward=v0)``): runs of one method on differently set envs are not pooled."""
+    had any (``ppo (reward=v0)``): runs of one method on differently set envs are not pooled;
+    an imitation run that selected its round on validation episodes is ``... (round selected)``."""
     table: dict[str, dict[str, list[Path]]] = {}
     for meta_path in sorted(Path(root).rglob("meta.json")):
         meta = json.loads(meta_path.read_text())
         if "score" not in meta:
             continue
         method = meta["algo"] + (f"+{meta['guide']}" if meta.get("guide") else "")
+        if "selection" in (meta.get("guide_record") or {}):
+            method += " (round selected)"  # an imitation run that kept its best round on validation seeds
         if meta.get("env_kwargs"):
             method += " (" + ", ".join(f"{k}={v}" for k, v in sorted(meta["env_kwargs"].items())) + ")"
         table.setdefault(meta["env_id"], {}).setdefault(method, []).append(meta_path.parent)

@@ -233,6 +233,10 @@ def _guide_row(record: dict[str, Any]) -> str:
     if rounds:
         text += (f"; {len(rounds)} imitation rounds, {rounds[-1]['samples']:,} teacher-labelled samples, "
                  f"{sum(r['cpu_s'] for r in rounds) / 60:.1f} CPU min")
+    selection = (record.get("guide_record") or {}).get("selection")
+    if selection:
+        text += (f"; kept round {selection['round']}, the most successful alone on {len(selection['seeds'])} "
+                 f"validation episodes ({100 * selection['success'][selection['round']]:.0f} %)")
     return f"\n| guided by | {text} (docs/learning.md) |"
 
 
