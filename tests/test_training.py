@@ -52,6 +52,24 @@ def test_short_training_checkpoints_resumes_and_scores(tmp_path):
     assert np.isfinite(meta["score"]["mean_return"]) and meta["command"].startswith("python")
 
 
+def test_a_killed_session_still_counts_when_the_run_resumes(tmp_path):
+    """A session killed before its end leaves ``session.json`` (written with the checkpoints);
+    the resumed run's meta.json counts it between the first and the last session."""
+    common = ["--env", "UAct/Unicycle-v0", "--algo", "ppo", "--seed", "0", "--out", str(tmp_path),
+              "--eval-freq", "1024", "--checkpoint-freq", "1024", "--eval-episodes", "1", "--no-progress",
+              "--env-kwarg", "episode_time=2.0"]
+    first = trainer.train(trainer.parse_args(common + ["--timesteps", "2048"]))
+    assert not (tmp_path / "session.json").exists()  # a normal end folds it into meta.json
+    killed = {"command": "python train.py (killed)", "from_timesteps": 2048, "to_timesteps": 3072,
+              "wall_clock_s": 100.0, "cpu_s": 90.0}
+    (tmp_path / "session.json").write_text(json.dumps(killed))
+    second = trainer.train(trainer.parse_args(common + ["--timesteps", "4096", "--resume"]))
+    assert [x["to_timesteps"] for x in second["sessions"]] == [2048, 3072, 4096]
+    assert second["sessions"][1]["interrupted"] is True
+    assert second["cpu_s"] == pytest.approx(first["cpu_s"] + 90.0 + second["sessions"][2]["cpu_s"], abs=0.11)
+    assert not (tmp_path / "session.json").exists()
+
+
 def test_ship_copies_the_best_checkpoint_with_its_own_score(tmp_path, tiny_run, capsys):
     out, meta = tiny_run
     shipped = trainer.ship(out, meta, "best", agents_dir=tmp_path / "agents")

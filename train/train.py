@@ -276,7 +276,33 @@ def _callbacks():
                 files.write_json(self.path, self.record)
             return True
 
-    return AtomicCheckpointCallback, ResumableEvalCallback, Clock
+    class SessionRecord(BaseCallback):
+        """Writes this session's record so far (``_session_row``) to ``path`` every ``every``
+        calls, with the checkpoints: a session killed before its end still counts in the
+        run's ``meta.json`` when the run is resumed (``_interrupted_session``)."""
+
+        def __init__(self, path: Path, every: int, row: Callable[[int], dict[str, Any]]):
+            super().__init__()
+            self.path, self.every, self.row = path, every, row
+
+        def _on_step(self) -> bool:
+            if self.n_calls % self.every == 0:
+                files.write_json(self.path, self.row(int(self.num_timesteps)))
+            return True
+
+    return AtomicCheckpointCallback, ResumableEvalCallback, Clock, SessionRecord
+
+
+def _interrupted_session(path: Path) -> list[dict[str, Any]]:
+    """The record a killed session left in ``session.json`` (its progress at its last
+    checkpoint), as a list of zero or one sessions; a normal end removes the file."""
+    if not path.exists():
+        return []
+    try:
+        return [dict(json.loads(path.read_text()), interrupted=True)]
+    except (json.JSONDecodeError, UnicodeDecodeError, TypeError, ValueError) as error:
+        warnings.warn(f"{path} does not read ({error}); that session's record is lost", stacklevel=2)
+        return []
 
 
 def _earlier_sessions(path: Path) -> list[dict[str, Any]]:
@@ -296,7 +322,7 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     import stable_baselines3
     from stable_baselines3.common.callbacks import CallbackList
 
-    AtomicCheckpointCallback, ResumableEvalCallback, Clock = _callbacks()
+    AtomicCheckpointCallback, ResumableEvalCallback, Clock, SessionRecord = _callbacks()
 
     torch.set_num_threads(args.threads)
     entry = load_hyperparams(args.env, args.algo, args.hyperparams)
@@ -336,6 +362,8 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     else:
         model = Algo(run.get("policy", "MlpPolicy"), env, seed=args.seed, device="cpu", verbose=0,
                      tensorboard_log=str(out / "tb"), **algo_kwargs)
+    interrupted = _interrupted_session(out / "session.json") if args.resume else []
+    command = "python " + " ".join(shlex.quote(a) for a in sys.argv)
     tic_cpu, tic_wall = time.process_time(), time.perf_counter()
     guide_record = guide.before_rl(model, out, resumed=resumed_from is not None,
                                    make_env=lambda: gym.make(args.env, **env_kwargs))
@@ -346,6 +374,10 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
         ResumableEvalCallback(eval_env, out / "eval", resumed_from, eval_freq=max(args.eval_freq // n_envs, 1),
                               n_eval_episodes=args.eval_episodes, deterministic=True, verbose=0),
         Clock(out / "eval" / "clock.json", max(args.eval_freq // n_envs, 1)),
+        SessionRecord(out / "session.json", max(args.checkpoint_freq // n_envs, 1),
+                      lambda at: {"command": command, "from_timesteps": resumed_from or 0, "to_timesteps": at,
+                                  "wall_clock_s": round(time.perf_counter() - tic_wall, 1),
+                                  "cpu_s": round(time.process_time() - tic_cpu, 1)}),
     ])
     remaining = steps - (resumed_from or 0)
     tic, tic_cpu = time.perf_counter(), time.process_time()
@@ -358,11 +390,10 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     score = score_agent(out / "model.zip", args.env, env_kwargs, args.algo,
                         seeds=range(args.seed + 20_000, args.seed + 20_000 + args.eval_episodes), guide=args.guide,
                         guide_kwargs=guide.kwargs)
-    command = "python " + " ".join(shlex.quote(a) for a in sys.argv)
     # a resumed run continues the earlier runs in this folder: their commands and time count
     # (an imitation pass resumed from its record also continues them)
     continued = resumed_from is not None or (args.resume and args.guide in ("bc", "dagger"))
-    earlier = _earlier_sessions(out / "meta.json") if continued else []
+    earlier = (_earlier_sessions(out / "meta.json") if continued else []) + interrupted
     sessions = earlier + [{"command": command, "from_timesteps": resumed_from or 0,
                            "to_timesteps": int(model.num_timesteps), "wall_clock_s": round(wall, 1),
                            "cpu_s": round(cpu, 1)}]
@@ -382,6 +413,7 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     if layout is not None:
         meta["observation_layout"] = layout
     files.write_json(out / "meta.json", meta)
+    (out / "session.json").unlink(missing_ok=True)  # this session is in meta.json now
     if args.ship and args.guide == "residual":
         raise ShipError("--ship: a residual agent acts only inside ResidualControl, which the shipped agents' "
                         "loader does not rebuild; keep it in its run folder")
