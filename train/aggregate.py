@@ -28,6 +28,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from uact_gym.agents import files
+from uact_gym.benchmark import leaderboard
 
 ROOT = Path(__file__).resolve().parents[1]
 README_MARKERS = ("<!-- learned:start -->", "<!-- learned:end -->")
@@ -195,14 +196,6 @@ def cost(folders: list[Path]) -> dict[str, Any]:
     return {"steps": steps, "samples": samples, "cpu_h": cpu_h, "seeds": sorted(seeds), "machines": sorted(machines)}
 
 
-def _table_order(env_id: str) -> tuple[int, str]:
-    """The system table's order (unknown ids last, by name)."""
-    from uact_gym import systems
-
-    ids = systems.all_ids()
-    return (ids.index(env_id) if env_id in ids else len(ids), env_id)
-
-
 def _span(values: list[float], fmt: str) -> str:
     """``a`` when all runs agree (to the format), else ``a–b``."""
     low, high = fmt.format(min(values)), fmt.format(max(values))
@@ -248,7 +241,7 @@ def main(argv=None) -> int:
     report: dict[str, Any] = {}
     costs: dict[str, dict[str, Any]] = {}
     episodes: dict[str, dict[str, int]] = {}
-    for env_id, methods in sorted(found.items(), key=lambda item: _table_order(item[0])):
+    for env_id, methods in sorted(found.items(), key=lambda item: leaderboard.env_order(item[0])):
         scored = {m: successes(f) for m, f in methods.items()}
         report[env_id] = iqm_ci(scored, reps=args.reps)
         costs[env_id] = {m: cost(f) for m, f in methods.items()}

@@ -37,22 +37,17 @@ def run_behaviour(folder: Path, metric: str, below: float, seeds: list[int], mod
 
     import uact_gym  # noqa: F401  (registers the ids)
     from uact_gym.evaluation.policies import load_sb3
+    from uact_gym.evaluation.rollout import run_episode
 
     meta = json.loads((folder / "meta.json").read_text())
     env = gym.make(meta["env_id"], **(meta.get("env_kwargs") or {}))
     agent = load_sb3(model or folder / "model.zip", env, meta["algo"])
     episodes = []
     for seed in seeds:
-        obs, info = env.reset(seed=seed)
-        values, done = [], False
-        while not done:
-            action, _ = agent.predict(obs, deterministic=True)
-            obs, _, terminated, truncated, info = env.step(action)
-            if metric not in info.get("metrics", {}):
-                raise ValueError(f"{meta['env_id']} has no metric {metric!r}; it has {', '.join(info['metrics'])}")
-            values.append(info["metrics"][metric])
-            done = terminated or truncated
-        episodes.append(episode_stats(np.asarray(values, dtype=np.float64), below))
+        episode = run_episode(env, agent, seed=seed)
+        if metric not in episode.metrics:
+            raise ValueError(f"{meta['env_id']} has no metric {metric!r}; it has {', '.join(episode.metrics)}")
+        episodes.append(episode_stats(episode.metrics[metric][1:], below))  # the steps', not the reset's
     env.close()
     return {"run": str(folder), "env_id": meta["env_id"], "env_kwargs": meta.get("env_kwargs") or {},
             "algo": meta["algo"], "seed": meta["seed"], "timesteps": meta["timesteps"], "episodes": episodes}

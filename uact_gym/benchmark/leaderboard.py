@@ -76,7 +76,8 @@ def figure_name(env_id: str) -> str:
     return env_id.replace("/", "_") + ".png"
 
 
-def _order(env_id: str) -> tuple[int, str]:
+def env_order(env_id: str) -> tuple[int, str]:
+    """Sort key: the system table's order (any version of a system together), unknown ids last."""
     from uact_gym import systems
 
     ids = [row.env_id.rsplit("-v", 1)[0] for row in systems.SYSTEMS]
@@ -88,7 +89,7 @@ def rows(chosen: dict[str, tuple[Path, dict[str, Any]]], link_prefix: str = "") 
     """The table's lines (header included)."""
     lines = ["| env | policy | success [95 % CI] | performance (IQM) | robustness | weakest axis (breaking point) "
              "| episodes / level | figure |", "|---|---|---|---|---|---|---|---|"]
-    for env_id in sorted(chosen, key=_order):
+    for env_id in sorted(chosen, key=env_order):
         path, card = chosen[env_id]
         link = f"[figure]({link_prefix}{figure_name(env_id)})"
         for label in sorted(card["policies"], key=lambda name: (name != "analytic", name)):
