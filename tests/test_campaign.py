@@ -66,3 +66,30 @@ def test_a_failing_run_is_reported_and_the_others_kept(tmp_path, capsys):
     assert f"env {ENV}, algo ppo, seed 1" in err and "FileExistsError" in err
     rows = json.loads((tmp_path / "runs" / "tiny" / "summary.json").read_text())
     assert [(r["seed"], r["status"]) for r in rows] == [(0, "trained"), (1, "failed")]
+
+
+def test_a_search_trains_the_default_entry_beside_its_trials_and_keeps_the_better(tmp_path, capsys):
+    argv = _argv(tmp_path, "--optimize", "--timesteps", "128")
+    assert campaign.main([*argv, "--trials", "1"]) == 0
+    folder = tmp_path / "runs" / "tiny"
+    record = json.loads((folder / "tuning.json").read_text())[f"{ENV}:ppo"]
+    assert [t["number"] for t in record["trials"]] == [0] and record["budget_per_trial"] == 128
+    default_meta = json.loads((folder / "UAct_HeavyTop-v0" / "ppo_default" / "meta.json").read_text())
+    trial_meta = json.loads((folder / "UAct_HeavyTop-v0" / "ppo_trial0" / "meta.json").read_text())
+    # the same budget (PPO stops at the first whole rollout past it: n_steps x n_envs differ by trial)
+    assert default_meta["timesteps"] >= 128 and trial_meta["timesteps"] >= 128
+    assert record["default_return"] == default_meta["score"]["mean_return"]
+    assert record["best_return"] == trial_meta["score"]["mean_return"]
+    assert "learning_rate" in record["search_space"]
+    winner_is_trial = trial_meta["score"]["mean_return"] > default_meta["score"]["mean_return"]
+    assert record["winner"] == ("trial 0" if winner_is_trial else "default")
+    kept = yaml.safe_load((folder / "hyperparams" / "ppo.yml").read_text())[ENV]
+    expected = "ppo_trial0" if winner_is_trial else "ppo_default"
+    assert kept == yaml.safe_load((folder / "UAct_HeavyTop-v0" / expected / "hyperparams.yml").read_text())[ENV]
+
+    # a second call with more trials continues the study; the default entry is not trained again
+    assert campaign.main([*argv, "--trials", "2"]) == 0
+    record = json.loads((folder / "tuning.json").read_text())[f"{ENV}:ppo"]
+    assert [t["number"] for t in record["trials"]] == [0, 1]
+    assert json.loads((folder / "UAct_HeavyTop-v0" / "ppo_default" / "meta.json").read_text()) == default_meta
+    assert "2 trials at 128 steps" in capsys.readouterr().out

@@ -22,7 +22,12 @@ score seeds) and writes it to ``<root>/<name>/summary.json``.
 ``--optimize`` searches hyperparameters with **Optuna** instead of training a grid: one
 study per (env, algorithm), sampled with rl-zoo3's search spaces
 (``rl_zoo3.hyperparams_opt.HYPERPARAMS_SAMPLER``) over the entry of ``--hyperparams-dir``
-and scored by the trained agent's mean return on the score seeds. Trials are asked for in
+and scored by the trained agent's mean return on the score seeds. The entry the search
+starts from is trained once at the same budget beside the trials, so the record says
+whether the search beat it; the better of the two per (env, algorithm) is written to
+``<root>/<name>/hyperparams/<algo>.yml`` (train its seeds with ``--hyperparams-dir`` that
+folder) and the search itself (trials, budget per trial, search space, scores) to
+``<root>/<name>/tuning.json``. Trials are asked for in
 batches of ``--workers``, each batch trained as parallel units (Optuna's ask-and-tell
 interface), and told back. Why Optuna rather than Ray Tune: it is rl-zoo3's tool, so the
 search spaces and the YAML entries it produces are the ones this project already trains
@@ -227,10 +232,17 @@ def sampled_entry(trial, algo: str, base: dict[str, Any], n_actions: int) -> dic
 
 
 def optimize(args) -> tuple[list[dict], list[str]]:
-    """One Optuna study per (env, algo), ``args.trials`` trials each, batches of ``workers``."""
+    """One Optuna study per (env, algo), ``args.trials`` trials each, batches of ``workers``.
+
+    The entry the search starts from (the ``--hyperparams-dir`` one) is trained once at the
+    same budget beside the trials (folder ``<algo>_default``, its mean return kept in the
+    study's user attribute ``default_return``), so the search says whether it beat it. The
+    winner per (env, algo), sampled or default, is written to ``<folder>/hyperparams/<algo>.yml``
+    (train it with ``--hyperparams-dir <folder>/hyperparams``) and the search's record (trials,
+    budget per trial, search space, both returns) to ``<folder>/tuning.json``.
+    """
     import gymnasium as gym
     import optuna
-    import yaml
 
     from uact_gym.execution import default_workers
 
@@ -244,41 +256,95 @@ def optimize(args) -> tuple[list[dict], list[str]]:
         for algo in args.algos:
             hyperparams = _hyperparams_path(args, algo)
             base = trainer.load_hyperparams(env_id, algo, hyperparams)
+            budget = _budget(args, env_id, algo, hyperparams)
             study = optuna.create_study(study_name=f"{env_id}:{algo}", storage=storage, direction="maximize",
                                         sampler=optuna.samplers.TPESampler(seed=args.seeds[0]), load_if_exists=True)
             for stale in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
                 study.tell(stale.number, state=optuna.trial.TrialState.FAIL)  # left running by an interruption
             done = lambda: len(study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,  # noqa: E731
                                                                          optuna.trial.TrialState.FAIL)))
-            while done() < args.trials:
+            env_folder = folder / env_id.replace("/", "_")
+            default_pending = "default_return" not in study.user_attrs
+            while done() < args.trials or default_pending:
                 trials, units = [], []
-                for _ in range(min(batch, args.trials - done())):
+                if default_pending:
+                    units.append(_search_unit(args, env_id, algo, env_folder / f"{algo}_default", base, budget, None))
+                    trials.append(None)
+                for _ in range(min(batch - len(units), args.trials - done())):
                     trial = study.ask()
-                    out = folder / env_id.replace("/", "_") / f"{algo}_trial{trial.number}"
-                    out.mkdir(parents=True, exist_ok=True)
-                    entry_path = out / "hyperparams.yml"
-                    entry_path.write_text(yaml.safe_dump({env_id: sampled_entry(trial, algo, base, n_actions)}))
-                    argv = _train_argv(argparse.Namespace(**{**vars(args), "resume": False}), env_id, algo,
-                                       args.seeds[0], out, entry_path)
-                    units.append(TrainUnit(env_id, algo, args.seeds[0], str(out), argv,
-                                           _budget(args, env_id, algo, hyperparams), trial.number))
+                    units.append(_search_unit(args, env_id, algo, env_folder / f"{algo}_trial{trial.number}",
+                                              sampled_entry(trial, algo, base, n_actions), budget, trial.number))
                     trials.append(trial)
                 report = run_units(units, run_train_unit, backend=args.backend, workers=args.workers, address=args.address,
                                    progress=args.progress, label=f"{env_id} {algo} trials", ray_init=_ray_init(args))
-                for trial, unit, result in zip(trials, units, report.results):
-                    if result is not None and result["mean_return"] is not None:
-                        study.tell(trial, result["mean_return"])
-                        rows.append(result)
                 failed = {f.index: f for f in report.failures}
-                for index, failure in failed.items():
-                    study.tell(trials[index], state=optuna.trial.TrialState.FAIL)
-                    rows.append({**_row(units[index], {}, "failed"), "error": failure.error})
-                    failures.append(f"{units[index].describe()}: {failure.error}")
-            if study.best_trial is not None and any(t.state == optuna.trial.TrialState.COMPLETE for t in study.trials):
-                best = study.best_trial
-                print(f"{env_id} {algo}: best trial {best.number}, mean return {best.value:.4g}, "
-                      f"entry in {folder / env_id.replace('/', '_') / f'{algo}_trial{best.number}' / 'hyperparams.yml'}")
+                for index, (trial, unit, result) in enumerate(zip(trials, units, report.results)):
+                    value = None if index in failed or result is None else result["mean_return"]
+                    if trial is None:  # the default entry: kept if it trained, re-run next call if not
+                        if value is not None:
+                            study.set_user_attr("default_return", value)
+                        default_pending = False
+                    elif value is not None:
+                        study.tell(trial, value)
+                    else:
+                        study.tell(trial, state=optuna.trial.TrialState.FAIL)
+                    if index in failed:
+                        rows.append({**_row(unit, {}, "failed"), "error": failed[index].error})
+                        failures.append(f"{unit.describe()}: {failed[index].error}")
+                    elif result is not None:
+                        rows.append(result)
+            _record_search(folder, env_id, algo, study, base, budget, env_folder)
     return rows, failures
+
+
+def _search_unit(args, env_id: str, algo: str, out: Path, entry: dict[str, Any], budget: int,
+                 trial: int | None) -> TrainUnit:
+    """A fresh run of ``entry`` in ``out`` (its ``hyperparams.yml`` written there)."""
+    import yaml
+
+    out.mkdir(parents=True, exist_ok=True)
+    entry_path = out / "hyperparams.yml"
+    entry_path.write_text(yaml.safe_dump({env_id: entry}))
+    argv = _train_argv(argparse.Namespace(**{**vars(args), "resume": False}), env_id, algo, args.seeds[0], out,
+                       entry_path)
+    return TrainUnit(env_id, algo, args.seeds[0], str(out), argv, budget, trial)
+
+
+def _record_search(folder: Path, env_id: str, algo: str, study, base: dict[str, Any], budget: int,
+                   env_folder: Path) -> None:
+    """Write the winner's entry into ``<folder>/hyperparams/<algo>.yml`` and the search into ``tuning.json``."""
+    import optuna
+    import yaml
+
+    complete = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
+    default_return = study.user_attrs.get("default_return")
+    best = max(complete, key=lambda t: t.value) if complete else None
+    if best is None and default_return is None:
+        return
+    sampled_wins = best is not None and (default_return is None or best.value > default_return)
+    if sampled_wins:
+        entry = yaml.safe_load((env_folder / f"{algo}_trial{best.number}" / "hyperparams.yml").read_text())[env_id]
+    else:
+        entry = base
+    entries_path = folder / "hyperparams" / f"{algo}.yml"
+    entries_path.parent.mkdir(exist_ok=True)
+    entries = yaml.safe_load(entries_path.read_text()) if entries_path.exists() else {}
+    entries_path.write_text(yaml.safe_dump({**(entries or {}), env_id: entry}))
+
+    record_path = folder / "tuning.json"
+    record = json.loads(record_path.read_text()) if record_path.exists() else {}
+    record[f"{env_id}:{algo}"] = {
+        "budget_per_trial": budget, "score": "mean return on the score seeds", "sampler": "TPE, rl-zoo3 search space",
+        "trials": [{"number": t.number, "state": t.state.name, "value": t.value, "params": t.params}
+                   for t in study.trials],
+        "search_space": {name: repr(dist) for name, dist in (best.distributions if best else {}).items()},
+        "default_return": default_return, "best_trial": best.number if best else None,
+        "best_return": best.value if best else None, "winner": f"trial {best.number}" if sampled_wins else "default",
+    }
+    record_path.write_text(json.dumps(record, indent=1))
+    won = f"trial {best.number} ({best.value:.4g})" if sampled_wins else f"the default entry ({default_return:.4g})"
+    print(f"{env_id} {algo}: {len(complete)} trials at {budget} steps, default entry {default_return}, "
+          f"best: {won}; entry in {entries_path}")
 
 
 def print_summary(name: str, rows: list[dict]) -> None:
