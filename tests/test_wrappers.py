@@ -276,3 +276,61 @@ def test_encoder_reports_multiples_of_its_resolution_and_the_difference_quotient
 def test_encoder_and_actuator_refuse_bad_arguments_by_name(make, words):
     with pytest.raises(ValueError, match=words):
         make()
+
+
+def _residual_run(tmp_path, scale: float, guide: str = "residual"):
+    """An untrained residual PPO agent saved as a training run leaves it (model.zip + meta.json)."""
+    import json
+
+    from stable_baselines3 import PPO
+
+    residual_env = gym.wrappers.RescaleAction(ResidualControl(gym.make("UAct/Unicycle-v1"), scale=scale), -1.0, 1.0)
+    model = PPO("MlpPolicy", residual_env, seed=0, policy_kwargs={"net_arch": [8], "log_std_init": 0.0})
+    run = tmp_path / "ppo_residual_seed0"
+    run.mkdir()
+    model.save(run / "model.zip")
+    (run / "meta.json").write_text(json.dumps({"guide": guide, "guide_kwargs": {"scale": scale}}))
+    return run / "model.zip"
+
+
+def test_a_residual_run_loads_as_one_policy_acting_as_residual_control_does(tmp_path):
+    from uact_gym.evaluation.policies import load_policy, load_sb3
+    from uact_gym.evaluation.rollout import run_episode
+    from uact_gym.wrappers import ResidualPolicy
+
+    path = _residual_run(tmp_path, scale=0.3)
+    env = gym.make("UAct/Unicycle-v1")
+    policy = load_policy(str(path), env)
+    assert isinstance(policy, ResidualPolicy)
+    np.testing.assert_allclose(policy.high, 0.3 * env.action_space.high, rtol=1e-6)
+    episode = run_episode(env, policy, seed=4)
+
+    # the same agent inside ResidualControl, stepped by hand: the same states and applied actions
+    wrapped = ResidualControl(gym.make("UAct/Unicycle-v1"), scale=0.3)
+    agent = load_sb3(path, wrapped)
+    obs, _ = wrapped.reset(seed=4)
+    applied = []
+    for _ in range(len(episode.actions)):
+        obs, _, terminated, truncated, info = wrapped.step(agent.predict(obs, deterministic=True)[0])
+        applied.append(info["reference_action"] + info["residual_action"])
+        if terminated or truncated:
+            break
+    np.testing.assert_array_equal(np.asarray(applied, dtype=np.float32), episode.actions)
+    np.testing.assert_array_equal(obs, episode.observations[-1])
+    assert np.abs(episode.actions).max() > 0  # the untrained agent's residuals are not all zero
+
+
+def test_a_run_with_another_guide_loads_as_a_plain_agent_and_a_broken_record_is_named(tmp_path):
+    from uact_gym.evaluation.policies import PolicyLoadError, load_policy
+    from uact_gym.wrappers import ResidualPolicy
+
+    env = gym.make("UAct/Unicycle-v1")
+    other = tmp_path / "other"
+    other.mkdir()
+    plain = load_policy(str(_residual_run(other, 0.3, guide="dagger")), env)
+    assert not isinstance(plain, ResidualPolicy)
+    np.testing.assert_allclose(plain.high, env.action_space.high)  # it acts alone, over the whole bound
+    broken = _residual_run(tmp_path, 0.3)
+    (broken.parent / "meta.json").write_text("{not json")
+    with pytest.raises(PolicyLoadError, match="meta.json"):
+        load_policy(str(broken), env)

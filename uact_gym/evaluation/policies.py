@@ -4,10 +4,14 @@
 * ``ppo``, ``sac``, ``td3``, ... — the agent shipped for the env (``uact_gym.agents``);
 * a path to an SB3 or sb3-contrib ``.zip`` — loaded with the algorithm named by ``algo``
   or, when that is not given, the one read from the file (``uact_gym.agents.algo_from_zip``).
+  A residual agent (a ``train.py --guide residual`` run: its folder's ``meta.json`` says
+  ``"guide": "residual"``) is loaded with its reference controller as one
+  :class:`~uact_gym.wrappers.ResidualPolicy`, at the run's residual ``scale``.
 """
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Any
 
@@ -33,8 +37,28 @@ def load_policy(name: str, env: Any, algo: str | None = None, **controller_overr
         zoo.check_layout(zoo.meta(env_id, name), env)  # a changed layout: refused, naming the change
         return load_sb3(path, env, name)
     if name.endswith(".zip") or Path(name).exists():
+        residual = residual_run_kwargs(Path(name))
+        if residual is not None:
+            from uact_gym.wrappers.analytic import ResidualPolicy
+
+            return ResidualPolicy.for_env(lambda residual_env: load_sb3(name, residual_env, algo), env, **residual)
         return load_sb3(name, env, algo)
     raise PolicyLoadError(
         f"unknown policy {name!r}: use 'analytic', a shipped agent's algorithm ({', '.join(a.lower() for a in ALGORITHMS)}) "
         "or a path to an SB3 .zip file"
     )
+
+
+def residual_run_kwargs(path: Path) -> dict[str, Any] | None:
+    """``ResidualControl``'s settings if ``path`` is the agent of a residual training run
+    (``meta.json`` beside it with ``"guide": "residual"``), else ``None``."""
+    meta_path = path.parent / "meta.json"
+    if not meta_path.is_file():
+        return None
+    try:
+        meta = json.loads(meta_path.read_text())
+    except (OSError, json.JSONDecodeError) as error:
+        raise PolicyLoadError(f"{meta_path}: unreadable run record beside the agent: {error}") from None
+    if meta.get("guide") != "residual":
+        return None
+    return dict(meta.get("guide_kwargs") or {})

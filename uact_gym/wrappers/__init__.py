@@ -6,9 +6,9 @@ aids: :class:`ResidualControl` (residual RL on top of the reference controller),
 :class:`TeacherAction` (the reference action in ``info`` for imitation).
 """
 
-from uact_gym.wrappers.analytic import ResidualControl, TeacherAction
+from uact_gym.wrappers.analytic import ResidualControl, ResidualPolicy, TeacherAction
 from uact_gym.wrappers.perturbations import (ActionDelay, ActionNoise, ActuatorGain, Encoder, ObservationNoise,
                                             RandomizeParams, RandomPushes)
 
 __all__ = ["RandomizeParams", "ObservationNoise", "ActionNoise", "ActionDelay", "RandomPushes", "ActuatorGain", "Encoder",
-           "ResidualControl", "TeacherAction"]
+           "ResidualControl", "ResidualPolicy", "TeacherAction"]

@@ -44,10 +44,51 @@ class ResidualControl(gym.Wrapper):
     def step(self, action):
         residual = np.clip(checked_action(self.env, action), self.action_space.low, self.action_space.high)
         reference, _ = self.controller.predict(self._obs)
-        obs, reward, terminated, truncated, info = self.env.step((reference + residual).astype(np.float32))
+        obs, reward, terminated, truncated, info = self.env.step(applied_action(reference, residual))
         info["reference_action"], info["residual_action"] = reference, residual
         self._obs = obs
         return obs, reward, terminated, truncated, info
+
+
+def applied_action(reference: np.ndarray, residual: np.ndarray) -> np.ndarray:
+    """What residual control applies: the controller's action plus the (already bounded)
+    residual, float32, shape of the env's action."""
+    return (reference + residual).astype(np.float32)
+
+
+class ResidualPolicy:
+    """A residual agent and its reference controller as one policy, acting as
+    :class:`ResidualControl` applies them: the controller's action plus the agent's, the
+    agent's clipped to the residual bounds. So a residual agent is evaluated and
+    benchmarked like any policy (SB3's ``predict`` signature, ``reset`` between episodes).
+
+    Args:
+        agent: the residual policy (``predict``), acting in the residual space.
+        controller: the reference controller (``predict``, ``reset``).
+        residual_space: the residual's Box, ``scale`` times the env's bounds
+            (``ResidualControl(env, scale).action_space``).
+    """
+
+    def __init__(self, agent: Any, controller: Any, residual_space: gym.spaces.Box):
+        self.agent, self.controller = agent, controller
+        self.low, self.high = residual_space.low, residual_space.high
+
+    @classmethod
+    def for_env(cls, agent_loader: Any, env: gym.Env, scale: float = 0.2) -> "ResidualPolicy":
+        """The residual policy on ``env``: ``agent_loader(residual_env)`` loads the agent
+        against the env as ``ResidualControl(env, scale)`` presents it."""
+        residual_env = ResidualControl(env, scale=scale)
+        return cls(agent_loader(residual_env), residual_env.controller, residual_env.action_space)
+
+    def reset(self) -> None:
+        self.controller.reset()
+        if hasattr(self.agent, "reset"):
+            self.agent.reset()
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        residual, _ = self.agent.predict(observation, deterministic=deterministic)
+        reference, _ = self.controller.predict(observation)
+        return applied_action(reference, np.clip(residual, self.low, self.high)), None
 
 
 class TeacherAction(gym.Wrapper):
