@@ -199,3 +199,22 @@ def test_jsrl_guides_only_training_and_residual_wraps_training_evaluation_and_sc
         env = wrap(gym.make(ENV))
         assert isinstance(env, ResidualControl)
         np.testing.assert_allclose(env.action_space.high, 0.1 * gym.make(ENV).action_space.high, rtol=1e-6)
+
+
+def test_critic_warmup_holds_the_actor_while_the_critics_learn_then_lets_it_move():
+    import torch as th
+    from stable_baselines3 import PPO, TD3
+
+    env = gym.wrappers.RescaleAction(gym.make(ENV), -1.0, 1.0)
+    model = TD3("MlpPolicy", env, learning_starts=0, batch_size=16, train_freq=1, gradient_steps=1, policy_delay=1,
+                policy_kwargs={"net_arch": [16]}, seed=0, device="cpu")
+    snapshot = lambda module: [p.detach().clone() for p in module.parameters()]  # noqa: E731
+    changed = lambda before, module: any(not th.equal(a, b) for a, b in zip(before, module.parameters()))  # noqa: E731
+    actor, critic = snapshot(model.actor), snapshot(model.critic)
+    model.learn(total_timesteps=30, callback=imitation.hold_actor_callback(30))
+    assert not changed(actor, model.actor) and changed(critic, model.critic)  # 30 updates, the actor held
+    model.learn(total_timesteps=20, callback=imitation.hold_actor_callback(30), reset_num_timesteps=False)
+    assert changed(actor, model.actor)  # past the warm-up (a resumed run too) the actor follows the critics
+    assert plan.plan("dagger", ENV, {"critic_warmup": 30}).callbacks(None, Path("unused"))  # settings reach the run
+    with pytest.raises(ValueError, match="separate actor"):
+        PPO("MlpPolicy", env, n_steps=16, batch_size=16, device="cpu").learn(16, callback=imitation.hold_actor_callback(8))

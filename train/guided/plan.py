@@ -67,6 +67,10 @@ class Plan:
         return stages(horizon, int(self.kwargs["n_stages"]), float(self.kwargs["first"]))
 
     def callbacks(self, env: Any, out: Path) -> list[Any]:
+        if self.method in ("bc", "dagger") and int(self.kwargs.get("critic_warmup", 0)) > 0:
+            from guided.imitation import hold_actor_callback
+
+            return [hold_actor_callback(int(self.kwargs["critic_warmup"]))]
         if self.method != "jsrl":
             return []
         from guided.jsrl import JumpStartCurriculum
