@@ -124,3 +124,27 @@ def test_an_imitation_run_that_selected_its_round_is_its_own_method(tmp_path):
     (selected / "meta.json").write_text(json.dumps(meta))
     assert aggregate.collect(tmp_path) == {"UAct/Diver-v1": {"td3+dagger": [tmp_path / "a"],
                                                             "td3+dagger (round selected)": [selected]}}
+
+
+def test_runs_of_another_entry_or_budget_are_separate_methods(tmp_path, monkeypatch):
+    import yaml
+
+    hyper = tmp_path / "hyperparams"
+    (hyper / "tuned").mkdir(parents=True)
+    default = {"n_timesteps": 1000, "policy": "MlpPolicy", "learning_rate": 3e-4}
+    tuned = {**default, "learning_rate": 7e-4}
+    (hyper / "td3.yml").write_text(yaml.safe_dump({"UAct/Diver-v1": default}))
+    (hyper / "tuned" / "td3.yml").write_text(yaml.safe_dump({"UAct/Diver-v1": tuned}))
+    monkeypatch.setattr(aggregate, "HYPERPARAMS_DIR", hyper)
+
+    def run(name, entry, steps):
+        folder = _run(tmp_path / "runs" / name, 0, 1.0, steps)
+        meta = json.loads((folder / "meta.json").read_text())
+        (folder / "meta.json").write_text(json.dumps({**meta, "hyperparams": {**entry, "n_timesteps": steps}}))
+        return folder
+
+    a, b = run("a", default, 2_000_416), run("x/b", default, 501_760)  # one entry, two budgets, two roots
+    c, d = run("c", tuned, 2_000_000), run("d", {**default, "learning_rate": 1e-2}, 2_000_000)
+    old = _run(tmp_path / "runs" / "e", 0, 1.0, 501_760)  # a record older than the entries in meta.json
+    assert aggregate.collect(tmp_path / "runs" / "x", *(tmp_path / "runs" / n for n in "acde")) == {"UAct/Diver-v1": {
+        "td3 (0.5M steps)": [b, old], "td3 (2M steps)": [a], "td3 (tuned)": [c], "td3 (own entry)": [d]}}

@@ -31,6 +31,7 @@ from uact_gym.agents import files
 from uact_gym.benchmark import leaderboard
 
 ROOT = Path(__file__).resolve().parents[1]
+HYPERPARAMS_DIR = ROOT / "train" / "hyperparams"
 README_MARKERS = ("<!-- learned:start -->", "<!-- learned:end -->")
 CURVE_METRICS = ("return", "success", "length")
 
@@ -143,23 +144,79 @@ def plot_curves(runs: Mapping[str, list[Path]], path: Path, title: str, metric: 
     return path
 
 
-def collect(root: Path) -> dict[str, dict[str, list[Path]]]:
-    """Run folders under ``root`` (each with a ``meta.json``) as env → method → folders, the
-    method being ``<algo>`` or ``<algo>+<guide>``, followed by the run's env kwargs when it
-    had any (``ppo (reward=v0)``): runs of one method on differently set envs are not pooled;
-    an imitation run that selected its round on validation episodes is ``... (round selected)``."""
-    table: dict[str, dict[str, list[Path]]] = {}
-    for meta_path in sorted(Path(root).rglob("meta.json")):
+def collect(*roots: Path) -> dict[str, dict[str, list[Path]]]:
+    """Run folders under the ``roots`` (each with a ``meta.json``), pooled, as env → method → folders.
+
+    The method is ``<algo>`` or ``<algo>+<guide>``, qualified in parentheses by whatever makes
+    its runs a different experiment, so they are never pooled with the others:
+    ``round selected`` (an imitation run that kept its best round on validation episodes),
+    the run's env kwargs (``reward=v0``), the named hyperparameter entry it trained with
+    (:func:`entry_name`: ``tuned``, ``randomized``, ...), and, only where runs that agree on
+    all that had different step budgets, the budget (``2M steps``).
+    """
+    runs: list[tuple[str, str, list[str], int, Path]] = []
+    for meta_path in [path for root in roots for path in sorted(Path(root).rglob("meta.json"))]:
         meta = json.loads(meta_path.read_text())
         if "score" not in meta:
             continue
-        method = meta["algo"] + (f"+{meta['guide']}" if meta.get("guide") else "")
+        qualifiers = []
         if "selection" in (meta.get("guide_record") or {}):
-            method += " (round selected)"  # an imitation run that kept its best round on validation seeds
-        if meta.get("env_kwargs"):
-            method += " (" + ", ".join(f"{k}={v}" for k, v in sorted(meta["env_kwargs"].items())) + ")"
-        table.setdefault(meta["env_id"], {}).setdefault(method, []).append(meta_path.parent)
+            qualifiers.append("round selected")
+        qualifiers += [f"{k}={v}" for k, v in sorted((meta.get("env_kwargs") or {}).items())]
+        entry = entry_name(meta)
+        if entry is not None:
+            qualifiers.append(entry)
+        method = meta["algo"] + (f"+{meta['guide']}" if meta.get("guide") else "")
+        runs.append((meta["env_id"], method, qualifiers, int(meta.get("timesteps") or 0), meta_path.parent))
+    budgets: dict[tuple[str, str], set[str]] = {}
+    for env_id, method, qualifiers, steps, _ in runs:
+        budgets.setdefault((env_id, _label(method, qualifiers)), set()).add(budget_text(steps))
+    table: dict[str, dict[str, list[Path]]] = {}
+    for env_id, method, qualifiers, steps, folder in runs:
+        if len(budgets[(env_id, _label(method, qualifiers))]) > 1:
+            qualifiers = [*qualifiers, f"{budget_text(steps)} steps"]
+        table.setdefault(env_id, {}).setdefault(_label(method, qualifiers), []).append(folder)
     return table
+
+
+def _label(method: str, qualifiers: list[str]) -> str:
+    return method + (f" ({', '.join(qualifiers)})" if qualifiers else "")
+
+
+def budget_text(steps: int) -> str:
+    """A run's step budget to two significant figures in millions (``501,760`` → ``0.5M``)."""
+    return f"{steps / 1e6:.2g}M"
+
+
+def entry_name(meta: Mapping[str, Any]) -> str | None:
+    """Which hyperparameter entry a run trained with: ``None`` for the default one
+    (``train/hyperparams/<algo>.yml``, or a record without its entry), the folder name of
+    ``train/hyperparams/<folder>/<algo>.yml`` whose entry it is (``tuned``, ``randomized``,
+    ``finetune``), else ``own entry``. The budget (``n_timesteps``) is not compared: a
+    run's own is in its record."""
+    used = meta.get("hyperparams")
+    if used is None:
+        return None
+    env_id, algo = meta["env_id"], meta["algo"]
+    candidates = [(None, HYPERPARAMS_DIR / f"{algo}.yml")] + [
+        (folder.name, folder / f"{algo}.yml") for folder in sorted(HYPERPARAMS_DIR.iterdir()) if folder.is_dir()]
+    for name, path in candidates:
+        if path.is_file() and _without_budget(_entry(path, env_id, algo)) == _without_budget(used):
+            return name
+    return "own entry"
+
+
+def _entry(path: Path, env_id: str, algo: str) -> dict[str, Any] | None:
+    import train as trainer  # train/train.py: the same lookup (a later version falls back to its system's entry)
+
+    try:
+        return trainer.load_hyperparams(env_id, algo, path)
+    except KeyError:
+        return None
+
+
+def _without_budget(entry: Mapping[str, Any] | None) -> dict[str, Any] | None:
+    return None if entry is None else {k: v for k, v in entry.items() if k != "n_timesteps"}
 
 
 def successes(folders: list[Path]) -> np.ndarray:
@@ -233,11 +290,7 @@ def main(argv=None) -> int:
     parser.add_argument("--markdown", default=None, metavar="FILE", help="write the table of methods, costs and IQMs")
     parser.add_argument("--readme", action="store_true", help="also put that table into README.md")
     args = parser.parse_args(argv)
-    found: dict[str, dict[str, list[Path]]] = {}
-    for root in args.roots:
-        for env_id, methods in collect(Path(root)).items():
-            for method, folders in methods.items():
-                found.setdefault(env_id, {}).setdefault(method, []).extend(folders)
+    found = collect(*map(Path, args.roots))
     report: dict[str, Any] = {}
     costs: dict[str, dict[str, Any]] = {}
     episodes: dict[str, dict[str, int]] = {}
