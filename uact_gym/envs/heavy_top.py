@@ -286,8 +286,7 @@ class HeavyTopEnv(MujocoSimEnv):
 
     def get_state(self) -> np.ndarray:
         # [quaternion, Ω, rotor angles, rotor rates]: one gather from qpos ++ qvel
-        d = self.data
-        return np.concatenate((d.qpos, d.qvel))[self._state_index]
+        return np.concatenate((self._qpos_now, self._qvel_now))[self._state_index]
 
     def set_state(self, state: np.ndarray) -> None:
         state = np.asarray(state, dtype=np.float64)

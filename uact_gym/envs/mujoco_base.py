@@ -105,8 +105,7 @@ class MujocoSimEnv(UActEnv):
         model.opt.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{self.integrator.upper()}")
         self.model = model
         self.data = mujoco.MjData(model)
-        #: live view of MuJoCo's warning counters (``data.warning[i].number``), read every step
-        self._warning_counts = self.data.warning.number
+        self._bind_data_views()
         self._clear_disturbances()
         self._diverged = False
         if self._renderer is not None:
@@ -128,14 +127,23 @@ class MujocoSimEnv(UActEnv):
         return self._diverged
 
     # ------------------------------------------------------------------ copies and rollback
+    #: live views into ``self.data`` read every step, made after each build and for a copy
+    #: (never pickled): MuJoCo's warning counters (``data.warning[i].number``), qpos, qvel
+    _DATA_VIEWS = ("_warning_counts", "_qpos_now", "_qvel_now")
+
+    def _bind_data_views(self) -> None:
+        d = self.data
+        self._warning_counts, self._qpos_now, self._qvel_now = d.warning.number, d.qpos, d.qvel
+
     def _capture_sim(self, state: dict[str, Any]) -> None:
         # MjModel and MjData pickle and copy whole (qpos, qvel, act, ctrl, warm start, time,
-        # xfrc_applied, warning counters...); the live view of the counters is made anew
-        state.pop("_warning_counts", None)
+        # xfrc_applied, warning counters...); the live views are made anew
+        for name in self._DATA_VIEWS:
+            state.pop(name, None)
 
     def _restore_sim_copy(self) -> None:
         if self.data is not None:
-            self._warning_counts = self.data.warning.number
+            self._bind_data_views()
 
     def _backup_sim(self) -> Any:
         # a reset that keeps the model resets ``data`` in place: keep its bytes (a spare
@@ -163,7 +171,7 @@ class MujocoSimEnv(UActEnv):
         warnings_before = sum(_bad_state_counts(counts.tolist()))  # the bad-state warnings so far
         self._set_control(action)
         if self._pending_push is None and not self._wrenches and not self._forced_rows:
-            mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
+            mujoco.mj_step(self.model, self.data, self.frame_skip)  # nstep positional: a cheaper call
         else:
             self._step_disturbed()
         self._diverged = sum(_bad_state_counts(counts.tolist())) != warnings_before

@@ -36,12 +36,6 @@ class _Kinematics(NamedTuple):
     s_distance: float
 
 
-def _as_slice(indices: np.ndarray) -> slice | np.ndarray:
-    """Consecutive indices as a slice (reads a view, faster than fancy indexing), others as they are."""
-    start = int(indices[0])
-    return slice(start, start + indices.size) if np.array_equal(indices, np.arange(start, start + indices.size)) else indices
-
-
 class TwoKPiEnv(MujocoSimEnv):
     """
     ## Description
@@ -518,7 +512,8 @@ class TwoKPiEnv(MujocoSimEnv):
         m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)  # a NaN state must stay NaN
         self._qpos = np.array([m.jnt_qposadr[m.joint(n).id] for n in self._ARM_JOINTS + self._CARDAN_JOINTS])
         self._qvel = np.array([m.jnt_dofadr[m.joint(n).id] for n in self._ARM_JOINTS + self._CARDAN_JOINTS])
-        self._qpos_read, self._qvel_read = _as_slice(self._qpos), _as_slice(self._qvel)
+        if self._qpos.tolist() != list(range(m.nq)) or self._qvel.tolist() != list(range(m.nv)):
+            raise RuntimeError("the 2kPi model's joints must be its whole qpos and qvel, in the state's order")
         if self.task.actuation == "velocity":  # the servos: torque K (set-point − rate)
             for i, name in enumerate(self._ARM_JOINTS):
                 a = m.actuator(name).id
@@ -526,7 +521,7 @@ class TwoKPiEnv(MujocoSimEnv):
                 m.actuator_biasprm[a, 2] = -self.speed_loop_gains[i]
 
     def get_state(self) -> np.ndarray:
-        return np.concatenate((self.data.qpos[self._qpos_read], self.data.qvel[self._qvel_read]))  # float64
+        return np.concatenate((self._qpos_now, self._qvel_now))  # float64: the joints are qpos, qvel in order
 
     def set_state(self, state: np.ndarray) -> None:
         state = np.asarray(state, dtype=np.float64)
