@@ -289,7 +289,7 @@ def _residual_run(tmp_path, scale: float, guide: str = "residual"):
     run = tmp_path / "ppo_residual_seed0"
     run.mkdir()
     model.save(run / "model.zip")
-    (run / "meta.json").write_text(json.dumps({"guide": guide, "guide_kwargs": {"scale": scale}}))
+    (run / "meta.json").write_text(json.dumps({"algo": "ppo", "guide": guide, "guide_kwargs": {"scale": scale}}))
     return run / "model.zip"
 
 
@@ -318,6 +318,13 @@ def test_a_residual_run_loads_as_one_policy_acting_as_residual_control_does(tmp_
     np.testing.assert_array_equal(np.asarray(applied, dtype=np.float32), episode.actions)
     np.testing.assert_array_equal(obs, episode.observations[-1])
     assert np.abs(episode.actions).max() > 0  # the untrained agent's residuals are not all zero
+
+    # tables and the leaderboard name it by its run, not by its file
+    from uact_gym.benchmark.scorecard import policy_method
+    from uact_gym.evaluation.cli import policy_label
+
+    assert policy_label(str(path)) == "ppo_residual_seed0" and policy_label("/some/where/agent.zip") == "agent"
+    assert policy_method("UAct/Unicycle-v1", str(path)) == "ppo+residual"
 
 
 def test_a_run_with_another_guide_loads_as_a_plain_agent_and_a_broken_record_is_named(tmp_path):

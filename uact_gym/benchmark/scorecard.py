@@ -85,15 +85,19 @@ def nominal_summary(result: BenchmarkResult, label: str) -> dict[str, Any] | Non
 
 def policy_method(env_id: str, argument: str) -> str:
     """What the leaderboard calls a policy: ``analytic``, a shipped agent's training method
-    (``td3+dagger``: :func:`uact_gym.agents.zoo.method`), or the argument itself (a file)."""
+    (``td3+dagger``: :func:`uact_gym.agents.zoo.method`), a training run's method for the
+    run's own agent file (``ppo+residual``), or the argument itself (another file)."""
     from uact_gym.agents import zoo
     from uact_gym.agents.sb3 import ALGORITHMS
+    from uact_gym.evaluation.policies import run_method
 
     if argument.lower() in (a.lower() for a in ALGORITHMS):
         try:
             return zoo.method(env_id, argument)
         except (OSError, ValueError):
             return argument
+    if argument.endswith(".zip"):
+        return run_method(Path(argument)) or argument
     return argument
 
 

@@ -305,8 +305,13 @@ def _make_env(env_id: str, env_kwargs: dict[str, Any]) -> gym.Env:
 
 
 def policy_label(policy_name: str) -> str:
-    """A policy's name in tables and files: ``analytic``, ``ppo`` or a zip's file stem."""
-    return policy_name if "/" not in policy_name and not policy_name.endswith(".zip") else Path(policy_name).stem
+    """A policy's name in tables and files: ``analytic``, ``ppo``, a zip's file stem, or for
+    the agent of a training run (``meta.json`` beside it) the run's folder name
+    (``ppo_residual_seed0``, not ``model``)."""
+    if "/" not in policy_name and not policy_name.endswith(".zip"):
+        return policy_name
+    path = Path(policy_name)
+    return path.parent.name if (path.parent / "meta.json").is_file() else path.stem
 
 
 def unique_labels(policies: Sequence[str]) -> list[str]:

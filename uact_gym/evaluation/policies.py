@@ -49,16 +49,30 @@ def load_policy(name: str, env: Any, algo: str | None = None, **controller_overr
     )
 
 
-def residual_run_kwargs(path: Path) -> dict[str, Any] | None:
-    """``ResidualControl``'s settings if ``path`` is the agent of a residual training run
-    (``meta.json`` beside it with ``"guide": "residual"``), else ``None``."""
-    meta_path = path.parent / "meta.json"
+def run_record(path: Path) -> dict[str, Any] | None:
+    """The training run's record (``meta.json``) beside an agent file, or ``None`` when the
+    file is not in a ``train.py`` run folder."""
+    meta_path = Path(path).parent / "meta.json"
     if not meta_path.is_file():
         return None
     try:
-        meta = json.loads(meta_path.read_text())
+        return json.loads(meta_path.read_text())
     except (OSError, json.JSONDecodeError) as error:
         raise PolicyLoadError(f"{meta_path}: unreadable run record beside the agent: {error}") from None
-    if meta.get("guide") != "residual":
+
+
+def run_method(path: Path) -> str | None:
+    """``<algo>`` or ``<algo>+<guide>`` of the run an agent file comes from, else ``None``."""
+    meta = run_record(path)
+    if meta is None or "algo" not in meta:
+        return None
+    return meta["algo"] + (f"+{meta['guide']}" if meta.get("guide") else "")
+
+
+def residual_run_kwargs(path: Path) -> dict[str, Any] | None:
+    """``ResidualControl``'s settings if ``path`` is the agent of a residual training run
+    (``meta.json`` beside it with ``"guide": "residual"``), else ``None``."""
+    meta = run_record(path)
+    if meta is None or meta.get("guide") != "residual":
         return None
     return dict(meta.get("guide_kwargs") or {})
