@@ -488,3 +488,40 @@ def test_two_k_pi_failure_names_the_first_joint_out_of_range():
             at_bound[out[0]] = ranges[out[0]][side]  # the bound itself is out (strict range)
             assert base._failure(at_bound) == f"joint limit {base._ARM_JOINTS[out[0]]}"
     env.close()
+
+
+@pytest.mark.parametrize("task", ["swingup", "cycle"])
+def test_two_k_pi_tilt_and_on_target_are_the_clear_versions_bit_for_bit(task):
+    """The per-state kinematics keep the tilt acos(u_z), which the metrics and the success
+    test toward +k read (1.0 * u_z is u_z); toward −k (the cycle after its fall starts) the
+    angle is computed as before. Clear: u from models.two_k_pi.cardan_direction_rate."""
+    import gymnasium as gym
+
+    import uact_gym  # noqa: F401
+    from uact_gym.models import two_k_pi as model
+
+    env = gym.make("UAct/2kPi-v0", task=task)
+    env.reset(seed=0)
+    base = env.unwrapped
+    rng = np.random.default_rng(9)
+    seen = set()
+    for k in range(400):
+        state = base.get_state() + rng.normal(0.0, 1.0, 10) * rng.choice([1e-9, 1e-2, 1.0, 3.0])
+        base.time = base.fall_start + 0.1 if k % 2 and task == "cycle" else 0.0
+        sign = base._target_sign()
+        u = model.cardan_direction_rate(state[0:3], state[5:8], state[3], state[4], state[8], state[9], base.params)[0]
+        S = model.arm_forward(state[0:3], base.params)
+        tilt = math.acos(max(-1.0, min(1.0, float(u[2]))))
+        angle = math.acos(max(-1.0, min(1.0, sign * float(u[2]))))
+        assert base._metrics(state)["tilt"].hex() == tilt.hex()
+        assert base._on_target(state) == base.task.on_target(angle, float(np.linalg.norm(S)))
+        state[3] = math.pi * (k % 3 == 0) + rng.normal(0.0, 0.05)  # near upright or hanging: some on target
+        state[0:3], state[4:] = base.params.nominal_arm_angles, 0.0
+        on = base._on_target(state)
+        u = model.cardan_direction_rate(state[0:3], state[5:8], state[3], state[4], state[8], state[9], base.params)[0]
+        assert on == base.task.on_target(math.acos(max(-1.0, min(1.0, sign * float(u[2])))),
+                                         float(np.linalg.norm(model.arm_forward(state[0:3], base.params))))
+        seen.add((sign, on))
+    assert {(1.0, True), (1.0, False)} <= seen
+    assert task == "swingup" or {(-1.0, True), (-1.0, False)} <= seen
+    env.close()

@@ -28,12 +28,15 @@ _LINK_RADIUS = 0.028
 
 
 class _Kinematics(NamedTuple):
-    """What the task needs of one state (floats): u, u̇ (world), S (m) and |S − O| (m)."""
+    """What the task needs of one state (floats): the state's entries, u, u̇ (world), S (m),
+    |S − O| (m) and the tilt from upright, acos(u_z) (rad)."""
 
+    x: list[float]  # read only, as the rest
     u: tuple[float, float, float]
     u_dot: tuple[float, float, float]
     S: tuple[float, float, float]
     s_distance: float
+    tilt: float
 
 
 class TwoKPiEnv(MujocoSimEnv):
@@ -246,6 +249,8 @@ class TwoKPiEnv(MujocoSimEnv):
         #: the velocity servos' gains K (3,), N·m·s/rad: M_jj/``speed_loop_time``
         self.speed_loop_gains = model.speed_loop_gains(params)
         self._l_H = params.l_H
+        #: the action space's upper bounds as floats (float32 values: the effort term's scale)
+        self._action_high = tuple(self._action_bound().astype(np.float32).tolist())
         self._joint_ranges = [tuple(limits) for limits in params.joint_ranges.tolist()]
         #: ``cycle`` under ``success="held"``: [start, end) of the upright hold's checked stretch, s
         self.upright_check = task.upright_check(self.schedule.swing.T) if task.name == "cycle" else None
@@ -359,16 +364,17 @@ class TwoKPiEnv(MujocoSimEnv):
         x = state.tolist()
         u, u_dot = model.cardan_kinematics(x[0:3], x[5:8], x[3], x[4], x[8], x[9], self.params)
         S = model.arm_forward(x[0:3], self.params)
-        return _Kinematics(u, u_dot, tuple(S.tolist()), math.sqrt(S.dot(S)))  # S·S: as np.linalg.norm
+        tilt = math.acos(max(-1.0, min(1.0, u[2])))
+        return _Kinematics(x, u, u_dot, tuple(S.tolist()), math.sqrt(S.dot(S)), tilt)  # S·S: as np.linalg.norm
 
     def _observation(self, state: np.ndarray) -> np.ndarray:
         kin = self._kinematics(state)
-        x = state.tolist()
+        x = kin.x
         return np.array([*x[0:3], *x[5:8], *kin.u, *kin.u_dot, self.time], dtype=np.float32)
 
     def _reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
         kin = self._kinematics(state)
-        (a1, a2, a3), (b1, b2, b3) = action.tolist(), self.action_space.high.tolist()
+        (a1, a2, a3), (b1, b2, b3) = action.tolist(), self._action_high
         r1, r2, r3 = a1 / b1, a2 / b2, a3 / b3
         if self.task.reward == "upright_gated":
             upright = 0.5 * (1.0 + self._target_sign() * kin.u[2])
@@ -389,8 +395,8 @@ class TwoKPiEnv(MujocoSimEnv):
 
     def _metrics(self, state: np.ndarray) -> dict[str, float]:
         kin = self._kinematics(state)
-        w1, w2, w3 = state[5:8].tolist()
-        tilt = math.acos(max(-1.0, min(1.0, kin.u[2])))
+        w1, w2, w3 = kin.x[5:8]
+        tilt = kin.tilt
         s_dist = kin.s_distance
         holding = self.hold_window[0] <= self.time + 1e-9 < self.hold_window[1]
         return Metrics({  # the base takes it as it is (no search for Deferred values)
@@ -403,13 +409,14 @@ class TwoKPiEnv(MujocoSimEnv):
         })
 
     def _failure(self, state: np.ndarray) -> str | None:
-        yaw, shoulder, elbow = state[0:3].tolist()
+        kin = self._kinematics(state)
+        yaw, shoulder, elbow = kin.x[0:3]
         (yaw_low, yaw_high), (shoulder_low, shoulder_high), (elbow_low, elbow_high) = self._joint_ranges
         if not (yaw_low < yaw < yaw_high and shoulder_low < shoulder < shoulder_high and elbow_low < elbow < elbow_high):
             for angle, (low, high), name in zip((yaw, shoulder, elbow), self._joint_ranges, self._ARM_JOINTS):
                 if not low < angle < high:  # the first joint out of its range names the failure
                     return f"joint limit {name}"
-        if self._kinematics(state).s_distance > self.task.workspace_radius:
+        if kin.s_distance > self.task.workspace_radius:
             return "left the workspace"
         return None
 
@@ -420,7 +427,9 @@ class TwoKPiEnv(MujocoSimEnv):
         """The pendulum within ``success_tilt`` of its target direction and |S − O| <
         ``success_distance`` now (``Task.on_target``)."""
         kin = self._kinematics(state)
-        angle = math.acos(max(-1.0, min(1.0, self._target_sign() * kin.u[2])))  # u·(±k)
+        sign = self._target_sign()
+        # the angle to ±k: acos(u·(±k)); toward +k that is the tilt (1.0 * u_z is u_z)
+        angle = kin.tilt if sign == 1.0 else math.acos(max(-1.0, min(1.0, sign * kin.u[2])))
         return self.task.on_target(angle, kin.s_distance)
 
     def _task_held(self, state: np.ndarray) -> bool:
@@ -538,7 +547,7 @@ class TwoKPiEnv(MujocoSimEnv):
             periods = self._push_periods(push)
             if periods:
                 self.apply_wrench(push["force"], duration=periods * self.control_period)
-        super()._advance(action)
+        MujocoSimEnv._advance(self, action)  # as super()._advance, without the super object per step
 
     def _push_periods(self, push: Mapping[str, Any]) -> int:
         """The reset option's push, in whole control periods: on the first step that starts
