@@ -91,5 +91,6 @@ def test_a_search_trains_the_default_entry_beside_its_trials_and_keeps_the_bette
     assert campaign.main([*argv, "--trials", "2"]) == 0
     record = json.loads((folder / "tuning.json").read_text())[f"{ENV}:ppo"]
     assert [t["number"] for t in record["trials"]] == [0, 1]
+    assert record["trials"][1]["params"] != record["trials"][0]["params"]  # a resumed study samples new points
     assert json.loads((folder / "UAct_HeavyTop-v0" / "ppo_default" / "meta.json").read_text()) == default_meta
     assert "2 trials at 128 steps" in capsys.readouterr().out

@@ -258,7 +258,9 @@ def optimize(args) -> tuple[list[dict], list[str]]:
             base = trainer.load_hyperparams(env_id, algo, hyperparams)
             budget = _budget(args, env_id, algo, hyperparams)
             study = optuna.create_study(study_name=f"{env_id}:{algo}", storage=storage, direction="maximize",
-                                        sampler=optuna.samplers.TPESampler(seed=args.seeds[0]), load_if_exists=True)
+                                        load_if_exists=True)
+            # seeded by the trials so far: a resumed study's sampler must not redraw the points it began with
+            study.sampler = optuna.samplers.TPESampler(seed=args.seeds[0] + len(study.trials))
             for stale in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
                 study.tell(stale.number, state=optuna.trial.TrialState.FAIL)  # left running by an interruption
             done = lambda: len(study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,  # noqa: E731
