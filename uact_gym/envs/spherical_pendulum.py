@@ -8,7 +8,7 @@ import numpy as np
 
 from uact_gym.envs.deferred import Deferred, Metrics
 from uact_gym.envs.mujoco_base import MujocoSimEnv, mjcf_vector
-from uact_gym.envs.orbit_task import OrbitTaskEnv
+from uact_gym.envs.orbit_task import OrbitTaskEnv, orbit_phase
 from uact_gym.models import spherical_pendulum as model
 
 #: the bob is a solid sphere of this radius (relative to l); its own rotational inertia
@@ -176,11 +176,13 @@ class SphericalPendulumEnv(OrbitTaskEnv, MujocoSimEnv):
         return np.asarray(state, dtype=np.float32)
 
     def _metrics(self, state: np.ndarray) -> dict[str, float]:
-        _, _, eps1, eps2, _, _, eps1_dot, _ = state.tolist()
+        # OrbitTaskEnv._orbit_metrics' two, with the amplitude computed by the phase's Deferred
+        swing = Deferred(_phase_and_amplitude, self.orbit, state)  # both when read
         return Metrics({  # the base takes it as it is (no search for Deferred values)
-            **self._orbit_metrics(state),
-            "amplitude": Deferred(_amplitude, self.orbit, eps1, eps1_dot),  # when read
-            "out_of_plane": abs(eps2),
+            "orbit_distance": self._orbit_distance(state),
+            "phase": swing,
+            "amplitude": swing,
+            "out_of_plane": abs(state.tolist()[3]),
         })
 
     def _swing_angles(self, state: np.ndarray) -> list[float]:
@@ -190,19 +192,14 @@ class SphericalPendulumEnv(OrbitTaskEnv, MujocoSimEnv):
         return abs(float(state[3]))
 
     def _tilt_fraction(self, state: np.ndarray) -> float:
-        return (self._tilt(state) / self.task.max_tilt) ** 2
-
-    @staticmethod
-    def _tilt(state: np.ndarray) -> float:
-        """max(|ε₁|, |ε₂|), rad."""
-        eps1, eps2 = state[2:4].tolist()
-        return max(abs(eps1), abs(eps2))
+        eps1, eps2 = state.tolist()[2:4]
+        return (max(abs(eps1), abs(eps2)) / self.task.max_tilt) ** 2  # the tilt max(|ε₁|, |ε₂|), rad
 
     def _failure(self, state: np.ndarray) -> str | None:
+        x1, x2, eps1, eps2 = state.tolist()[:4]
         task = self.task
-        if self._tilt(state) > task.max_tilt:
+        if max(abs(eps1), abs(eps2)) > task.max_tilt:  # the tilt
             return "pendulum fell"
-        x1, x2 = state[:2].tolist()
         if max(abs(x1), abs(x2)) > task.arena_half_size:
             return "puck left the arena"
         return None
@@ -254,9 +251,11 @@ class SphericalPendulumEnv(OrbitTaskEnv, MujocoSimEnv):
         mujoco.mj_forward(self.model, self.data)
 
 
-def _amplitude(orbit, eps1: float, eps1_dot: float) -> dict[str, float]:
-    """The ``amplitude`` metric: ``orbit.amplitude_of(ε₁, ε̇₁)``, rad."""
-    return {"amplitude": orbit.amplitude_of(eps1, eps1_dot)}
+def _phase_and_amplitude(orbit, state: np.ndarray) -> dict[str, float]:
+    """The ``phase`` metric (``orbit_task.orbit_phase``) and the ``amplitude`` metric,
+    ``orbit.amplitude_of(ε₁, ε̇₁)`` (rad)."""
+    _, _, eps1, _, _, _, eps1_dot, _ = state.tolist()
+    return {**orbit_phase(orbit, state), "amplitude": orbit.amplitude_of(eps1, eps1_dot)}
 
 
 __all__ = ["SphericalPendulumEnv", "BOB_RADIUS"]
