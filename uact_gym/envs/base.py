@@ -78,6 +78,9 @@ from uact_gym.models._params import (ModelParams, ModelTask, check_choice, check
                                      NONNEGATIVE, POSITIVE, Bound, UnknownArgumentError, unknown_names_message)
 from uact_gym.models.interface import ObservationLayout
 
+#: NumPy's float64 dtype (an array's ``dtype is _FLOAT64`` is cheaper than ``== np.float64``)
+_FLOAT64 = np.dtype(np.float64)
+
 #: largest rendered frame side, pixels (the usual GL renderbuffer limit)
 MAX_RENDER_SIDE = 16384
 
@@ -655,8 +658,9 @@ class UActEnv(gym.Env, EzPickle):
         else:
             success = bool(self._is_success(state))
         return {
-            # a float64 state's copy is np.array(state, dtype=np.float64) at half its cost
-            "state": state.copy() if state.dtype == np.float64 else np.array(state, dtype=np.float64),
+            # a float64 state's copy is np.array(state, dtype=np.float64) at half its cost (an
+            # equal dtype that is not NumPy's float64 singleton takes the other, equal, path)
+            "state": state.copy() if state.dtype is _FLOAT64 else np.array(state, dtype=np.float64),
             "time": self.time,
             "reward_terms": dict(reward_terms),
             "metrics": metrics,
