@@ -276,20 +276,16 @@ class TwoKPiEnv(MujocoSimEnv):
         time = self.time if time is None else time
         return -1.0 if time >= self.fall_start else 1.0
 
-    def _reference_centre(self) -> tuple[float, float, float]:
-        """H^r now, m: looked up in the schedule tabulated once on the control grid (the env's
-        times are k·control_period); evaluated directly off the grid or beyond the episode."""
-        dt = self.control_period
+    def _centre_rows(self) -> list[tuple[float, float, float]]:
+        """H^r on the control grid, m: row k at time k·control_period (the env's times), over
+        the episode; tabulated once per schedule (see :func:`_centre_at`)."""
         table = self._centre_table
         if table is None or table[0] is not self.schedule:
+            dt = self.control_period
             horizon = self.episode_time if math.isfinite(self.episode_time) else self._default_episode_time()
             n = int(math.ceil(horizon / dt)) + 2
             table = self._centre_table = (self.schedule, [tuple(h) for h in self.schedule.on_grid(dt, n).H.tolist()])
-        k = int(round(self.time / dt))
-        rows = table[1]
-        if 0 <= k < len(rows) and k * dt == self.time:
-            return rows[k]
-        return tuple(self.schedule.evaluate(np.array([self.time])).H[0].tolist())
+        return table[1]
 
     def _reset_option_names(self) -> tuple[str, ...]:
         return super()._reset_option_names() + ("push",)
@@ -404,7 +400,9 @@ class TwoKPiEnv(MujocoSimEnv):
             "s_distance": s_dist,
             "hold_tilt": tilt if holding else 0.0,
             "hold_s_distance": s_dist if holding else 0.0,
-            "centre_error": Deferred(_centre_error, kin.S, kin.u, self._l_H, self._reference_centre()),  # when read
+            # when read: H^r looked up then too
+            "centre_error": Deferred(_centre_error, kin.S, kin.u, self._l_H, self._centre_rows(), self.schedule,
+                                     self.time, self.control_period),
             "joint_speed": max(abs(w1), abs(w2), abs(w3)),
         })
 
@@ -564,9 +562,22 @@ class TwoKPiEnv(MujocoSimEnv):
         return last - k + 1
 
 
-def _centre_error(S: tuple[float, ...], u: tuple[float, ...], l_H: float, H_ref: tuple[float, ...]) -> dict[str, float]:
-    """The ``centre_error`` metric ‖H − H^r‖ (m), H = S + l_H u (``S``, ``u``: the step's
-    kinematics, floats), the norm as np.linalg.norm's (a BLAS dot)."""
+def _centre_at(rows: list[tuple[float, float, float]], schedule: model.ReferenceSchedule, time: float,
+               dt: float) -> tuple[float, float, float]:
+    """H^r at ``time`` (s), m: ``rows[k]`` of the table on the control grid of step ``dt``
+    (``TwoKPiEnv._centre_rows``) at ``time`` = k·dt, else the schedule evaluated directly
+    (off the grid or beyond the table)."""
+    k = int(round(time / dt))
+    if 0 <= k < len(rows) and k * dt == time:
+        return rows[k]
+    return tuple(schedule.evaluate(np.array([time])).H[0].tolist())
+
+
+def _centre_error(S: tuple[float, ...], u: tuple[float, ...], l_H: float, rows: list[tuple[float, float, float]],
+                  schedule: model.ReferenceSchedule, time: float, dt: float) -> dict[str, float]:
+    """The ``centre_error`` metric ‖H − H^r‖ (m) at ``time``, H = S + l_H u (``S``, ``u``: the
+    step's kinematics, floats), H^r by :func:`_centre_at`, the norm as np.linalg.norm's (a BLAS dot)."""
+    H_ref = _centre_at(rows, schedule, time, dt)
     error = np.array([s + l_H * c - h for s, c, h in zip(S, u, H_ref)])
     return {"centre_error": math.sqrt(error.dot(error))}
 
