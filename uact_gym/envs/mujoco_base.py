@@ -127,13 +127,13 @@ class MujocoSimEnv(UActEnv):
         return self._diverged
 
     # ------------------------------------------------------------------ copies and rollback
-    #: live views into ``self.data`` read every step, made after each build and for a copy
-    #: (never pickled): MuJoCo's warning counters (``data.warning[i].number``), qpos, qvel
-    _DATA_VIEWS = ("_warning_counts", "_qpos_now", "_qvel_now")
+    #: live views into ``self.data`` used every step, made after each build and for a copy
+    #: (never pickled): MuJoCo's warning counters (``data.warning[i].number``), qpos, qvel, ctrl
+    _DATA_VIEWS = ("_warning_counts", "_qpos_now", "_qvel_now", "_ctrl_now")
 
     def _bind_data_views(self) -> None:
         d = self.data
-        self._warning_counts, self._qpos_now, self._qvel_now = d.warning.number, d.qpos, d.qvel
+        self._warning_counts, self._qpos_now, self._qvel_now, self._ctrl_now = d.warning.number, d.qpos, d.qvel, d.ctrl
 
     def _capture_sim(self, state: dict[str, Any]) -> None:
         # MjModel and MjData pickle and copy whole (qpos, qvel, act, ctrl, warm start, time,
@@ -242,7 +242,7 @@ class MujocoSimEnv(UActEnv):
         """Look up ids (joints, bodies, actuators) after each (re)build."""
 
     def _set_control(self, action: np.ndarray) -> None:
-        self.data.ctrl[:] = action
+        self._ctrl_now[:] = action  # data.ctrl
 
     # ------------------------------------------------------------------ rendering
     def render(self):
