@@ -94,3 +94,9 @@ def test_a_search_trains_the_default_entry_beside_its_trials_and_keeps_the_bette
     assert record["trials"][1]["params"] != record["trials"][0]["params"]  # a resumed study samples new points
     assert json.loads((folder / "UAct_HeavyTop-v0" / "ppo_default" / "meta.json").read_text()) == default_meta
     assert "2 trials at 128 steps" in capsys.readouterr().out
+
+    import aggregate  # the search's table for the docs: the default entry and both trials, their returns
+
+    table = aggregate.tuning_markdown(folder)
+    assert f"| default | {default_meta['score']['mean_return']:.1f} |" in table
+    assert f"| 0 | {trial_meta['score']['mean_return']:.1f} |" in table and "\n| 1 | " in table

@@ -280,9 +280,37 @@ def markdown(report: Mapping[str, Mapping[str, dict[str, Any]]],
     return "\n".join(lines) + "\n"
 
 
+def tuning_markdown(folder: Path) -> str:
+    """The searches of a ``campaign.py --optimize`` folder (its ``tuning.json``) as one
+    markdown table per (env, algo): the default entry and every trial, with the mean return
+    that scored it, its success on the score seeds, the sampled settings and its CPU time."""
+    record = json.loads((Path(folder) / "tuning.json").read_text())
+    out = []
+    for study, search in record.items():
+        env_id, algo = study.rsplit(":", 1)
+        runs = Path(folder) / env_id.replace("/", "_")
+        out += [f"**{env_id}, {algo}**: {len(search['trials'])} trials of {search['budget_per_trial']:,} steps, "
+                f"scored by the {search['score']}; winner: {search['winner']}.", "",
+                "| trial | mean return | success | sampled settings | CPU s |", "|---|---|---|---|---|"]
+        rows = [("default", search["default_return"], runs / f"{algo}_default", {})]
+        rows += [(str(t["number"]), t["value"], runs / f"{algo}_trial{t['number']}", t["params"]) for t in search["trials"]]
+        for name, value, run, params in rows:
+            meta_path = run / "meta.json"
+            meta = json.loads(meta_path.read_text()) if meta_path.exists() else {}
+            success = meta.get("score", {}).get("success_rate")
+            settings = ", ".join(f"{k}={v:.3g}" if isinstance(v, float) else f"{k}={v}" for k, v in params.items())
+            out.append(f"| {name} | {'failed' if value is None else f'{value:.1f}'} "
+                       f"| {'—' if success is None else f'{success:.0%}'} | {settings or 'the entry as it is'} "
+                       f"| {meta.get('cpu_s', '—')} |")
+        out.append("")
+    return "\n".join(out)
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("roots", nargs="+", help="campaign or train folders (their runs are pooled per env and method)")
+    parser.add_argument("roots", nargs="*", help="campaign or train folders (their runs are pooled per env and method)")
+    parser.add_argument("--tuning", default=None, metavar="FOLDER",
+                        help="print the searches of a campaign.py --optimize folder as markdown tables, then stop")
     parser.add_argument("--plot", default=None, help="folder for one learning-curve figure per env")
     parser.add_argument("--reps", type=int, default=20_000)
     parser.add_argument("--curve", choices=CURVE_METRICS, default="return",
@@ -290,6 +318,11 @@ def main(argv=None) -> int:
     parser.add_argument("--markdown", default=None, metavar="FILE", help="write the table of methods, costs and IQMs")
     parser.add_argument("--readme", action="store_true", help="also put that table into README.md")
     args = parser.parse_args(argv)
+    if args.tuning:
+        print(tuning_markdown(Path(args.tuning)))
+        return 0
+    if not args.roots:
+        parser.error("give the campaign or train folders to aggregate (or --tuning FOLDER)")
     found = collect(*map(Path, args.roots))
     report: dict[str, Any] = {}
     costs: dict[str, dict[str, Any]] = {}
