@@ -479,8 +479,8 @@ class UActEnv(gym.Env, EzPickle):
         whose state, observation and reward were finite."""
         action = self._check_action(action)
         self._advance(action)
-        self._steps += 1
-        self.time = self._steps * self.control_period
+        steps = self._steps = self._steps + 1
+        self.time = steps * self.control_period
         state = self.get_state()
         if self._sim_diverged():
             state = np.full_like(state, np.nan)
@@ -627,10 +627,10 @@ class UActEnv(gym.Env, EzPickle):
             except (TypeError, ValueError):
                 action = np.asarray(None)
         space = self.action_space
-        bounds = self.__dict__.get("_clip_bounds")
-        if bounds is None or bounds[0] is not space:  # the space's float32 bounds as float64 (exact), once
-            bounds = self._clip_bounds = (space, space.low.astype(np.float64), space.high.astype(np.float64))
-        if action.shape != space.shape or action.dtype.kind not in "fiu":
+        bounds = self.__dict__.get("_action_clip")
+        if bounds is None or bounds[0] is not space:  # the space's shape, its float32 bounds as float64 (exact), once
+            bounds = self._action_clip = (space, space.shape, space.low.astype(np.float64), space.high.astype(np.float64))
+        if action.shape != bounds[1] or action.dtype.kind not in "fiu":
             raise ValueError(
                 f"action must be a real-valued array of shape {self.action_space.shape} ({', '.join(self.action_names)}), "
                 f"float or int dtype, got {type(action).__name__} of shape {action.shape} and dtype {action.dtype}"
@@ -641,8 +641,11 @@ class UActEnv(gym.Env, EzPickle):
             raise ValueError(f"action must be finite, got {action}")
         # np.minimum(np.maximum(action, low, dtype=float64), high) as NumPy's clip ufunc: the
         # same values for finite actions and nonzero bounds, a new float64 array, in one call
-        # (tests/test_fast_paths.py); float64 bounds spare the ufunc a cast of each
-        return _clip(action, bounds[1], bounds[2], dtype=np.float64)
+        # (tests/test_fast_paths.py); float64 bounds spare the ufunc a cast of each, and a
+        # float64 action needs no dtype argument
+        if action.dtype is _FLOAT64:
+            return _clip(action, bounds[2], bounds[3])
+        return _clip(action, bounds[2], bounds[3], dtype=_FLOAT64)
 
     def _info(self, state: np.ndarray, reward_terms: Mapping[str, float]) -> dict[str, Any]:
         metrics = self._metrics(state)
