@@ -525,3 +525,25 @@ def test_two_k_pi_tilt_and_on_target_are_the_clear_versions_bit_for_bit(task):
     assert {(1.0, True), (1.0, False)} <= seen
     assert task == "swingup" or {(-1.0, True), (-1.0, False)} <= seen
     env.close()
+
+
+@pytest.mark.parametrize("env_id", ["UAct/SphericalPendulum-v0", "UAct/CartPendulumSync-v0"])
+def test_state_observation_is_numpys_float32_asarray_bit_for_bit(env_id):
+    """``state.astype(np.float32)`` is ``np.asarray(state, dtype=np.float32)``: the same cast,
+    rounding, overflow to ±inf (which ends the episode) and signed zeros, in a new array."""
+    import gymnasium as gym
+
+    import uact_gym  # noqa: F401
+
+    env = gym.make(env_id)
+    env.reset(seed=0)
+    base = env.unwrapped
+    n = len(base.state_names)
+    rng = np.random.default_rng(10)
+    states = rng.normal(size=(500, n)) * 10.0 ** rng.integers(-45, 45, size=(500, n))
+    with np.errstate(over="ignore"):
+        for state in [*states, np.zeros(n), -np.zeros(n), np.full(n, 3.4028235677973366e38)]:
+            obs = base._observation(state)
+            assert obs.dtype == np.float32 and obs is not state
+            assert obs.tobytes() == np.asarray(state, dtype=np.float32).tobytes()
+    env.close()

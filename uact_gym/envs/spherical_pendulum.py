@@ -173,7 +173,7 @@ class SphericalPendulumEnv(OrbitTaskEnv, MujocoSimEnv):
         ])
 
     def _observation(self, state: np.ndarray) -> np.ndarray:
-        return np.asarray(state, dtype=np.float32)
+        return state.astype(np.float32)  # np.asarray(state, dtype=np.float32) at half its cost (a new array either way)
 
     def _metrics(self, state: np.ndarray) -> dict[str, float]:
         # OrbitTaskEnv._orbit_metrics' two, with the amplitude computed by the phase's Deferred
