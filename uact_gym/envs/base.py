@@ -80,6 +80,8 @@ from uact_gym.models.interface import ObservationLayout
 
 #: NumPy's float64 dtype (an array's ``dtype is _FLOAT64`` is cheaper than ``== np.float64``)
 _FLOAT64 = np.dtype(np.float64)
+#: the observations' dtype, float32, as a dtype instance (a cheaper ``dtype`` argument than np.float32)
+OBSERVATION_DTYPE = np.dtype(np.float32)
 
 #: largest rendered frame side, pixels (the usual GL renderbuffer limit)
 MAX_RENDER_SIDE = 16384
@@ -878,4 +880,4 @@ def check_render_size(value: Any) -> tuple[int, int]:
     return check_int("render_size", value[0], side), check_int("render_size", value[1], side)
 
 
-__all__ = ["UActEnv", "per_state", "check_choice", "check_value", "Bound", "POSITIVE"]
+__all__ = ["UActEnv", "per_state", "check_choice", "check_value", "Bound", "POSITIVE", "OBSERVATION_DTYPE"]

@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 import pymunk
 
+from uact_gym.envs.base import OBSERVATION_DTYPE
 from uact_gym.envs.deferred import Deferred, Metrics
 from uact_gym.envs.orbit_task import OrbitTaskEnv, mean_square
 from uact_gym.envs.pymunk_base import PymunkEnv, chipmunk, cp_vect
@@ -189,7 +190,7 @@ class CartPendulumSyncEnv(OrbitTaskEnv, PymunkEnv):
         ])
 
     def _observation(self, state: np.ndarray) -> np.ndarray:
-        return state.astype(np.float32)  # np.asarray(state, dtype=np.float32) at half its cost (a new array either way)
+        return state.astype(OBSERVATION_DTYPE)  # np.asarray(state, dtype=np.float32), cheaper (a new array either way)
 
     def _metrics(self, state: np.ndarray) -> dict[str, float]:
         n = self.task.n_carts

@@ -6,6 +6,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from uact_gym.envs.base import OBSERVATION_DTYPE
 from uact_gym.envs.deferred import Deferred, Metrics
 from uact_gym.envs.mujoco_base import MujocoSimEnv, mjcf_vector
 from uact_gym.envs.orbit_task import OrbitTaskEnv, orbit_phase
@@ -173,7 +174,7 @@ class SphericalPendulumEnv(OrbitTaskEnv, MujocoSimEnv):
         ])
 
     def _observation(self, state: np.ndarray) -> np.ndarray:
-        return state.astype(np.float32)  # np.asarray(state, dtype=np.float32) at half its cost (a new array either way)
+        return state.astype(OBSERVATION_DTYPE)  # np.asarray(state, dtype=np.float32), cheaper (a new array either way)
 
     def _metrics(self, state: np.ndarray) -> dict[str, float]:
         # OrbitTaskEnv._orbit_metrics' two, with the amplitude computed by the phase's Deferred

@@ -9,7 +9,7 @@ from typing import Any, Mapping, NamedTuple
 import mujoco
 import numpy as np
 
-from uact_gym.envs.base import per_state
+from uact_gym.envs.base import OBSERVATION_DTYPE, per_state
 from uact_gym.envs.deferred import Deferred, Metrics
 from uact_gym.envs.mujoco_base import MujocoSimEnv, mjcf_vector
 from uact_gym.models import two_k_pi as model
@@ -366,7 +366,7 @@ class TwoKPiEnv(MujocoSimEnv):
     def _observation(self, state: np.ndarray) -> np.ndarray:
         kin = self._kinematics(state)
         x = kin.x
-        return np.array([*x[0:3], *x[5:8], *kin.u, *kin.u_dot, self.time], dtype=np.float32)
+        return np.array([*x[0:3], *x[5:8], *kin.u, *kin.u_dot, self.time], dtype=OBSERVATION_DTYPE)
 
     def _reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
         kin = self._kinematics(state)
