@@ -15,7 +15,7 @@ sys.path.insert(0, str(ROOT / "train"))
 
 import uact_gym  # noqa: E402,F401
 from uact_gym import baselines  # noqa: E402
-from guided import imitation, jsrl, plan  # noqa: E402
+from guided import finetune, imitation, jsrl, plan  # noqa: E402
 
 ENV = "UAct/Unicycle-v1"
 
@@ -211,10 +211,39 @@ def test_critic_warmup_holds_the_actor_while_the_critics_learn_then_lets_it_move
     snapshot = lambda module: [p.detach().clone() for p in module.parameters()]  # noqa: E731
     changed = lambda before, module: any(not th.equal(a, b) for a, b in zip(before, module.parameters()))  # noqa: E731
     actor, critic = snapshot(model.actor), snapshot(model.critic)
-    model.learn(total_timesteps=30, callback=imitation.hold_actor_callback(30))
+    model.learn(total_timesteps=30, callback=finetune.hold_actor_callback(30))
     assert not changed(actor, model.actor) and changed(critic, model.critic)  # 30 updates, the actor held
-    model.learn(total_timesteps=20, callback=imitation.hold_actor_callback(30), reset_num_timesteps=False)
+    model.learn(total_timesteps=20, callback=finetune.hold_actor_callback(30), reset_num_timesteps=False)
     assert changed(actor, model.actor)  # past the warm-up (a resumed run too) the actor follows the critics
     assert plan.plan("dagger", ENV, {"critic_warmup": 30}).callbacks(None, Path("unused"))  # settings reach the run
     with pytest.raises(ValueError, match="separate actor"):
-        PPO("MlpPolicy", env, n_steps=16, batch_size=16, device="cpu").learn(16, callback=imitation.hold_actor_callback(8))
+        PPO("MlpPolicy", env, n_steps=16, batch_size=16, device="cpu").learn(16, callback=finetune.hold_actor_callback(8))
+
+
+def test_the_teacher_term_holds_fine_tuning_near_the_teacher_and_leaves_a_held_actor_alone(tmp_path):
+    import torch as th
+    from stable_baselines3 import TD3
+
+    env = gym.wrappers.RescaleAction(gym.make(ENV), -1.0, 1.0)
+    states = np.random.default_rng(0).normal(size=(64, *env.observation_space.shape)).astype(np.float32)
+    teacher = np.full((64, 1), 0.5, np.float32)
+    imitation.Dataset(states, teacher).save(tmp_path / "data.npz")
+
+    def fine_tune(callbacks):
+        model = TD3("MlpPolicy", env, learning_starts=0, batch_size=16, train_freq=1, gradient_steps=1, policy_delay=1,
+                    learning_rate=1e-3, policy_kwargs={"net_arch": [16]}, seed=0, device="cpu")
+        model.learn(total_timesteps=300, callback=callbacks)
+        with th.no_grad():
+            return float(th.mean((model.actor(th.as_tensor(states)) - th.as_tensor(teacher)) ** 2))
+
+    alone = fine_tune([])
+    pulled = fine_tune([finetune.regularize_actor_callback(tmp_path / "data.npz", alpha=0.01)])
+    assert pulled < 0.1 * alone  # the teacher term dominates at a small alpha: the actor sits near 0.5 on the data
+    held = fine_tune([finetune.hold_actor_callback(300), finetune.regularize_actor_callback(tmp_path / "data.npz", 0.01)])
+    untrained = TD3("MlpPolicy", env, policy_kwargs={"net_arch": [16]}, seed=0, device="cpu")
+    with th.no_grad():
+        start = float(th.mean((untrained.actor(th.as_tensor(states)) - th.as_tensor(teacher)) ** 2))
+    assert held == pytest.approx(start)  # held: neither the critic's pull nor the teacher's moves it
+    with pytest.raises(ValueError, match="alpha"):
+        finetune.regularize_actor_callback(tmp_path / "data.npz", alpha=0.0)
+    assert len(plan.plan("dagger", ENV, {"critic_warmup": 5, "bc_weight": 2.5}).callbacks(None, tmp_path)) == 2

@@ -176,10 +176,10 @@ class ImitationConfig:
         validation episodes (seeds of their own, neither a round's nor the score's) and keeps
         the one that succeeds most often (ties: the later round) — model selection, since
         DAgger's fits need not improve from round to round.
-    critic_warmup: RL fine-tuning after the pass (``--timesteps`` > 0) holds the imitated
-        actor fixed for its first this many env steps (:class:`HoldActor`), so the critics
-        are fitted to the imitated policy's own episodes before the actor follows them
-        (a fresh critic's first gradients would otherwise undo the imitation).
+    critic_warmup, bc_weight: settings of the RL fine-tuning after the pass (``--timesteps``
+        > 0), not of the pass: the actor held fixed for the first ``critic_warmup`` env steps,
+        and TD3+BC's α for a pull toward the teacher on this pass's data (0: none); see
+        ``guided/finetune.py``.
     """
 
     demos: int = 40
@@ -192,6 +192,7 @@ class ImitationConfig:
     learning_rate: float = 1e-3
     select_episodes: int = 0
     critic_warmup: int = 0
+    bc_weight: float = 0.0
 
     def beta(self, round_number: int) -> float:
         return max(0.0, self.beta0 - (round_number - 1) * self.beta_decay)
@@ -273,35 +274,3 @@ def select_round(model: Any, env: gym.Env, folder: Path, rounds: int, episodes: 
     best = max(range(rounds), key=lambda k: (success[k], k))
     return {"round": best, "success": success, "seeds": seeds}
 
-
-def hold_actor_callback(steps: int) -> Any:
-    """A :class:`HoldActor` callback (SB3 imported only when a run needs it)."""
-    from stable_baselines3.common.callbacks import BaseCallback
-
-    class HoldActor(BaseCallback):
-        """Hold the actor's weights fixed through the updates of the first ``steps`` env
-        steps (released once ``num_timesteps`` passes ``steps``; ``requires_grad`` off: the actor loss still backpropagates into the
-        critics' graph, but the actor's optimizer has nothing to move). Needs a separate
-        actor (TD3, SAC, TQC, CrossQ); a resumed run past ``steps`` is not held."""
-
-        def __init__(self):
-            super().__init__()
-            self.held = False
-
-        def _on_training_start(self) -> None:
-            if getattr(self.model.policy, "actor", None) is None:
-                raise ValueError(f"critic_warmup needs an algorithm with a separate actor (TD3, SAC, TQC, CrossQ), "
-                                 f"not {type(self.model).__name__}")
-            self._hold(self.model.num_timesteps <= steps)
-
-        def _on_step(self) -> bool:
-            if self.held and self.model.num_timesteps > steps:
-                self._hold(False)
-            return True
-
-        def _hold(self, held: bool) -> None:
-            for parameter in _actor_parameters(self.model.policy):
-                parameter.requires_grad_(not held)
-            self.held = held
-
-    return HoldActor()

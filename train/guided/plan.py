@@ -67,10 +67,16 @@ class Plan:
         return stages(horizon, int(self.kwargs["n_stages"]), float(self.kwargs["first"]))
 
     def callbacks(self, env: Any, out: Path) -> list[Any]:
-        if self.method in ("bc", "dagger") and int(self.kwargs.get("critic_warmup", 0)) > 0:
-            from guided.imitation import hold_actor_callback
+        if self.method in ("bc", "dagger"):
+            from guided import finetune
 
-            return [hold_actor_callback(int(self.kwargs["critic_warmup"]))]
+            callbacks = []
+            if int(self.kwargs.get("critic_warmup", 0)) > 0:
+                callbacks.append(finetune.hold_actor_callback(int(self.kwargs["critic_warmup"])))
+            if float(self.kwargs.get("bc_weight", 0)) > 0:
+                callbacks.append(finetune.regularize_actor_callback(out / "imitation" / "data.npz",
+                                                                    float(self.kwargs["bc_weight"]), seed=self.seed))
+            return callbacks
         if self.method != "jsrl":
             return []
         from guided.jsrl import JumpStartCurriculum
