@@ -122,8 +122,12 @@ def test_an_imitation_run_that_selected_its_round_is_its_own_method(tmp_path):
     meta = json.loads((selected / "meta.json").read_text())
     meta["guide_record"]["selection"] = {"round": 1, "success": [0.0, 1.0], "seeds": [1, 2]}
     (selected / "meta.json").write_text(json.dumps(meta))
+    pulled = _run(tmp_path / "c", 0, 60.0, 0, samples=100)
+    meta = json.loads((pulled / "meta.json").read_text())
+    (pulled / "meta.json").write_text(json.dumps({**meta, "guide_kwargs": {"bc_weight": 0.1, "rounds": 8}}))
     assert aggregate.collect(tmp_path) == {"UAct/Diver-v1": {"td3+dagger": [tmp_path / "a"],
-                                                            "td3+dagger (round selected)": [selected]}}
+                                                            "td3+dagger (round selected)": [selected],
+                                                            "td3+dagger (bc_weight=0.1)": [pulled]}}
 
 
 def test_runs_of_another_entry_or_budget_are_separate_methods(tmp_path, monkeypatch):

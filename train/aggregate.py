@@ -150,6 +150,7 @@ def collect(*roots: Path) -> dict[str, dict[str, list[Path]]]:
     The method is ``<algo>`` or ``<algo>+<guide>``, qualified in parentheses by whatever makes
     its runs a different experiment, so they are never pooled with the others:
     ``round selected`` (an imitation run that kept its best round on validation episodes),
+    ``bc_weight=α`` (RL fine-tuning pulled toward the teacher),
     the run's env kwargs (``reward=v0``), the named hyperparameter entry it trained with
     (:func:`entry_name`: ``tuned``, ``randomized``, ...), and, only where runs that agree on
     all that had different step budgets, the budget (``2M steps``).
@@ -162,6 +163,8 @@ def collect(*roots: Path) -> dict[str, dict[str, list[Path]]]:
         qualifiers = []
         if "selection" in (meta.get("guide_record") or {}):
             qualifiers.append("round selected")
+        if (meta.get("guide_kwargs") or {}).get("bc_weight"):  # fine-tuning pulled toward the teacher (TD3+BC's alpha)
+            qualifiers.append(f"bc_weight={meta['guide_kwargs']['bc_weight']:g}")
         qualifiers += [f"{k}={v}" for k, v in sorted((meta.get("env_kwargs") or {}).items())]
         entry = entry_name(meta)
         if entry is not None:
