@@ -50,6 +50,11 @@ def test_short_training_checkpoints_resumes_and_scores(tmp_path):
     assert second["wall_clock_s"] == pytest.approx(sum(x["wall_clock_s"] for x in second["sessions"]))
     meta = json.loads((tmp_path / "meta.json").read_text())
     assert np.isfinite(meta["score"]["mean_return"]) and meta["command"].startswith("python")
+    # a run already past the budget asked for is not touched (its newest checkpoint is not its final weights)
+    final = (tmp_path / "model.zip").read_bytes()
+    (tmp_path / "checkpoints" / "model_4096_steps.zip").unlink()
+    assert trainer.train(trainer.parse_args(common + ["--timesteps", "3072", "--resume"])) == meta
+    assert (tmp_path / "model.zip").read_bytes() == final and json.loads((tmp_path / "meta.json").read_text()) == meta
 
 
 def test_a_killed_session_still_counts_when_the_run_resumes(tmp_path):

@@ -334,6 +334,12 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     train_wrap, eval_wrap = guide.train_wrap(wrap), guide.eval_wrap(wrap)
     name = f"{args.algo}_{args.guide}_seed{args.seed}" if args.guide else f"{args.algo}_seed{args.seed}"
     out = Path(args.out or Path("runs") / "train" / args.env.replace("/", "_") / name)
+    finished = _finished_run(out, steps) if args.resume else None
+    if finished is not None:  # nothing to train: its record and final weights stay as they are
+        if args.ship:
+            _check_shippable(args)
+            ship(out, finished, args.ship_model, agents_dir=args.agents_dir, force=args.force)
+        return finished
     if not args.resume and (checkpoints(out / "checkpoints") or (out / "model.zip").exists()):
         raise FileExistsError(f"{out} already holds a training run; continue it with --resume or choose another --out")
     (out / "checkpoints").mkdir(parents=True, exist_ok=True)
@@ -414,12 +420,27 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
         meta["observation_layout"] = layout
     files.write_json(out / "meta.json", meta)
     (out / "session.json").unlink(missing_ok=True)  # this session is in meta.json now
-    if args.ship and args.guide == "residual":
-        raise ShipError("--ship: a residual agent acts only inside ResidualControl, which the shipped agents' "
-                        "loader does not rebuild; keep it in its run folder")
     if args.ship:
+        _check_shippable(args)
         ship(out, meta, args.ship_model, agents_dir=args.agents_dir, force=args.force)
     return meta
+
+
+def _finished_run(out: Path, steps: int) -> dict[str, Any] | None:
+    """The record of the run in ``out`` if it already trained ``steps`` steps (its final
+    weights in ``model.zip``), else ``None``. Resuming such a run trains nothing: reloading
+    its newest checkpoint would replace the final weights with earlier ones."""
+    meta_path = out / "meta.json"
+    if not (meta_path.is_file() and (out / "model.zip").is_file()):
+        return None
+    meta = json.loads(meta_path.read_text())
+    return meta if "score" in meta and int(meta.get("timesteps") or 0) >= steps > 0 else None
+
+
+def _check_shippable(args: argparse.Namespace) -> None:
+    if args.guide == "residual":
+        raise ShipError("--ship: a residual agent acts only inside ResidualControl, which the shipped agents' "
+                        "loader does not rebuild; keep it in its run folder")
 
 
 def _rank(score: dict[str, Any]) -> tuple[float, float]:
