@@ -111,3 +111,23 @@ def test_campaign_plans_one_run_per_guide_with_its_folder_and_arguments(tmp_path
     guided = trainer.parse_args(list(units[2].argv))
     assert guided.guide == "dagger" and guided.guide_overrides == {"rounds": 3} and guided.seed == 0
     assert trainer.parse_args(list(units[0].argv)).guide is None
+
+
+@pytest.mark.parametrize("path", sorted((ROOT / "train" / "hyperparams").glob("*/*.yml")), ids=lambda p: p.parent.name)
+def test_every_named_entry_builds_its_agent_on_its_wrapped_env(path):
+    """The entries beside the defaults (tuned, randomized, finetune) are read, wrapped and
+    built as train.py builds a run: a broken entry fails here, not after a campaign started."""
+    import yaml
+    from stable_baselines3.common.env_util import make_vec_env
+
+    from uact_gym.agents.sb3 import algorithm_class
+
+    algo = path.stem
+    for env_id in yaml.safe_load(path.read_text()):
+        run, algo_kwargs = trainer.split_hyperparams(trainer.load_hyperparams(env_id, algo, path))
+        wrap = trainer.wrapper_factory(run.get("env_wrapper"))
+        env = make_vec_env(lambda: wrap(gym.make(env_id)), n_envs=1)
+        algo_kwargs = trainer.with_action_noise(algo_kwargs, env.action_space.shape[0])
+        model = algorithm_class(algo)(run.get("policy", "MlpPolicy"), env, device="cpu", **algo_kwargs)
+        assert model.action_space.shape == gym.make(env_id).action_space.shape
+        env.close()

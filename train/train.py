@@ -350,13 +350,7 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
 
     Algo = algorithm_class(args.algo)
     off_policy = args.algo.lower() in OFF_POLICY
-    noise_type, noise_std = algo_kwargs.pop("noise_type", None), algo_kwargs.pop("noise_std", 0.1)
-    if noise_type is not None:  # rl-zoo3's action-noise keys
-        from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
-
-        n_act = env.action_space.shape[0]
-        noise_cls = {"normal": NormalActionNoise, "ornstein-uhlenbeck": OrnsteinUhlenbeckActionNoise}[noise_type]
-        algo_kwargs["action_noise"] = noise_cls(mean=np.zeros(n_act), sigma=noise_std * np.ones(n_act))
+    algo_kwargs = with_action_noise(algo_kwargs, env.action_space.shape[0])
 
     resumed_from = None
     loaded = load_newest_intact(Algo, out / "checkpoints", off_policy, env, tensorboard_log=str(out / "tb")) \
@@ -424,6 +418,19 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
         _check_shippable(args)
         ship(out, meta, args.ship_model, agents_dir=args.agents_dir, force=args.force)
     return meta
+
+
+def with_action_noise(algo_kwargs: dict[str, Any], n_actions: int) -> dict[str, Any]:
+    """``algo_kwargs`` with rl-zoo3's action-noise keys (``noise_type``, ``noise_std``)
+    turned into SB3's ``action_noise`` object for an action of ``n_actions`` components."""
+    algo_kwargs = dict(algo_kwargs)
+    noise_type, noise_std = algo_kwargs.pop("noise_type", None), algo_kwargs.pop("noise_std", 0.1)
+    if noise_type is not None:
+        from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
+
+        noise_cls = {"normal": NormalActionNoise, "ornstein-uhlenbeck": OrnsteinUhlenbeckActionNoise}[noise_type]
+        algo_kwargs["action_noise"] = noise_cls(mean=np.zeros(n_actions), sigma=noise_std * np.ones(n_actions))
+    return algo_kwargs
 
 
 def _finished_run(out: Path, steps: int) -> dict[str, Any] | None:
