@@ -27,7 +27,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from uact_gym.agents import files
+from uact_gym.agents import files, zoo
 from uact_gym.benchmark import leaderboard
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -169,8 +169,7 @@ def collect(*roots: Path) -> dict[str, dict[str, list[Path]]]:
         entry = entry_name(meta)
         if entry is not None:
             qualifiers.append(entry)
-        method = meta["algo"] + (f"+{meta['guide']}" if meta.get("guide") else "")
-        runs.append((meta["env_id"], method, qualifiers, int(meta.get("timesteps") or 0), meta_path.parent))
+        runs.append((meta["env_id"], zoo.method_name(meta), qualifiers, int(meta.get("timesteps") or 0), meta_path.parent))
     budgets: dict[tuple[str, str], set[str]] = {}
     for env_id, method, qualifiers, steps, _ in runs:
         budgets.setdefault((env_id, _label(method, qualifiers)), set()).add(budget_text(steps))

@@ -111,18 +111,6 @@ def _row(unit: TrainUnit, meta: dict[str, Any], status: str) -> dict[str, Any]:
             "success_rate": score.get("success_rate"), "out": unit.out}
 
 
-def _finished(unit: TrainUnit) -> dict[str, Any] | None:
-    """The record of a run that already reached its budget, else ``None``."""
-    meta_path = Path(unit.out) / "meta.json"
-    if not meta_path.exists():
-        return None
-    try:
-        meta = json.loads(meta_path.read_text())
-    except (OSError, json.JSONDecodeError):
-        return None
-    return meta if int(meta.get("timesteps") or 0) >= unit.target_steps else None
-
-
 def _hyperparams_path(args, algo: str) -> Path:
     path = Path(args.hyperparams_dir) / f"{algo}.yml"
     if not path.is_file():
@@ -178,7 +166,7 @@ def _execute(args, units: list[TrainUnit], label: str) -> tuple[list[dict], list
     rows: list[dict | None] = [None] * len(units)
     todo = []
     for i, unit in enumerate(units):
-        meta = _finished(unit) if args.resume else None
+        meta = trainer.finished_run(Path(unit.out), unit.target_steps) if args.resume else None
         if meta is not None:
             rows[i] = _row(unit, meta, "complete")
         else:

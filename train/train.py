@@ -334,7 +334,8 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     train_wrap, eval_wrap = guide.train_wrap(wrap), guide.eval_wrap(wrap)
     name = f"{args.algo}_{args.guide}_seed{args.seed}" if args.guide else f"{args.algo}_seed{args.seed}"
     out = Path(args.out or Path("runs") / "train" / args.env.replace("/", "_") / name)
-    finished = _finished_run(out, steps) if args.resume else None
+    # a run already at its budget is not resumed: its newest checkpoint may predate its final weights
+    finished = finished_run(out, steps) if args.resume and steps > 0 and (out / "model.zip").is_file() else None
     if finished is not None:  # nothing to train: its record and final weights stay as they are
         if args.ship:
             _check_shippable(args)
@@ -433,15 +434,14 @@ def with_action_noise(algo_kwargs: dict[str, Any], n_actions: int) -> dict[str, 
     return algo_kwargs
 
 
-def _finished_run(out: Path, steps: int) -> dict[str, Any] | None:
-    """The record of the run in ``out`` if it already trained ``steps`` steps (its final
-    weights in ``model.zip``), else ``None``. Resuming such a run trains nothing: reloading
-    its newest checkpoint would replace the final weights with earlier ones."""
-    meta_path = out / "meta.json"
-    if not (meta_path.is_file() and (out / "model.zip").is_file()):
+def finished_run(out: Path, steps: int) -> dict[str, Any] | None:
+    """The record (``meta.json``) of the run in ``out`` if it already trained ``steps``
+    steps, else ``None`` (no record, an unreadable one, or fewer steps)."""
+    try:
+        meta = json.loads((Path(out) / "meta.json").read_text())
+    except (OSError, json.JSONDecodeError):
         return None
-    meta = json.loads(meta_path.read_text())
-    return meta if "score" in meta and int(meta.get("timesteps") or 0) >= steps > 0 else None
+    return meta if int(meta.get("timesteps") or 0) >= steps else None
 
 
 def _check_shippable(args: argparse.Namespace) -> None:

@@ -107,11 +107,16 @@ def meta(env_id: str, algo: str = "ppo", zoo: str | Path | None = None) -> dict[
     return json.loads((find(env_id, algo, zoo).parent / "meta.json").read_text())
 
 
+def method_name(record: dict[str, Any]) -> str:
+    """How a training record (``train.py``'s ``meta.json``) names its method: ``<algo>`` for
+    plain RL, ``<algo>+<guide>`` for ``train.py --guide``."""
+    algo, guide = str(record["algo"]).lower(), record.get("guide")
+    return f"{algo}+{guide}" if guide else algo
+
+
 def method(env_id: str, algo: str, zoo: str | Path | None = None) -> str:
-    """How the shipped ``algo`` agent for ``env_id`` was trained, as ``train/aggregate.py``
-    names methods: ``<algo>`` for plain RL, ``<algo>+<guide>`` for ``train.py --guide``."""
-    guide = meta(env_id, algo, zoo).get("guide")
-    return f"{algo.lower()}+{guide}" if guide else algo.lower()
+    """How the shipped ``algo`` agent for ``env_id`` was trained (:func:`method_name`)."""
+    return method_name({**meta(env_id, algo, zoo), "algo": algo})
 
 
 def env_layout(env: Any) -> Any:

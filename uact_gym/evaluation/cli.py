@@ -63,7 +63,7 @@ import gymnasium as gym
 
 import uact_gym
 from uact_gym.evaluation import figures, plots
-from uact_gym.evaluation.policies import PolicyLoadError, load_policy
+from uact_gym.evaluation.policies import PolicyLoadError, load_policy, training_record
 from uact_gym.evaluation.rollout import Episode, run_episode
 from uact_gym.evaluation.summary import aggregate, episode_record, episode_row, representative
 from uact_gym.evaluation.sweep import Sweep, parse_sweep
@@ -311,7 +311,7 @@ def policy_label(policy_name: str) -> str:
     if "/" not in policy_name and not policy_name.endswith(".zip"):
         return policy_name
     path = Path(policy_name)
-    return path.parent.name if (path.parent / "meta.json").is_file() else path.stem
+    return path.parent.name if training_record(path) is not None else path.stem
 
 
 def unique_labels(policies: Sequence[str]) -> list[str]:

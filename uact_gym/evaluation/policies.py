@@ -49,7 +49,7 @@ def load_policy(name: str, env: Any, algo: str | None = None, **controller_overr
     )
 
 
-def run_record(path: Path) -> dict[str, Any] | None:
+def training_record(path: Path) -> dict[str, Any] | None:
     """The training run's record (``meta.json``) beside an agent file, or ``None`` when the
     file is not in a ``train.py`` run folder."""
     meta_path = Path(path).parent / "meta.json"
@@ -63,16 +63,14 @@ def run_record(path: Path) -> dict[str, Any] | None:
 
 def run_method(path: Path) -> str | None:
     """``<algo>`` or ``<algo>+<guide>`` of the run an agent file comes from, else ``None``."""
-    meta = run_record(path)
-    if meta is None or "algo" not in meta:
-        return None
-    return meta["algo"] + (f"+{meta['guide']}" if meta.get("guide") else "")
+    meta = training_record(path)
+    return None if meta is None or "algo" not in meta else zoo.method_name(meta)
 
 
 def residual_run_kwargs(path: Path) -> dict[str, Any] | None:
     """``ResidualControl``'s settings if ``path`` is the agent of a residual training run
     (``meta.json`` beside it with ``"guide": "residual"``), else ``None``."""
-    meta = run_record(path)
+    meta = training_record(path)
     if meta is None or meta.get("guide") != "residual":
         return None
     return dict(meta.get("guide_kwargs") or {})
