@@ -9,6 +9,11 @@ observation, action, reward, termination and truncation flag, the info's state, 
 success, plus the observation and action spaces. ``--only`` restricts to ids containing a
 string (e.g. ``--only 2kPi``). ``--ids latest`` runs the same cases on each system's latest
 id (``uact_gym.LATEST_ENV_IDS``, e.g. ``-v1``) instead of ``-v0``.
+
+``--write`` also keeps one SHA-256 per field of the rollout (observation, action, reward,
+each metric and reward term...: :class:`Digests`), and ``--compare`` against such a file
+names the fields a differing case differs in; files holding the rollout digests alone
+(written before) compare as before.
 """
 
 from __future__ import annotations
@@ -46,27 +51,49 @@ CASES: tuple[tuple[str, dict, int], ...] = (
 SEEDS = (0, 1)
 
 
-def _feed(digest, *arrays) -> None:
-    for array in arrays:
-        digest.update(np.ascontiguousarray(np.asarray(array, dtype=np.float64)).tobytes())
+class Digests:
+    """The SHA-256 of a whole rollout (every value in order: the fingerprint) and one per
+    field (``observation``, ``action``, ``reward``, ``terminated``, ``truncated``, ``state``,
+    ``time``, ``is_success``, ``metrics.<name>``, ``reward_terms.<name>``, ``failure``,
+    ``spaces``), to tell which field a difference is in. SHA-256 reads a stream, so feeding
+    values one at a time gives the rollout digest of feeding them together."""
+
+    def __init__(self):
+        self.rollout = hashlib.sha256()
+        self.fields: dict = {}  # field -> its hashlib.sha256 object
+
+    def feed(self, field: str, *arrays) -> None:
+        for array in arrays:
+            self.feed_bytes(field, np.ascontiguousarray(np.asarray(array, dtype=np.float64)).tobytes())
+
+    def feed_bytes(self, field: str, data: bytes) -> None:
+        self.rollout.update(data)
+        if field not in self.fields:
+            self.fields[field] = hashlib.sha256()
+        self.fields[field].update(data)
 
 
-def _info(digest, info: dict) -> None:
-    _feed(digest, info["state"], [info["time"], float(info["is_success"])])
-    _feed(digest, [info["metrics"][k] for k in sorted(info["metrics"])])
-    _feed(digest, [info["reward_terms"][k] for k in sorted(info["reward_terms"])])
-    digest.update(str(info.get("failure")).encode())
+def _info(digests: Digests, info: dict) -> None:
+    digests.feed("state", info["state"])
+    digests.feed("time", info["time"])
+    digests.feed("is_success", float(info["is_success"]))
+    for group in ("metrics", "reward_terms"):
+        for name in sorted(info[group]):
+            digests.feed(f"{group}.{name}", info[group][name])
+    digests.feed_bytes("failure", str(info.get("failure")).encode())
 
 
-def fingerprint(env_id: str, kwargs: dict, steps: int, policy: str) -> str:
-    digest = hashlib.sha256()
+def fingerprint(env_id: str, kwargs: dict, steps: int, policy: str) -> dict:
+    """``{"rollout": SHA-256 of the whole rollout, "fields": {field: SHA-256}}`` (hex)."""
+    digests = Digests()
     env = gym.make(env_id, **kwargs)
-    _feed(digest, env.observation_space.low, env.observation_space.high, env.action_space.low, env.action_space.high)
+    digests.feed("spaces", env.observation_space.low, env.observation_space.high, env.action_space.low,
+                 env.action_space.high)
     controller = baselines.make(env) if policy == "reference" else None
     for seed in SEEDS:
         obs, info = env.reset(seed=seed)
-        _feed(digest, obs)
-        _info(digest, info)
+        digests.feed("observation", obs)
+        _info(digests, info)
         rng = np.random.default_rng(seed)
         for t in range(steps):
             if controller is None:
@@ -74,12 +101,16 @@ def fingerprint(env_id: str, kwargs: dict, steps: int, policy: str) -> str:
             else:
                 action, _ = controller.predict(obs, episode_start=t == 0)
             obs, reward, terminated, truncated, info = env.step(action)
-            _feed(digest, action, obs, [reward, float(terminated), float(truncated)])
-            _info(digest, info)
+            digests.feed("action", action)
+            digests.feed("observation", obs)
+            digests.feed("reward", reward)
+            digests.feed("terminated", float(terminated))
+            digests.feed("truncated", float(truncated))
+            _info(digests, info)
             if terminated or truncated:
                 break
     env.close()
-    return digest.hexdigest()
+    return {"rollout": digests.rollout.hexdigest(), "fields": {k: v.hexdigest() for k, v in sorted(digests.fields.items())}}
 
 
 def cases(ids: str) -> tuple[tuple[str, dict, int], ...]:
@@ -93,7 +124,7 @@ def cases(ids: str) -> tuple[tuple[str, dict, int], ...]:
     return tuple((latest[env_id.rsplit("-v", 1)[0]], kwargs, steps) for env_id, kwargs, steps in CASES)
 
 
-def all_fingerprints(only: str | None, ids: str = "v0") -> dict[str, str]:
+def all_fingerprints(only: str | None, ids: str = "v0") -> dict[str, dict]:
     out = {}
     for env_id, kwargs, steps in cases(ids):
         if only and only not in env_id:
@@ -101,8 +132,19 @@ def all_fingerprints(only: str | None, ids: str = "v0") -> dict[str, str]:
         for policy in ("reference", "random"):
             key = f"{env_id} {json.dumps(kwargs, sort_keys=True)} {policy}"
             out[key] = fingerprint(env_id, kwargs, steps, policy)
-            print(f"{out[key][:12]}  {key}", flush=True)
+            print(f"{out[key]['rollout'][:12]}  {key}", flush=True)
     return out
+
+
+def _rollout(value: str | dict | None) -> str | None:
+    """The rollout digest of a file's entry (files written before the fields were kept hold it alone)."""
+    return value["rollout"] if isinstance(value, dict) else value
+
+
+def differing_fields(before: dict, now: dict) -> list[str]:
+    """The fields whose digests differ (or that one of the two lacks)."""
+    names = sorted(set(before["fields"]) | set(now["fields"]))
+    return [name for name in names if before["fields"].get(name) != now["fields"].get(name)]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -121,9 +163,10 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     with open(args.compare) as f:
         before = json.load(f)
-    differing = [k for k, v in prints.items() if before.get(k) != v]
+    differing = [k for k, v in prints.items() if _rollout(before.get(k)) != v["rollout"]]
     for key in differing:
-        print(f"DIFFERS: {key}")
+        fields = differing_fields(before[key], prints[key]) if isinstance(before.get(key), dict) else None
+        print(f"DIFFERS: {key}" + ("" if fields is None else f" (fields: {', '.join(fields)})"))
     print(f"{len(prints) - len(differing)}/{len(prints)} identical")
     return 1 if differing else 0
 
