@@ -547,3 +547,52 @@ def test_state_observation_is_numpys_float32_asarray_bit_for_bit(env_id):
             assert obs.dtype == np.float32 and obs is not state
             assert obs.tobytes() == np.asarray(state, dtype=np.float32).tobytes()
     env.close()
+
+
+def _exp_arguments() -> np.ndarray:
+    """10⁶ arguments −d/distance_scale of the orbit reward's exponential (d ≥ 0): near 0,
+    over the range where the term matters, and on to underflow (subnormal and 0 results)."""
+    rng = np.random.default_rng(5)
+    return np.concatenate([-rng.exponential(1.0, 400_000), -rng.uniform(0.0, 50.0, 300_000),
+                           -rng.uniform(0.0, 746.0, 300_000), [0.0, -0.0, -5e-324, -708.4, -745.1, -746.0]])
+
+
+
+#: NumPy's float64 exp of the arguments in file argv[1] into file argv[2], with the dispatch
+#: targets of argv[3] disabled by NPY_DISABLE_CPU_FEATURES (checked: reported off)
+_NUMPY_EXP_WITHOUT = """
+import sys
+import numpy as np
+from numpy._core._multiarray_umath import __cpu_features__
+assert not any(__cpu_features__[name] for name in sys.argv[3].split())
+x = np.load(sys.argv[1])
+one_at_a_time = [float(np.exp(v)) for v in x[::10].tolist()]  # np.exp of one float, as the reward called it
+np.savez(sys.argv[2], array=np.exp(x), one_at_a_time=one_at_a_time)
+"""
+
+
+def test_numpys_float64_exp_is_maths_exp_bit_for_bit_without_its_avx512_kernel(tmp_path):
+    """Why the orbit reward calls math.exp: NumPy's float64 exp is the C library's exp (as
+    math.exp) except where NumPy dispatches its AVX-512 kernel (a CPU with AVX-512). With
+    those dispatch targets disabled (what a machine without AVX-512 runs) it gives
+    math.exp's bits on 10⁶ of the reward's arguments, for an array and for single floats;
+    the AVX-512 kernel (where this CPU has it) is within 1 ulp of math.exp."""
+    import os
+    import subprocess
+    import sys
+
+    try:
+        from numpy._core._multiarray_umath import __cpu_dispatch__
+    except ImportError:  # NumPy < 2
+        from numpy.core._multiarray_umath import __cpu_dispatch__
+
+    avx512 = " ".join(name for name in __cpu_dispatch__ if "AVX512" in name or name == "X86_V4")
+    x = _exp_arguments()
+    np.save(tmp_path / "x.npy", x)
+    subprocess.run([sys.executable, "-c", _NUMPY_EXP_WITHOUT, str(tmp_path / "x.npy"), str(tmp_path / "exp.npz"), avx512],
+                   env=dict(os.environ, NPY_DISABLE_CPU_FEATURES=avx512), check=True)
+    without = np.load(tmp_path / "exp.npz")
+    exact = np.array([math.exp(v) for v in x.tolist()])
+    assert np.array_equal(without["array"].view(np.int64), exact.view(np.int64))
+    assert np.array_equal(without["one_at_a_time"].view(np.int64), exact[::10].view(np.int64))
+    assert np.abs(np.exp(x).view(np.int64) - exact.view(np.int64)).max() <= 1

@@ -19,6 +19,8 @@ at, so the distance stays large however well the requested oscillation is kept.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from uact_gym.envs.base import per_state
@@ -167,7 +169,9 @@ class OrbitTaskEnv:
     def _reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
         task = self.task
         upright = UPRIGHT_WEIGHT * (1.0 - min(1.0, self._tilt_fraction(state)))
-        orbit = (1.0 - UPRIGHT_WEIGHT) * float(np.exp(-self._orbit_distance(state) / task.distance_scale))
+        # math.exp, NumPy's exp but for its AVX-512 kernel, which differs by 1 ulp in ≈ 5 % of
+        # arguments and slows the next MuJoCo step (tests/test_fast_paths.py)
+        orbit = (1.0 - UPRIGHT_WEIGHT) * math.exp(-self._orbit_distance(state) / task.distance_scale)
         force = -task.force_cost * mean_square(action, task.force_limit)
         # sum(terms.values()) is 0 + upright + orbit + force: upright ≥ +0.0, so the same bits
         # without the 0 (tests/test_fast_paths.py)

@@ -141,6 +141,12 @@ class SphericalPendulumEnv(OrbitTaskEnv, MujocoSimEnv):
       gains are the nominal model's, so these are real misses of the task and count 0/10
       under v1 as under v0; zero or random forces let the pendulum fall within a second.
       Observations, actions, rewards and episode ends are those of v0.
+    * v0 and v1, revised: the reward's exponential is ``math.exp`` (the C library's), which
+      is what NumPy's ``np.exp`` computes on every CPU without AVX-512 (tests/test_fast_paths.py);
+      where NumPy ran its AVX-512 kernel instead, the ``orbit`` term now differs in about 5 %
+      of steps by 1 ulp of the exponential (at most 2 ulp of the term, the reward by at most
+      1 ulp): within NumPy's own spread across CPUs, so no new version. Observations, actions,
+      states, metrics and episode ends are unchanged bit for bit.
     """
 
     params_cls = model.Params
