@@ -596,3 +596,32 @@ def test_numpys_float64_exp_is_maths_exp_bit_for_bit_without_its_avx512_kernel(t
     assert np.array_equal(without["array"].view(np.int64), exact.view(np.int64))
     assert np.array_equal(without["one_at_a_time"].view(np.int64), exact[::10].view(np.int64))
     assert np.abs(np.exp(x).view(np.int64) - exact.view(np.int64)).max() <= 1
+
+
+@pytest.mark.parametrize("how", ["deepcopy", "pickle"])
+def test_episode_limit_steps_its_wrapped_env_directly_and_a_copy_its_own(how):
+    """EpisodeLimit's step is the wrapped env's step itself (no layer of its own per step):
+    the same outputs as stepping the wrapped env, and a copy of the whole stack steps its copy
+    (never the original's env)."""
+    import copy
+    import pickle
+
+    import gymnasium as gym
+
+    import uact_gym  # noqa: F401
+    from uact_gym.envs.limits import EpisodeLimit
+
+    env = gym.make("UAct/SphericalPendulum-v0", max_episode_steps=30)
+    assert type(env) is EpisodeLimit and env.step == env.env.step
+    env.reset(seed=0)
+    action = np.array([1.0, -0.5], dtype=np.float32)
+    for _ in range(5):
+        env.step(action)
+    twin = copy.deepcopy(env) if how == "deepcopy" else pickle.loads(pickle.dumps(env))
+    assert twin.step == twin.env.step and twin.env is not env.env
+    time = env.unwrapped.time
+    outputs = [twin.step(action) for _ in range(25)]
+    assert env.unwrapped.time == time and twin.unwrapped.time > time  # the copy stepped its own env
+    assert outputs[-1][3] and not any(out[3] for out in outputs[:-1])  # truncated at step 30, by TimeLimit
+    for out in outputs:
+        assert np.array_equal(out[0], env.step(action)[0])

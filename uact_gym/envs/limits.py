@@ -31,11 +31,13 @@ def _time_limit(env: gym.Env) -> TimeLimit | None:
 
 class EpisodeLimit(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """Reconcile ``TimeLimit`` and the env's ``episode_time`` (see the module docstring);
-    otherwise a pass-through."""
+    otherwise a pass-through. Its ``step`` is the wrapped env's own bound method (an
+    instance attribute: no call of its own per step; a copy's is its copied env's)."""
 
     def __init__(self, env: gym.Env):
         gym.utils.RecordConstructorArgs.__init__(self)
         super().__init__(env)
+        self.step = env.step
         base = env.unwrapped
         limit = _time_limit(env)
         if limit is None:
