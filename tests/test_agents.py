@@ -192,8 +192,9 @@ def test_an_agent_trained_on_a_later_version_is_found_under_its_id_only():
     """The td3 agent trained (DAgger) on CartPendulumSync-v1 serves -v1; -v0 has no td3 agent
     (a later version's agent never serves an earlier one, whose success differs)."""
     v1, v0 = "UAct/CartPendulumSync-v1", "UAct/CartPendulumSync-v0"
-    assert agents.available()[v1] == ["td3"] and "td3" not in agents.available()[v0]
-    assert zoo.trained_on(v1, "td3") == v1 and zoo.trained_on(v1, "ppo") == v0  # ppo: v0's lends itself
+    assert "td3" in agents.available()[v1] and "td3" not in agents.available()[v0]
+    assert zoo.trained_on(v1, "td3") == v1 and zoo.trained_on(v1, "ppo") == v1  # ppo: trained on v1 too
+    assert zoo.find(v1, "ppo") != zoo.find(v0, "ppo")  # each version its own ppo
     assert zoo.meta(v1, "td3")["env_id"] == v1 and zoo.meta(v1, "td3")["guide"] == "dagger"
     assert zoo.trained_on(v0, "td3") == v0
     with pytest.raises(PolicyLoadError, match="no shipped td3 agent for UAct/CartPendulumSync-v0"):
@@ -201,7 +202,7 @@ def test_an_agent_trained_on_a_later_version_is_found_under_its_id_only():
     from uact_gym import systems
 
     row = systems.get(v1)
-    assert row.shipped_agents(v1) == ["td3"] and "td3" not in row.shipped_agents()
+    assert "td3" in row.shipped_agents(v1) and "td3" not in row.shipped_agents()
     policy = agents.load(v1, "td3")
     episode = run_episode(gym.make(v1), policy, seed=zoo.meta(v1, "td3")["score"]["seeds"][0])
     assert episode.success
