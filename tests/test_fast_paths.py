@@ -625,3 +625,29 @@ def test_episode_limit_steps_its_wrapped_env_directly_and_a_copy_its_own(how):
     assert outputs[-1][3] and not any(out[3] for out in outputs[:-1])  # truncated at step 30, by TimeLimit
     for out in outputs:
         assert np.array_equal(out[0], env.step(action)[0])
+
+
+@pytest.mark.parametrize("params", [{}, {"upper_arm_length": 0.3, "forearm_length": 0.31, "shoulder_offset": 0.2}])
+def test_two_k_pi_state_kinematics_are_cardan_kinematics_and_arm_forward_bit_for_bit(params):
+    """model.state_kinematics (one call per step) gives cardan_direction_rate's u, u̇ and
+    arm_forward's S, float for float, signed zeros included; the env's |S − O| is
+    np.linalg.norm(S)'s."""
+    import gymnasium as gym
+
+    import uact_gym  # noqa: F401
+    from uact_gym.models import two_k_pi as model
+
+    p = model.Params(**params)
+    rng = np.random.default_rng(10)
+    states = rng.uniform(-4.0, 4.0, size=(2000, 10)) * rng.choice([0.0, 1e-9, 1e-3, 1.0, 10.0], size=(2000, 10))
+    states = np.vstack([states, np.zeros(10), -np.zeros(10), np.r_[p.nominal_arm_angles, math.pi, 0.0, np.zeros(5)]])
+    for state in states:
+        u, u_dot, S = model.state_kinematics(state.tolist(), p)
+        clear_u, clear_u_dot = model.cardan_direction_rate(state[0:3], state[5:8], state[3], state[4], state[8], state[9], p)
+        assert [v.hex() for v in (*u, *u_dot, *S)] == [
+            float(v).hex() for v in (*clear_u, *clear_u_dot, *model.arm_forward(state[0:3], p))]
+    env = gym.make("UAct/2kPi-v0", **params)
+    base = env.unwrapped
+    for state in states[:200]:
+        assert base._kinematics(state).s_distance.hex() == float(np.linalg.norm(model.arm_forward(state[0:3], p))).hex()
+    env.close()

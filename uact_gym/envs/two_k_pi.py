@@ -358,10 +358,10 @@ class TwoKPiEnv(MujocoSimEnv):
     def _kinematics(self, state: np.ndarray) -> _Kinematics:
         # the observation, reward, metrics, failure and success all need these of one state
         x = state.tolist()
-        u, u_dot = model.cardan_kinematics(x[0:3], x[5:8], x[3], x[4], x[8], x[9], self.params)
-        S = model.arm_forward(x[0:3], self.params)
+        u, u_dot, S = model.state_kinematics(x, self.params)  # cardan_kinematics' u, u̇ and arm_forward's S
         tilt = math.acos(max(-1.0, min(1.0, u[2])))
-        return _Kinematics(x, u, u_dot, tuple(S.tolist()), math.sqrt(S.dot(S)), tilt)  # S·S: as np.linalg.norm
+        S_array = np.array(S)
+        return _Kinematics(x, u, u_dot, S, math.sqrt(S_array.dot(S_array)), tilt)  # S·S: as np.linalg.norm
 
     def _observation(self, state: np.ndarray) -> np.ndarray:
         kin = self._kinematics(state)

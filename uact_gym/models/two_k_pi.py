@@ -410,6 +410,27 @@ def cardan_kinematics(q, q_dot, alpha: float, beta: float, alpha_dot: float, bet
     return (u0, u1, v2), u_dot
 
 
+def state_kinematics(x: list[float], params: Params) -> tuple[tuple[float, float, float], tuple[float, float, float],
+                                                               tuple[float, float, float]]:
+    """(u, u̇, S) of a generalized state's 10 floats ``x`` (θ₁, θ₂, θ₃, α, β and their rates;
+    rad, rad/s): :func:`cardan_kinematics` and :func:`arm_forward` in one call, sharing cos θ₁
+    and sin θ₁ — the same operations in the same order, so the same floats
+    (tests/test_fast_paths.py) — for the env, at every step. u, u̇ as plain floats (1, 1/s), S in m."""
+    t1, t2, t3, alpha, beta, yaw_rate, t2_dot, t3_dot, alpha_dot, beta_dot = x
+    gamma = alpha + (params.nominal_forearm_pitch - t2 - t3)
+    gamma_dot = alpha_dot - t2_dot - t3_dot
+    cg, sg, cb, sb = math.cos(gamma), math.sin(gamma), math.cos(beta), math.sin(beta)
+    v0, v1, v2 = -cb * sg, sb, -cb * cg
+    w0, w1, w2 = -cb * cg * gamma_dot + sb * sg * beta_dot, cb * beta_dot, cb * sg * gamma_dot + sb * cg * beta_dot
+    c1, s1 = math.cos(t1), math.sin(t1)
+    u0, u1 = c1 * v0 - s1 * v1, s1 * v0 + c1 * v1
+    u_dot = (c1 * w0 - s1 * w1 + yaw_rate * -u1, s1 * w0 + c1 * w1 + yaw_rate * u0, w2 + yaw_rate * 0.0)
+    L2, L3 = params.upper_arm_length, params.forearm_length
+    rho = L2 * math.cos(t2) + L3 * math.cos(t2 + t3)
+    z = L2 * math.sin(t2) + L3 * math.sin(t2 + t3)
+    return (u0, u1, v2), u_dot, (rho * c1 - params.shoulder_offset, rho * s1, z)
+
+
 def cardan_angles(q: np.ndarray, u: np.ndarray, params: Params) -> tuple[float, float]:
     """Inverse of :func:`cardan_direction`: (α, β) in rad, β ∈ [−π/2, π/2], α ∈ (−π, π] + Δ."""
     u = np.asarray(u, dtype=np.float64) / np.linalg.norm(u)
@@ -778,5 +799,5 @@ __all__ = [
     "Params", "oscillation_centre", "gravity_vector", "direction_from_centre", "point_from_centre",
     "point_pendulum_acceleration", "point_pendulum_rhs", "shoulder_position", "arm_forward", "arm_jacobian",
     "arm_jacobian_dot_qdot", "arm_kinematics", "arm_inverse_velocity", "arm_inverse_position", "cardan_direction",
-    "cardan_angles", "cardan_direction_rate", "cardan_kinematics", "swing_polynomial", "SwingUpReference", "ReferencePoint", "ReferenceSchedule", "SEGMENTS",
+    "cardan_angles", "cardan_direction_rate", "cardan_kinematics", "state_kinematics", "swing_polynomial", "SwingUpReference", "ReferencePoint", "ReferenceSchedule", "SEGMENTS",
 ]
