@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -650,4 +651,51 @@ def test_two_k_pi_state_kinematics_are_cardan_kinematics_and_arm_forward_bit_for
     base = env.unwrapped
     for state in states[:200]:
         assert base._kinematics(state).s_distance.hex() == float(np.linalg.norm(model.arm_forward(state[0:3], p))).hex()
+    env.close()
+
+
+@pytest.mark.parametrize("env_id", ["UAct/2kPi-v0", "UAct/SphericalPendulum-v0", "UAct/HeavyTop-v0"])
+def test_qpos_qvel_reader_is_numpys_concatenate_bit_for_bit(env_id):
+    """mujoco_base.qpos_qvel_reader's function (one strided view's flatten where nq == nv)
+    returns np.concatenate((qpos, qvel)): a new float64 array of the same bits, at every step,
+    in a copy (its own data's) and after a rebuild with other params; where nq != nv (the
+    heavy top's free joint) it is concatenate itself."""
+    import copy
+    import pickle
+
+    import gymnasium as gym
+
+    import uact_gym  # noqa: F401
+    from uact_gym.envs.mujoco_base import qpos_qvel_reader
+
+    env = gym.make(env_id)
+    base = env.unwrapped
+    env.reset(seed=0)
+    env.action_space.seed(1)
+
+    def check(b):
+        read = qpos_qvel_reader(b.data)
+        for reader in (read, b._read_qpos_qvel):
+            out = reader()
+            clear = np.concatenate((b.data.qpos, b.data.qvel))
+            assert out.dtype == np.float64 and out.flags.owndata and out.flags.writeable
+            assert out.tobytes() == clear.tobytes()
+            out[:] = np.nan  # a new array: the simulator is untouched
+            assert np.concatenate((b.data.qpos, b.data.qvel)).tobytes() == clear.tobytes()
+        return read
+
+    read = check(base)
+    assert (type(read) is not functools.partial) == (base.model.nq == base.model.nv)
+    for k in range(30):
+        env.step(env.action_space.sample())
+        check(base)
+    base.data.qvel[-1] = -0.0
+    check(base)
+    for twin in (copy.deepcopy(env), pickle.loads(pickle.dumps(env))):
+        check(twin.unwrapped)
+        twin.step(env.action_space.sample())
+        assert twin.unwrapped.get_state().tobytes() != base.get_state().tobytes()
+        check(base)
+    env.reset(seed=1, options={"params": {"g": 9.0}})  # a rebuilt model
+    check(base)
     env.close()

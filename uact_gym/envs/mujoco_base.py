@@ -14,13 +14,15 @@ than semi-implicit Euler at the same step.
 
 from __future__ import annotations
 
+import functools
 import operator
 import os
 import sys
-from typing import Any, ClassVar
+from typing import Any, Callable, ClassVar
 
 import mujoco
 import numpy as np
+from numpy.lib.stride_tricks import as_strided
 
 from uact_gym.envs.base import UActEnv, check_choice
 from uact_gym.models._params import check_value, POSITIVE
@@ -56,6 +58,19 @@ def check_display() -> None:
 
 _BAD_STATE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQACC)
 _bad_state_counts = operator.itemgetter(*(int(k) for k in _BAD_STATE_WARNINGS))  # their counters, of a list
+
+
+def qpos_qvel_reader(data: mujoco.MjData) -> Callable[[], np.ndarray]:
+    """A function returning ``np.concatenate((data.qpos, data.qvel))`` (a new float64 array),
+    cheaper where MuJoCo allows: with nq == nv and qvel a whole number of float64s past qpos
+    (MjData aligns its arrays to 64 bytes), the ``flatten`` of one read-only (2, nq) view
+    whose rows are qpos and qvel — the same floats in one NumPy call (tests/test_fast_paths.py);
+    else concatenate itself."""
+    qpos, qvel = data.qpos, data.qvel
+    gap = qvel.ctypes.data - qpos.ctypes.data
+    if qpos.size == qvel.size and qpos.strides == qvel.strides == (8,) and gap >= qpos.nbytes and gap % 8 == 0:
+        return as_strided(qpos, shape=(2, qpos.size), strides=(gap, 8), writeable=False).flatten
+    return functools.partial(np.concatenate, (qpos, qvel))
 
 
 class MujocoSimEnv(UActEnv):
@@ -128,12 +143,15 @@ class MujocoSimEnv(UActEnv):
 
     # ------------------------------------------------------------------ copies and rollback
     #: live views into ``self.data`` used every step, made after each build and for a copy
-    #: (never pickled): MuJoCo's warning counters (``data.warning[i].number``), qpos, qvel, ctrl
-    _DATA_VIEWS = ("_warning_counts", "_qpos_now", "_qvel_now", "_ctrl_now")
+    #: (never pickled): MuJoCo's warning counters (``data.warning[i].number``), qpos, qvel,
+    #: ctrl, and :func:`qpos_qvel_reader`'s function
+    _DATA_VIEWS = ("_warning_counts", "_qpos_now", "_qvel_now", "_ctrl_now", "_read_qpos_qvel")
 
     def _bind_data_views(self) -> None:
         d = self.data
-        self._warning_counts, self._qpos_now, self._qvel_now, self._ctrl_now = d.warning.number, d.qpos, d.qvel, d.ctrl
+        self._warning_counts = d.warning.number
+        self._qpos_now, self._qvel_now, self._ctrl_now = d.qpos, d.qvel, d.ctrl
+        self._read_qpos_qvel = qpos_qvel_reader(d)
 
     def _capture_sim(self, state: dict[str, Any]) -> None:
         # MjModel and MjData pickle and copy whole (qpos, qvel, act, ctrl, warm start, time,

@@ -249,7 +249,7 @@ class SphericalPendulumEnv(OrbitTaskEnv, MujocoSimEnv):
 """
 
     def get_state(self) -> np.ndarray:
-        return np.concatenate((self._qpos_now, self._qvel_now))  # a new float64 array
+        return self._read_qpos_qvel()  # np.concatenate((qpos, qvel)), a new float64 array
 
     def set_state(self, state: np.ndarray) -> None:
         self.data.qpos[:] = state[:4]

@@ -528,7 +528,7 @@ class TwoKPiEnv(MujocoSimEnv):
                 m.actuator_biasprm[a, 2] = -self.speed_loop_gains[i]
 
     def get_state(self) -> np.ndarray:
-        return np.concatenate((self._qpos_now, self._qvel_now))  # float64: the joints are qpos, qvel in order
+        return self._read_qpos_qvel()  # np.concatenate((qpos, qvel)): the joints are qpos, qvel in order
 
     def set_state(self, state: np.ndarray) -> None:
         state = np.asarray(state, dtype=np.float64)
