@@ -699,3 +699,24 @@ def test_qpos_qvel_reader_is_numpys_concatenate_bit_for_bit(env_id):
     env.reset(seed=1, options={"params": {"g": 9.0}})  # a rebuilt model
     check(base)
     env.close()
+
+
+def test_bad_state_counter_view_is_the_three_bad_state_warnings():
+    """MujocoSimEnv reads the bad-state warnings' counters as one live slice of
+    data.warning.number: its sum is the sum of the BADQPOS, BADQVEL and BADQACC counters
+    (as the three read one by one), whatever the other warnings count, also after a copy."""
+    import copy
+
+    import gymnasium as gym
+    import mujoco
+
+    import uact_gym  # noqa: F401
+
+    env = gym.make("UAct/2kPi-v0")
+    env.reset(seed=0)
+    for base in (env.unwrapped, copy.deepcopy(env.unwrapped)):
+        bad = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQACC)
+        for k in range(len(base.data.warning)):
+            base.data.warning[k].number += k + 1
+            assert sum(base._bad_state_counts.tolist()) == sum(base.data.warning[int(w)].number for w in bad)
+    env.close()

@@ -15,7 +15,6 @@ than semi-implicit Euler at the same step.
 from __future__ import annotations
 
 import functools
-import operator
 import os
 import sys
 from typing import Any, Callable, ClassVar
@@ -57,7 +56,10 @@ def check_display() -> None:
 
 
 _BAD_STATE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQACC)
-_bad_state_counts = operator.itemgetter(*(int(k) for k in _BAD_STATE_WARNINGS))  # their counters, of a list
+#: their counters are adjacent in ``data.warning``: one slice of its counts (a live view per build)
+_BAD_STATE_SLICE = slice(min(map(int, _BAD_STATE_WARNINGS)), max(map(int, _BAD_STATE_WARNINGS)) + 1)
+if _BAD_STATE_SLICE.stop - _BAD_STATE_SLICE.start != len(_BAD_STATE_WARNINGS):
+    raise ImportError(f"MuJoCo's bad-state warnings {_BAD_STATE_WARNINGS} are not adjacent: mujoco_base reads them as one slice")
 
 
 def qpos_qvel_reader(data: mujoco.MjData) -> Callable[[], np.ndarray]:
@@ -143,13 +145,13 @@ class MujocoSimEnv(UActEnv):
 
     # ------------------------------------------------------------------ copies and rollback
     #: live views into ``self.data`` used every step, made after each build and for a copy
-    #: (never pickled): MuJoCo's warning counters (``data.warning[i].number``), qpos, qvel,
-    #: ctrl, and :func:`qpos_qvel_reader`'s function
-    _DATA_VIEWS = ("_warning_counts", "_qpos_now", "_qvel_now", "_ctrl_now", "_read_qpos_qvel")
+    #: (never pickled): the bad-state warnings' counters (``data.warning[i].number``), qpos,
+    #: qvel, ctrl, and :func:`qpos_qvel_reader`'s function
+    _DATA_VIEWS = ("_bad_state_counts", "_qpos_now", "_qvel_now", "_ctrl_now", "_read_qpos_qvel")
 
     def _bind_data_views(self) -> None:
         d = self.data
-        self._warning_counts = d.warning.number
+        self._bad_state_counts = d.warning.number[_BAD_STATE_SLICE]
         self._qpos_now, self._qvel_now, self._ctrl_now = d.qpos, d.qvel, d.ctrl
         self._read_qpos_qvel = qpos_qvel_reader(d)
 
@@ -185,14 +187,14 @@ class MujocoSimEnv(UActEnv):
         # warning counters are how we learn of it (the base then ends the episode)
         if self._diverged:
             return
-        counts = self._warning_counts
-        warnings_before = sum(_bad_state_counts(counts.tolist()))  # the bad-state warnings so far
+        counts = self._bad_state_counts
+        warnings_before = sum(counts.tolist())  # the bad-state warnings so far
         self._set_control(action)
         if self._pending_push is None and not self._wrenches and not self._forced_rows:
             mujoco.mj_step(self.model, self.data, self.frame_skip)  # nstep positional: a cheaper call
         else:
             self._step_disturbed()
-        self._diverged = sum(_bad_state_counts(counts.tolist())) != warnings_before
+        self._diverged = sum(counts.tolist()) != warnings_before
 
     def _step_disturbed(self) -> None:
         """The physics steps of one control period with pushes: before each, the rows of
