@@ -214,7 +214,8 @@ def test_metrics_dict_computes_deferred_values_on_first_read_and_reads_as_a_plai
 
 @pytest.mark.parametrize("env_id, kwargs", [
     ("UAct/DoublePendulum-v0", {"task": "track"}), ("UAct/CartPendulumSync-v0", {}), ("UAct/SphericalPendulum-v0", {}),
-    ("UAct/Diver-v0", {}), ("UAct/HeavyTop-v0", {}), ("UAct/2kPi-v0", {}), ("UAct/CartPendulumSync-v1", {"n_carts": 12})])
+    ("UAct/Diver-v0", {}), ("UAct/HeavyTop-v0", {}), ("UAct/2kPi-v0", {}), ("UAct/2kPi-v0", {"task": "stabilize"}),
+    ("UAct/CartPendulumSync-v1", {"n_carts": 12})])
 def test_metrics_read_after_the_episode_are_those_read_at_each_step(env_id, kwargs):
     """Deferred metrics capture what they need at the step: read long after (later steps, a
     reset with other params) they are the values an eager read gave."""

@@ -391,19 +391,16 @@ class TwoKPiEnv(MujocoSimEnv):
 
     def _metrics(self, state: np.ndarray) -> dict[str, float]:
         kin = self._kinematics(state)
-        w1, w2, w3 = kin.x[5:8]
-        tilt = kin.tilt
-        s_dist = kin.s_distance
-        holding = self.hold_window[0] <= self.time + 1e-9 < self.hold_window[1]
+        # the four others computed when read (_later_metrics; H^r looked up then too)
+        later = Deferred(_later_metrics, kin, self.hold_window, self._l_H, self._centre_rows(), self.schedule,
+                         self.time, self.control_period)
         return Metrics({  # the base takes it as it is (no search for Deferred values)
-            "tilt": tilt,
-            "s_distance": s_dist,
-            "hold_tilt": tilt if holding else 0.0,
-            "hold_s_distance": s_dist if holding else 0.0,
-            # when read: H^r looked up then too
-            "centre_error": Deferred(_centre_error, kin.S, kin.u, self._l_H, self._centre_rows(), self.schedule,
-                                     self.time, self.control_period),
-            "joint_speed": max(abs(w1), abs(w2), abs(w3)),
+            "tilt": kin.tilt,
+            "s_distance": kin.s_distance,
+            "hold_tilt": later,
+            "hold_s_distance": later,
+            "centre_error": later,
+            "joint_speed": later,
         })
 
     def _failure(self, state: np.ndarray) -> str | None:
@@ -571,6 +568,17 @@ def _centre_at(rows: list[tuple[float, float, float]], schedule: model.Reference
     if 0 <= k < len(rows) and k * dt == time:
         return rows[k]
     return tuple(schedule.evaluate(np.array([time])).H[0].tolist())
+
+
+def _later_metrics(kin: _Kinematics, hold_window: tuple[float, float], l_H: float, rows: list[tuple[float, float, float]],
+                   schedule: model.ReferenceSchedule, time: float, dt: float) -> dict[str, float]:
+    """The metrics ``hold_tilt`` and ``hold_s_distance`` (the tilt, rad, and |S − O|, m, while
+    ``time`` is in the upright hold's ``hold_window``, else 0), ``joint_speed`` (max |θ̇ᵢ|,
+    rad/s) and ``centre_error`` (:func:`_centre_error`) of a step's kinematics ``kin``."""
+    holding = hold_window[0] <= time + 1e-9 < hold_window[1]
+    w1, w2, w3 = kin.x[5:8]
+    return {"hold_tilt": kin.tilt if holding else 0.0, "hold_s_distance": kin.s_distance if holding else 0.0,
+            "joint_speed": max(abs(w1), abs(w2), abs(w3)), **_centre_error(kin.S, kin.u, l_H, rows, schedule, time, dt)}
 
 
 def _centre_error(S: tuple[float, ...], u: tuple[float, ...], l_H: float, rows: list[tuple[float, float, float]],
