@@ -183,13 +183,13 @@ class SphericalPendulumEnv(OrbitTaskEnv, MujocoSimEnv):
         return state.astype(OBSERVATION_DTYPE)  # np.asarray(state, dtype=np.float32), cheaper (a new array either way)
 
     def _metrics(self, state: np.ndarray) -> dict[str, float]:
-        # OrbitTaskEnv._orbit_metrics' two, with the amplitude computed by the phase's Deferred
-        swing = Deferred(_phase_and_amplitude, self.orbit, state)  # both when read
+        # OrbitTaskEnv._orbit_metrics' two, with the amplitude and out_of_plane computed by the phase's Deferred
+        swing = Deferred(_swing_metrics, self.orbit, state)  # all three when read
         return Metrics({  # the base takes it as it is (no search for Deferred values)
             "orbit_distance": self._orbit_distance(state),
             "phase": swing,
             "amplitude": swing,
-            "out_of_plane": abs(state.tolist()[3]),
+            "out_of_plane": swing,
         })
 
     def _swing_angles(self, state: np.ndarray) -> list[float]:
@@ -258,11 +258,11 @@ class SphericalPendulumEnv(OrbitTaskEnv, MujocoSimEnv):
         mujoco.mj_forward(self.model, self.data)
 
 
-def _phase_and_amplitude(orbit, state: np.ndarray) -> dict[str, float]:
-    """The ``phase`` metric (``orbit_task.orbit_phase``) and the ``amplitude`` metric,
-    ``orbit.amplitude_of(ε₁, ε̇₁)`` (rad)."""
-    _, _, eps1, _, _, _, eps1_dot, _ = state.tolist()
-    return {**orbit_phase(orbit, state), "amplitude": orbit.amplitude_of(eps1, eps1_dot)}
+def _swing_metrics(orbit, state: np.ndarray) -> dict[str, float]:
+    """The ``phase`` metric (``orbit_task.orbit_phase``), the ``amplitude`` metric,
+    ``orbit.amplitude_of(ε₁, ε̇₁)`` (rad), and ``out_of_plane``, |ε₂| (rad)."""
+    _, _, eps1, eps2, _, _, eps1_dot, _ = state.tolist()
+    return {**orbit_phase(orbit, state), "amplitude": orbit.amplitude_of(eps1, eps1_dot), "out_of_plane": abs(eps2)}
 
 
 __all__ = ["SphericalPendulumEnv", "BOB_RADIUS"]
