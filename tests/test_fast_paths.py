@@ -721,3 +721,30 @@ def test_bad_state_counter_view_is_the_three_bad_state_warnings():
             base.data.warning[k].number += k + 1
             assert sum(base._bad_state_counts.tolist()) == sum(base.data.warning[int(w)].number for w in bad)
     env.close()
+
+
+def test_per_state_trusts_the_steps_own_state_within_the_step_only(monkeypatch):
+    """Within a step, per_state computes once per step for the step's own state array (kept
+    without its bytes); once the step has returned, that entry is never reused: the same
+    array changed in place, or any other array, is recomputed, and the values are those of
+    the clear computation."""
+    import gymnasium as gym
+
+    import uact_gym  # noqa: F401
+    from uact_gym.models import two_k_pi as model
+
+    env = gym.make("UAct/2kPi-v0")
+    base = env.unwrapped
+    env.reset(seed=0)
+    calls = []
+    real = model.state_kinematics
+    monkeypatch.setattr(model, "state_kinematics", lambda x, p: calls.append(1) or real(x, p))
+    for k in range(5):
+        env.step(np.array([0.5, -0.3, 0.2], dtype=np.float32))
+        assert len(calls) == k + 1 and base._step_state is None
+    stepped, kin = base._per_state__kinematics[0], base._per_state__kinematics[3]
+    assert base._kinematics(stepped) == kin and len(calls) == 6  # after the step: recomputed, the same
+    stepped[3] += 0.5
+    assert base._kinematics(stepped).u != kin.u and len(calls) == 7
+    assert base._kinematics(stepped) is base._kinematics(stepped) and len(calls) == 7  # outside a step: by bytes
+    env.close()

@@ -486,6 +486,7 @@ class UActEnv(gym.Env, EzPickle):
         state = self.get_state()
         if self._sim_diverged():
             state = np.full_like(state, np.nan)
+        self._step_state = state  # per_state trusts it until the step returns (see there)
         failure = non_finite = None
         if all_finite(state):
             failure = self._failure(state)
@@ -515,6 +516,7 @@ class UActEnv(gym.Env, EzPickle):
                     "metrics": dict(last["metrics"]), "is_success": False, "failure": failure}
         terminated = failure is not None
         truncated = not terminated and self.max_episode_steps is not None and self._steps >= self.max_episode_steps
+        self._step_state = None
         if self.render_mode == "human":
             self.render()
         return obs, float(reward), terminated, truncated, info
@@ -714,6 +716,8 @@ class UActEnv(gym.Env, EzPickle):
     # ------------------------------------------------------------------ copies and rollback
     #: the info of the last step (or reset) whose state, observation and reward were finite
     _last_info: dict[str, Any] | None = None
+    #: the state array of the step in progress, while its hooks run (``None`` otherwise; see :func:`per_state`)
+    _step_state: np.ndarray | None = None
     #: the keys of ``info["reward_terms"]`` (the reward's terms), found at reset
     _reward_names: tuple[str, ...] = ()
     #: attributes of rendering, never copied (a copy renders anew, lazily)
@@ -857,16 +861,24 @@ def per_state(method: Callable[[Any, np.ndarray], Any]) -> Callable[[Any, np.nda
     same state array, so the result is kept for that array (the last one only) and reused
     while its values and ``self.params`` are unchanged. A new array — the next step's, or a
     copy — is always recomputed, so the method may also read the simulator the state was
-    just read from. Its result must not be modified by callers (return floats or tuples)."""
+    just read from. Its result must not be modified by callers (return floats or tuples).
+
+    Within :meth:`UActEnv.step`, the step's own state array (``_step_state``: made by the
+    step, handed to no one but the hooks, which never change it) is trusted as it is: its
+    result is kept without its bytes and reused without comparing them, for that step only."""
     attr = f"_per_state_{method.__name__}"
 
     @functools.wraps(method)
     def cached(self, state: np.ndarray) -> Any:
-        hit = self.__dict__.get(attr)
-        if hit is not None and hit[0] is state and hit[2] is self.params and hit[1] == state.tobytes():
+        attributes = self.__dict__
+        hit = attributes.get(attr)
+        stepping = attributes.get("_step_state") is state
+        if hit is not None and hit[0] is state and (stepping or (hit[1] is not None and hit[2] is self.params
+                                                                 and hit[1] == state.tobytes())):
             return hit[3]
         value = method(self, state)
-        self.__dict__[attr] = (state, state.tobytes(), self.params, value)  # holding the array keeps its id unique
+        # holding the array keeps its id unique; no bytes: valid within its step only
+        attributes[attr] = (state, None if stepping else state.tobytes(), self.params, value)
         return value
 
     return cached
