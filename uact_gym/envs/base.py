@@ -488,10 +488,11 @@ class UActEnv(gym.Env, EzPickle):
             state = np.full_like(state, np.nan)
         self._step_state = state  # per_state trusts it until the step returns (see there)
         failure = non_finite = None
-        if all_finite(state):
+        # all_finite's sum test inline (its exact test only where the sum is not finite)
+        if math.isfinite(sum(state.tolist())) or all_finite(state):
             failure = self._failure(state)
             obs = self._observation(state)
-            if all_finite(obs):
+            if math.isfinite(sum(obs.tolist())) or all_finite(obs):
                 reward, terms = self._reward(state, action)
                 if math.isfinite(reward):
                     if self._held_success:
@@ -515,7 +516,7 @@ class UActEnv(gym.Env, EzPickle):
             info = {"state": last["state"].copy(), "time": self.time, "reward_terms": dict.fromkeys(self._reward_names, 0.0),
                     "metrics": dict(last["metrics"]), "is_success": False, "failure": failure}
         terminated = failure is not None
-        truncated = not terminated and self.max_episode_steps is not None and self._steps >= self.max_episode_steps
+        truncated = not terminated and self.max_episode_steps is not None and steps >= self.max_episode_steps
         self._step_state = None
         if self.render_mode == "human":
             self.render()
