@@ -365,8 +365,8 @@ class TwoKPiEnv(MujocoSimEnv):
 
     def _observation(self, state: np.ndarray) -> np.ndarray:
         kin = self._kinematics(state)
-        x = kin.x
-        return np.array([*x[0:3], *x[5:8], *kin.u, *kin.u_dot, self.time], dtype=OBSERVATION_DTYPE)
+        x, (u0, u1, u2), (d0, d1, d2) = kin.x, kin.u, kin.u_dot  # the joint angles are x[0:3], their rates x[5:8]
+        return np.array((x[0], x[1], x[2], x[5], x[6], x[7], u0, u1, u2, d0, d1, d2, self.time), dtype=OBSERVATION_DTYPE)
 
     def _reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
         kin = self._kinematics(state)
