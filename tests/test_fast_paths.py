@@ -264,23 +264,41 @@ def test_joint_separation_is_pymunks_anchor_distance_bit_for_bit(env_id):
     env.close()
 
 
-def test_action_check_clips_as_numpys_maximum_then_minimum_bit_for_bit():
+@pytest.mark.parametrize("bounds", [None, ([-1.5, -150.0], [1.5, 150.0]), ([-150.0, 0.0], [150.0, 150.0])])
+def test_action_check_clips_as_numpys_maximum_then_minimum_bit_for_bit(bounds, monkeypatch):
+    """Both paths: an action in the band every bound contains (a float64 copy) and one
+    outside it (the clip ufunc), against the clear version; equal, unequal and a zero bound
+    (no band: every action clipped)."""
     import gymnasium as gym
 
     import uact_gym  # noqa: F401
+    from uact_gym.envs import base as base_module
 
     env = gym.make("UAct/DoublePendulum-v0")
     base = env.unwrapped
+    if bounds is not None:
+        base.action_space = gym.spaces.Box(np.float32(bounds[0]), np.float32(bounds[1]), dtype=np.float32)
     low, high = base.action_space.low, base.action_space.high
+    clipped = []
+    monkeypatch.setattr(base_module, "_clip", lambda *args, **kwargs: clipped.append(1) or np.clip(*args, **kwargs))
     rng = np.random.default_rng(6)
+    calls = 0
     for _ in range(500):
-        action = rng.uniform(-300.0, 300.0, 2) * rng.choice([1e-9, 1.0, 10.0], 2)
-        action[rng.integers(2)] = rng.choice([150.0, -150.0, 0.0, -0.0, 149.99999999999997])
+        scale = rng.choice([1e-9, 1.0, 10.0, 100.0])
+        action = rng.uniform(-1.0, 1.0, 2) * high * scale
+        action[rng.integers(2)] = rng.choice([high[0], low[0], high[1], low[1], 0.0, -0.0, 149.99999999999997, 1.5000001])
         for given in (action, action.astype(np.float32), np.round(action).astype(np.int64), action.tolist()):
             clear = np.minimum(np.maximum(np.asarray(given), low, dtype=np.float64), high)
             checked = base._check_action(given)
+            calls += 1
             assert checked.dtype == np.float64 and checked.tobytes() == clear.tobytes()
             assert checked is not given
+            if isinstance(given, np.ndarray) and given.dtype == np.float64:
+                assert not np.shares_memory(checked, given)
+    if bounds is not None and bounds[0][1] == 0.0:
+        assert len(clipped) == calls  # no band
+    else:
+        assert 0.05 * calls < len(clipped) < 0.95 * calls  # both paths taken
     env.close()
 
 

@@ -633,17 +633,22 @@ class UActEnv(gym.Env, EzPickle):
                 action = np.asarray(None)
         space = self.action_space
         bounds = self.__dict__.get("_action_clip")
-        if bounds is None or bounds[0] is not space:  # the space's shape, its float32 bounds as float64 (exact), once
-            bounds = self._action_clip = (space, space.shape, space.low.astype(np.float64), space.high.astype(np.float64))
+        if bounds is None or bounds[0] is not space:  # once per space: see _action_clip_bounds
+            bounds = self._action_clip = _action_clip_bounds(space)
         if action.shape != bounds[1] or action.dtype.kind not in "fiu":
             raise ValueError(
                 f"action must be a real-valued array of shape {self.action_space.shape} ({', '.join(self.action_names)}), "
                 f"float or int dtype, got {type(action).__name__} of shape {action.shape} and dtype {action.dtype}"
             )
+        values = action.tolist()
         # the sum of the entries as Python floats is finite when they all are (an
         # overflowing sum of huge finite ones is told apart by the exact test)
-        if not math.isfinite(sum(action.tolist())) and not np.isfinite(action).all():
+        if not math.isfinite(sum(values)) and not np.isfinite(action).all():
             raise ValueError(f"action must be finite, got {action}")
+        # within the band every bound contains (the common case) the clip changes nothing:
+        # the action's float64 copy, the same floats (tests/test_fast_paths.py)
+        if bounds[4] <= min(values) and max(values) <= bounds[5]:
+            return action.astype(_FLOAT64)
         # np.minimum(np.maximum(action, low, dtype=float64), high) as NumPy's clip ufunc: the
         # same values for finite actions and nonzero bounds, a new float64 array, in one call
         # (tests/test_fast_paths.py); float64 bounds spare the ufunc a cast of each, and a
@@ -842,6 +847,20 @@ def all_finite(array: np.ndarray) -> bool:
     if math.isfinite(sum(array.tolist())):
         return True
     return array.dtype.itemsize > 4 and bool(np.isfinite(array).all())
+
+
+def _action_clip_bounds(space: gym.spaces.Box) -> tuple:
+    """What :meth:`UActEnv._check_action` keeps of an action space: ``(space, shape, low,
+    high, band_low, band_high)``, the float32 bounds as float64 (exact) and the band every
+    component's bounds contain, as Python floats (the largest low, the smallest high). A
+    value in the band is inside every bound, so the clip leaves it as it is. The band is
+    empty (inf, -inf) unless zero lies strictly inside it (so no bound is a signed zero,
+    whose clip is not taken for granted)."""
+    low, high = space.low.astype(np.float64), space.high.astype(np.float64)
+    band_low, band_high = float(low.max()), float(high.min())
+    if not band_low < 0.0 < band_high:
+        band_low, band_high = math.inf, -math.inf
+    return space, space.shape, low, high, band_low, band_high
 
 
 def wrench_steps(duration: float, dt: float) -> tuple[int, float]:
