@@ -3,6 +3,7 @@ arm swings a Cardan pendulum from hanging to upright and holds it there."""
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Any, Mapping, NamedTuple
 
@@ -37,6 +38,10 @@ class _Kinematics(NamedTuple):
     S: tuple[float, float, float]
     s_distance: float
     tilt: float
+
+
+#: ``_new_kinematics((x, u, u_dot, S, s_distance, tilt))`` is ``_Kinematics(x, u, u_dot, S, s_distance, tilt)``
+_new_kinematics = functools.partial(tuple.__new__, _Kinematics)
 
 
 class TwoKPiEnv(MujocoSimEnv):
@@ -359,9 +364,11 @@ class TwoKPiEnv(MujocoSimEnv):
         # the observation, reward, metrics, failure and success all need these of one state
         x = state.tolist()
         u, u_dot, S = model.state_kinematics(x, self.params)  # cardan_kinematics' u, u̇ and arm_forward's S
-        tilt = math.acos(max(-1.0, min(1.0, u[2])))
+        uz = u[2]  # in [-1, 1] as a product of a cosine and a cosine; clamped where it is not
+        tilt = math.acos(uz if -1.0 <= uz <= 1.0 else max(-1.0, min(1.0, uz)))
         S_array = np.array(S)
-        return _Kinematics(x, u, u_dot, S, math.sqrt(S_array.dot(S_array)), tilt)  # S·S: as np.linalg.norm
+        # S·S: as np.linalg.norm; the tuple made by tuple.__new__ (C) without NamedTuple's Python __new__
+        return _new_kinematics((x, u, u_dot, S, math.sqrt(S_array.dot(S_array)), tilt))
 
     def _observation(self, state: np.ndarray) -> np.ndarray:
         kin = self._kinematics(state)
