@@ -766,3 +766,33 @@ def test_per_state_trusts_the_steps_own_state_within_the_step_only(monkeypatch):
     assert base._kinematics(stepped).u != kin.u and len(calls) == 7
     assert base._kinematics(stepped) is base._kinematics(stepped) and len(calls) == 7  # outside a step: by bytes
     env.close()
+
+
+def test_hermite_interpolant_is_the_integer_constant_formula_bit_for_bit():
+    """models.orbits._Hermite (float constants) against the cubic Hermite formula written
+    with small integer constants, value and slope, inside, at and beyond the grid."""
+    from uact_gym.models.orbits import _Hermite
+
+    rng = np.random.default_rng(15)
+    grid = np.linspace(-0.9, 1.3, 41)
+    values, slopes = rng.normal(0.0, 3.0, grid.size), rng.normal(0.0, 30.0, grid.size)
+    hermite = _Hermite(grid, values, slopes)
+    v, step = values.tolist(), float(grid[1] - grid[0])
+    d = (slopes * step).tolist()
+
+    def clear(x: float) -> tuple[float, float]:
+        u = (x - float(grid[0])) / step
+        if u <= 0.0 or u >= len(grid) - 1:
+            return v[0 if u <= 0.0 else -1], 0.0
+        i = int(u)
+        f = u - i
+        f2, f3 = f * f, f * f * f
+        value = (2 * f3 - 3 * f2 + 1) * v[i] + (f3 - 2 * f2 + f) * d[i] + (3 * f2 - 2 * f3) * v[i + 1] + (f3 - f2) * d[i + 1]
+        slope = ((6 * f2 - 6 * f) * (v[i] - v[i + 1]) + (3 * f2 - 4 * f + 1) * d[i] + (3 * f2 - 2 * f) * d[i + 1]) / step
+        return value, slope
+
+    xs = np.concatenate([rng.uniform(-1.5, 2.0, 20000), grid, grid + 1e-12, [-0.0, 0.0, -5.0, 5.0]]).tolist()
+    for x in xs:
+        value, slope = clear(x)
+        assert hermite(x).hex() == value.hex()
+        assert [w.hex() for w in hermite.value_and_slope(x)] == [value.hex(), slope.hex()]

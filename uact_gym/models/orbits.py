@@ -255,7 +255,8 @@ class _Hermite:
         f2 = f * f
         f3 = f2 * f
         v, d = self._v, self._d
-        return (2 * f3 - 3 * f2 + 1) * v[i] + (f3 - 2 * f2 + f) * d[i] + (3 * f2 - 2 * f3) * v[i + 1] + (f3 - f2) * d[i + 1]
+        # float constants: the same products as with the small ints (each converted exactly), without the conversions
+        return (2.0 * f3 - 3.0 * f2 + 1.0) * v[i] + (f3 - 2.0 * f2 + f) * d[i] + (3.0 * f2 - 2.0 * f3) * v[i + 1] + (f3 - f2) * d[i + 1]
 
     def value_and_slope(self, x: float) -> tuple[float, float]:
         """The interpolant and its derivative at x (the derivative is 0 outside the grid)."""
@@ -269,8 +270,8 @@ class _Hermite:
         f2 = f * f
         f3 = f2 * f
         v, d = self._v, self._d
-        value = (2 * f3 - 3 * f2 + 1) * v[i] + (f3 - 2 * f2 + f) * d[i] + (3 * f2 - 2 * f3) * v[i + 1] + (f3 - f2) * d[i + 1]
-        slope = ((6 * f2 - 6 * f) * (v[i] - v[i + 1]) + (3 * f2 - 4 * f + 1) * d[i] + (3 * f2 - 2 * f) * d[i + 1]) / self._step
+        value = (2.0 * f3 - 3.0 * f2 + 1.0) * v[i] + (f3 - 2.0 * f2 + f) * d[i] + (3.0 * f2 - 2.0 * f3) * v[i + 1] + (f3 - f2) * d[i + 1]
+        slope = ((6.0 * f2 - 6.0 * f) * (v[i] - v[i + 1]) + (3.0 * f2 - 4.0 * f + 1.0) * d[i] + (3.0 * f2 - 2.0 * f) * d[i + 1]) / self._step
         return value, slope
 
 
