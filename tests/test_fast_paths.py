@@ -796,3 +796,29 @@ def test_hermite_interpolant_is_the_integer_constant_formula_bit_for_bit():
         value, slope = clear(x)
         assert hermite(x).hex() == value.hex()
         assert [w.hex() for w in hermite.value_and_slope(x)] == [value.hex(), slope.hex()]
+
+
+@pytest.mark.parametrize("env_id", ["UAct/2kPi-v0", "UAct/SphericalPendulum-v0", "UAct/HeavyTop-v0"])
+def test_mujoco_control_write_is_the_sliced_assignment_bit_for_bit(env_id):
+    """MujocoSimEnv._set_control's ``ctrl[...] = action`` leaves data.ctrl as ``ctrl[:] = action``
+    does (signed zeros, the bounds, tiny values), in the env and in a copy (its own data's view)."""
+    import copy
+
+    import gymnasium as gym
+
+    import uact_gym  # noqa: F401
+
+    env = gym.make(env_id)
+    env.reset(seed=0)
+    base = env.unwrapped
+    high = base.action_space.high.astype(np.float64)
+    rng = np.random.default_rng(16)
+    for k in range(60):
+        action = rng.uniform(-1.0, 1.0, high.size) * high * rng.choice([1e-300, 1e-9, 1.0])
+        action[rng.integers(high.size)] = rng.choice([-0.0, 0.0, high[0], -high[0]])
+        target = copy.deepcopy(base) if k % 10 == 0 else base
+        clear = np.zeros_like(target.data.ctrl)
+        clear[:] = action
+        target._set_control(action)
+        assert target.data.ctrl.tobytes() == clear.tobytes()
+    env.close()

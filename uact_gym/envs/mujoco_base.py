@@ -262,7 +262,7 @@ class MujocoSimEnv(UActEnv):
         """Look up ids (joints, bodies, actuators) after each (re)build."""
 
     def _set_control(self, action: np.ndarray) -> None:
-        self._ctrl_now[:] = action  # data.ctrl
+        self._ctrl_now[...] = action  # data.ctrl[:] = action: the same copy, NumPy's cheapest index (no slice object)
 
     # ------------------------------------------------------------------ rendering
     def render(self):
