@@ -822,3 +822,36 @@ def test_mujoco_control_write_is_the_sliced_assignment_bit_for_bit(env_id):
         target._set_control(action)
         assert target.data.ctrl.tobytes() == clear.tobytes()
     env.close()
+
+
+def test_spherical_pendulum_tilt_failure_and_upright_term_are_the_max_min_versions_bit_for_bit():
+    """SphericalPendulum's tilt fraction ((max(|ε₁|, |ε₂|) / max_tilt)²), failure test (max of
+    the tilt and of |x₁|, |x₂| against their limits) and the orbit reward's upright term
+    (0.3 (1 − min(1, tilt fraction))) written without max/min calls: the same floats and
+    outcomes on finite states, ties, signed zeros and the limits themselves."""
+    import gymnasium as gym
+
+    import uact_gym  # noqa: F401
+    from uact_gym.envs.orbit_task import UPRIGHT_WEIGHT
+
+    env = gym.make("UAct/SphericalPendulum-v0")
+    env.reset(seed=0)
+    base = env.unwrapped
+    task = base.task
+    rng = np.random.default_rng(17)
+    edges = [0.0, -0.0, task.max_tilt, -task.max_tilt, task.arena_half_size, -task.arena_half_size, 0.3, -0.3]
+    outcomes = set()
+    for k in range(3000):
+        state = rng.uniform(-1.0, 1.0, 8) * rng.choice([1e-9, 0.5, 1.0, 5.0], 8)
+        state[rng.integers(4, size=2)] = rng.choice(edges, 2)
+        x1, x2, eps1, eps2 = state[:4].tolist()
+        fraction = (max(abs(eps1), abs(eps2)) / task.max_tilt) ** 2
+        assert base._tilt_fraction(state).hex() == fraction.hex()
+        clear = ("pendulum fell" if max(abs(eps1), abs(eps2)) > task.max_tilt
+                 else "puck left the arena" if max(abs(x1), abs(x2)) > task.arena_half_size else None)
+        assert base._failure(state) == clear
+        outcomes.add(clear)
+        upright = base._reward(state, np.zeros(2))[1]["upright"]
+        assert upright.hex() == (UPRIGHT_WEIGHT * (1.0 - min(1.0, fraction))).hex()
+    assert outcomes == {None, "pendulum fell", "puck left the arena"}
+    env.close()

@@ -168,7 +168,8 @@ class OrbitTaskEnv:
 
     def _reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
         task = self.task
-        upright = UPRIGHT_WEIGHT * (1.0 - min(1.0, self._tilt_fraction(state)))
+        tilt = self._tilt_fraction(state)
+        upright = UPRIGHT_WEIGHT * (1.0 - (tilt if tilt < 1.0 else 1.0))  # min(1.0, tilt)'s choice, without its call
         # math.exp, NumPy's exp but for its AVX-512 kernel, which differs by 1 ulp in ≈ 5 % of
         # arguments and slows the next MuJoCo step (tests/test_fast_paths.py)
         orbit = (1.0 - UPRIGHT_WEIGHT) * math.exp(-self._orbit_distance(state) / task.distance_scale)

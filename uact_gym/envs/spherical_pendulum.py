@@ -200,14 +200,16 @@ class SphericalPendulumEnv(OrbitTaskEnv, MujocoSimEnv):
 
     def _tilt_fraction(self, state: np.ndarray) -> float:
         eps1, eps2 = state.tolist()[2:4]
-        return (max(abs(eps1), abs(eps2)) / self.task.max_tilt) ** 2  # the tilt max(|ε₁|, |ε₂|), rad
+        a, b = abs(eps1), abs(eps2)
+        return ((b if b > a else a) / self.task.max_tilt) ** 2  # the tilt max(|ε₁|, |ε₂|) (max's choice, without its call), rad
 
     def _failure(self, state: np.ndarray) -> str | None:
         x1, x2, eps1, eps2 = state.tolist()[:4]
         task = self.task
-        if max(abs(eps1), abs(eps2)) > task.max_tilt:  # the tilt
+        # max(|a|, |b|) > limit as |a| > limit or |b| > limit: the same outcome for the finite states step hands it
+        if abs(eps1) > task.max_tilt or abs(eps2) > task.max_tilt:  # the tilt
             return "pendulum fell"
-        if max(abs(x1), abs(x2)) > task.arena_half_size:
+        if abs(x1) > task.arena_half_size or abs(x2) > task.arena_half_size:
             return "puck left the arena"
         return None
 
