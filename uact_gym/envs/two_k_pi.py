@@ -422,9 +422,6 @@ class TwoKPiEnv(MujocoSimEnv):
             return "left the workspace"
         return None
 
-    def _is_success(self, state: np.ndarray) -> bool:
-        return self._on_target(state)
-
     def _on_target(self, state: np.ndarray) -> bool:
         """The pendulum within ``success_tilt`` of its target direction and |S − O| <
         ``success_distance`` now (``Task.on_target``)."""
@@ -433,6 +430,9 @@ class TwoKPiEnv(MujocoSimEnv):
         # the angle to ±k: acos(u·(±k)); toward +k that is the tilt (1.0 * u_z is u_z)
         angle = kin.tilt if sign == 1.0 else math.acos(max(-1.0, min(1.0, sign * kin.u[2])))
         return self.task.on_target(angle, kin.s_distance)
+
+    #: ``success="step"``: on target now (the on-target test itself, without a call of its own per step)
+    _is_success = _on_target
 
     def _task_held(self, state: np.ndarray) -> bool:
         # swingup, stabilize: on target (upright at O). cycle: back on target (hanging at O)
