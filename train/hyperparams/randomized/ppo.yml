@@ -5,7 +5,7 @@
 # benchmark `model` axis breaks at 0.95x / 1.05x). Used for residual RL on top of the
 # controller (docs/learning.md, "Residual RL"):
 #   python train/campaign.py --name residual_dr --envs UAct/SphericalPendulum-v1 UAct/CartPendulumSync-v1 \
-#       --algos ppo --guides residual --seeds 0 1 2 --timesteps 1000000 --hyperparams-dir train/hyperparams/randomized
+#       --algos ppo --guides residual --seeds 0 1 2 --timesteps 500000 --hyperparams-dir train/hyperparams/randomized
 # The periodic evaluation env gets the same wrappers, so the learning curves are under
 # randomization; the final score (train.py's score seeds) is on the nominal env, and the
 # benchmark scores the agent on the nominal env and on every robustness axis.
