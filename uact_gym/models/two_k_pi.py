@@ -222,11 +222,16 @@ def shoulder_position(params: Params) -> np.ndarray:
 
 def arm_forward(q: np.ndarray, params: Params) -> np.ndarray:
     """S (3,) in m for joint angles ``q = (θ₁, θ₂, θ₃)`` in rad."""
+    return np.array(arm_point(q, params))
+
+
+def arm_point(q, params: Params) -> tuple[float, float, float]:
+    """:func:`arm_forward` as a tuple of plain floats (m), without NumPy (for the env, at every step)."""
     t1, t2, t3 = q
     L2, L3 = params.upper_arm_length, params.forearm_length
     rho = L2 * math.cos(t2) + L3 * math.cos(t2 + t3)
     z = L2 * math.sin(t2) + L3 * math.sin(t2 + t3)
-    return np.array([rho * math.cos(t1) - params.shoulder_offset, rho * math.sin(t1), z])
+    return (rho * math.cos(t1) - params.shoulder_offset, rho * math.sin(t1), z)
 
 
 def arm_jacobian(q: np.ndarray, params: Params) -> np.ndarray:
@@ -413,22 +418,11 @@ def cardan_kinematics(q, q_dot, alpha: float, beta: float, alpha_dot: float, bet
 def state_kinematics(x: list[float], params: Params) -> tuple[tuple[float, float, float], tuple[float, float, float],
                                                                tuple[float, float, float]]:
     """(u, u̇, S) of a generalized state's 10 floats ``x`` (θ₁, θ₂, θ₃, α, β and their rates;
-    rad, rad/s): :func:`cardan_kinematics` and :func:`arm_forward` in one call, sharing cos θ₁
-    and sin θ₁ — the same operations in the same order, so the same floats
-    (tests/test_fast_paths.py) — for the env, at every step. u, u̇ as plain floats (1, 1/s), S in m."""
-    t1, t2, t3, alpha, beta, yaw_rate, t2_dot, t3_dot, alpha_dot, beta_dot = x
-    gamma = alpha + (params.nominal_forearm_pitch - t2 - t3)
-    gamma_dot = alpha_dot - t2_dot - t3_dot
-    cg, sg, cb, sb = math.cos(gamma), math.sin(gamma), math.cos(beta), math.sin(beta)
-    v0, v1, v2 = -cb * sg, sb, -cb * cg
-    w0, w1, w2 = -cb * cg * gamma_dot + sb * sg * beta_dot, cb * beta_dot, cb * sg * gamma_dot + sb * cg * beta_dot
-    c1, s1 = math.cos(t1), math.sin(t1)
-    u0, u1 = c1 * v0 - s1 * v1, s1 * v0 + c1 * v1
-    u_dot = (c1 * w0 - s1 * w1 + yaw_rate * -u1, s1 * w0 + c1 * w1 + yaw_rate * u0, w2 + yaw_rate * 0.0)
-    L2, L3 = params.upper_arm_length, params.forearm_length
-    rho = L2 * math.cos(t2) + L3 * math.cos(t2 + t3)
-    z = L2 * math.sin(t2) + L3 * math.sin(t2 + t3)
-    return (u0, u1, v2), u_dot, (rho * c1 - params.shoulder_offset, rho * s1, z)
+    rad, rad/s): :func:`cardan_kinematics`' u, u̇ (1, 1/s) and :func:`arm_point`'s S (m), plain
+    floats, for the env at every step."""
+    q = x[0:3]
+    u, u_dot = cardan_kinematics(q, x[5:8], x[3], x[4], x[8], x[9], params)
+    return u, u_dot, arm_point(q, params)
 
 
 def cardan_angles(q: np.ndarray, u: np.ndarray, params: Params) -> tuple[float, float]:
@@ -797,7 +791,7 @@ __all__ = [
     "Task", "TASKS", "ACTUATIONS", "REWARDS", "CYCLE_UPRIGHT_CHECK", "CYCLE_REST_WINDOW", "observation_layout", "ROD_AXIAL_INERTIA", "LINK_AXIAL_FRACTION",
     "link_inertia", "base_inertia", "joint_inertias", "speed_loop_gains",
     "Params", "oscillation_centre", "gravity_vector", "direction_from_centre", "point_from_centre",
-    "point_pendulum_acceleration", "point_pendulum_rhs", "shoulder_position", "arm_forward", "arm_jacobian",
+    "point_pendulum_acceleration", "point_pendulum_rhs", "shoulder_position", "arm_forward", "arm_point", "arm_jacobian",
     "arm_jacobian_dot_qdot", "arm_kinematics", "arm_inverse_velocity", "arm_inverse_position", "cardan_direction",
     "cardan_angles", "cardan_direction_rate", "cardan_kinematics", "state_kinematics", "swing_polynomial", "SwingUpReference", "ReferencePoint", "ReferenceSchedule", "SEGMENTS",
 ]
