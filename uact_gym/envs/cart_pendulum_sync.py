@@ -75,6 +75,14 @@ class CartPendulumSyncEnv(OrbitTaskEnv, PymunkEnv):
     reduced dynamics, rad²/s²; ``y = [x_i − c θ₁, θ_j − θ₁]``, m and rad; ``ẏ``): zero
     exactly on the synchronous orbit. Terms in ``info["reward_terms"]``.
 
+    With ``reward="approach"``: ``(0.3 exp(−d / approach_scale) + 0.7 exp(−d / distance_scale))
+    (1 − force_cost · mean((u / force_limit)²))``, in ``[0, 1]``, terms ``approach``, ``orbit``
+    and ``force`` (≤ 0, what the effort factor takes off). Why: the start spread's states
+    lie at d ≈ 0.3–1.8 (5–95 %, median 1.0), where the default's orbit term is below 10⁻³ for
+    three starts in four, so a learner sees mostly the uprightness term there, which is largest for a pendulum held upright and still; PPO and
+    residual PPO both settled there (docs/learning.md). The broad term grows all the way
+    from the start to the orbit, and no step earns less than 0 (ending early never pays).
+
     ``info["metrics"]``: ``orbit_distance`` (d), ``sync_error`` (max_i θ_i − min_i θ_i,
     rad), ``amplitude`` (mean over pendulums of the amplitude of the reduced-dynamics
     orbit through (θ_i, θ̇_i), rad; equals ``amplitude`` on the target), ``phase`` (orbit
@@ -105,6 +113,8 @@ class CartPendulumSyncEnv(OrbitTaskEnv, PymunkEnv):
     | ``max_angle`` | 0.8 | |θ_i| beyond which a pendulum has fallen, rad |
     | ``track_half_length`` | 4.0 | m |
     | ``distance_scale`` | 0.1 | orbit distance giving reward e⁻¹ |
+    | ``reward`` | ``"upright_orbit"`` | the per-step reward: ``"upright_orbit"`` (above) or ``"approach"`` (below) |
+    | ``approach_scale`` | 1.0 | under ``reward="approach"``: orbit distance giving the approach term e⁻¹ |
     | ``force_cost`` | 0.05 | weight of the force term |
     | ``success_distance`` | 0.02 | orbit distance counted as success (v0) |
     | ``success_amplitude``, ``success_period`` | 0.2, 0.15 | relative errors of each swing's measured amplitude and period counted as on task (v1) |

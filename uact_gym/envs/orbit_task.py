@@ -149,7 +149,9 @@ def orbit_phase(orbit: VHCOrbit, state: np.ndarray) -> dict[str, float]:
 class OrbitTaskEnv:
     """Reward ``0.3 (1 − tilt fraction) + 0.7 exp(−d/distance_scale) − force_cost ·
     mean((u/force_limit)²)``, d the distance of the state to the target orbit, in
-    ``[−force_cost, 1]``; success while d < ``success_distance`` (``success="step"``), or the
+    ``[−force_cost, 1]`` (``reward="upright_orbit"``, the default); with ``reward="approach"``
+    ``(0.3 exp(−d/approach_scale) + 0.7 exp(−d/distance_scale)) (1 − force_cost ·
+    mean((u/force_limit)²))``, in ``[0, 1]`` (:meth:`_approach_reward`); success while d < ``success_distance`` (``success="step"``), or the
     requested swing held for one period (``success="held"``: :meth:`_task_held`); the
     settings are ``self.task``'s."""
 
@@ -168,6 +170,8 @@ class OrbitTaskEnv:
 
     def _reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
         task = self.task
+        if task.reward == "approach":
+            return self._approach_reward(state, action)
         tilt = self._tilt_fraction(state)
         upright = UPRIGHT_WEIGHT * (1.0 - (tilt if tilt < 1.0 else 1.0))  # min(1.0, tilt)'s choice, without its call
         # math.exp, NumPy's exp but for its AVX-512 kernel, which differs by 1 ulp in ≈ 5 % of
@@ -177,6 +181,17 @@ class OrbitTaskEnv:
         # sum(terms.values()) is 0 + upright + orbit + force: upright ≥ +0.0, so the same bits
         # without the 0 (tests/test_fast_paths.py)
         return upright + orbit + force, {"upright": upright, "orbit": orbit, "force": force}
+
+    def _approach_reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
+        """``reward="approach"``: ``(0.3 e^(−d/approach_scale) + 0.7 e^(−d/distance_scale)) (1 −
+        force_cost · mean((u/force_limit)²))``, as the summands ``approach`` and ``orbit`` (the
+        two exponential terms) and ``force`` (≤ 0: what the effort factor takes off them)."""
+        task = self.task
+        distance = self._orbit_distance(state)
+        approach = UPRIGHT_WEIGHT * math.exp(-distance / task.approach_scale)
+        orbit = (1.0 - UPRIGHT_WEIGHT) * math.exp(-distance / task.distance_scale)
+        force = -(approach + orbit) * task.force_cost * mean_square(action, task.force_limit)
+        return approach + orbit + force, {"approach": approach, "orbit": orbit, "force": force}
 
     def _orbit_metrics(self, state: np.ndarray) -> dict[str, float]:
         """Distance to the orbit and phase on it (fraction of a period; computed when the

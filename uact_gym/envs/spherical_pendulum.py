@@ -67,6 +67,14 @@ class SphericalPendulumEnv(OrbitTaskEnv, MujocoSimEnv):
     mean((u / force_limit)²)`` per step, in ``[−force_cost, 1]`` (tilt = max(|ε₁|, |ε₂|);
     the first term rewards staying up at all, the second being on the orbit), ``d = ‖x⊥‖₂`` the orbit distance of the transverse coordinates
     ``x⊥ = [I, x₁ − c ε₁, x₂, ε₂, their rates]`` (zero exactly on the target orbit).
+
+    With ``reward="approach"``: ``(0.3 exp(−d / approach_scale) + 0.7 exp(−d / distance_scale))
+    (1 − force_cost · mean((u / force_limit)²))``, in ``[0, 1]``, terms ``approach``, ``orbit``
+    and ``force`` (≤ 0, what the effort factor takes off). Why: the start spread's states
+    lie at d ≈ 0.3–1.8 (5–95 %, median 1.0), where the default's orbit term is below 10⁻³ for
+    three starts in four, so a learner sees mostly the uprightness term there, which is largest for a pendulum held upright and still; PPO and
+    residual PPO both settled there (docs/learning.md). The broad term grows all the way
+    from the start to the orbit, and no step earns less than 0 (ending early never pays).
     ``info["metrics"]``: ``orbit_distance`` (d), ``amplitude`` (of ε₁ on the reduced
     orbit through (ε₁, ε̇₁), rad), ``out_of_plane`` (|ε₂|, rad), ``phase`` (orbit time of
     the state's Poincaré section over the period, in [0, 1)).
@@ -95,6 +103,8 @@ class SphericalPendulumEnv(OrbitTaskEnv, MujocoSimEnv):
     | ``max_tilt`` | 0.8 | rad |
     | ``arena_half_size`` | 4.0 | m |
     | ``distance_scale`` | 0.1 | orbit distance giving reward e⁻¹ |
+    | ``reward`` | ``"upright_orbit"`` | the per-step reward: ``"upright_orbit"`` (above) or ``"approach"`` (below) |
+    | ``approach_scale`` | 1.0 | under ``reward="approach"``: orbit distance giving the approach term e⁻¹ |
     | ``force_cost`` | 0.05 | |
     | ``success_distance`` | 0.02 | orbit distance counted as success (v0) |
     | ``success_amplitude``, ``success_period`` | 0.2, 0.15 | relative errors of the swing's measured amplitude and period counted as on task (v1) |

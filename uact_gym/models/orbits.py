@@ -558,12 +558,21 @@ class VHCOrbit:
 
 
 # ---------------------------------------------------------------------------- task
+#: the per-step rewards (:class:`OrbitTask`'s ``reward``; the envs' ``OrbitTaskEnv``):
+#: ``"upright_orbit"`` adds an uprightness term to the orbit term; ``"approach"`` replaces it
+#: by a broad orbit term (scale ``approach_scale``), so the reward grows all the way from the
+#: start to the orbit, and multiplies both by the effort factor, so it lies in [0, 1]
+ORBIT_REWARDS = ("upright_orbit", "approach")
+
+
 @dataclasses.dataclass(frozen=True)
 class OrbitTask(ModelTask):
     """The settings shared by the orbital-stabilization tasks: reach and stay on the target
     orbit of :meth:`target_orbit` (amplitude ``amplitude``, period ``period``) from a random
     start near the upright. The env's reward is ``0.3 (1 − tilt fraction) + 0.7
-    exp(−d/distance_scale) − force_cost · mean((u/force_limit)²)``, ``d`` the orbit distance;
+    exp(−d/distance_scale) − force_cost · mean((u/force_limit)²)``, ``d`` the orbit distance
+    (``reward="upright_orbit"``), or ``(0.3 exp(−d/approach_scale) + 0.7 exp(−d/distance_scale))
+    (1 − force_cost · mean((u/force_limit)²))`` (``reward="approach"``);
     a step succeeds while ``d < success_distance`` (``success="step"``). Under
     ``success="held"`` the task is measured from the trajectory instead (the envs'
     ``OrbitTaskEnv``): the swing's amplitude and period within ``success_amplitude`` and
@@ -590,6 +599,11 @@ class OrbitTask(ModelTask):
     distance_scale: float = 0.1
     #: weight of the force term of the reward
     force_cost: float = 0.05
+    #: the per-step reward, one of :data:`ORBIT_REWARDS`
+    reward: str = "upright_orbit"
+    #: under ``reward="approach"``: orbit distance giving the approach term e⁻¹ (the start
+    #: spread's states lie at d ≈ 0.3–1.8, where exp(−d/distance_scale) is mostly below 10⁻³)
+    approach_scale: float = 1.0
     #: orbit distance below which a step counts as a success (``success="step"``, the ``-v0`` ids)
     success_distance: float = 0.02
     #: under ``success="held"``: the largest relative error of the measured swing amplitude
@@ -601,10 +615,11 @@ class OrbitTask(ModelTask):
 
     _bounds: ClassVar[Mapping[str, Bound]] = {
         "amplitude": Bound(0.0, math.pi / 2), "period": POSITIVE, "force_limit": POSITIVE,
-        "rate_spread": NONNEGATIVE, "distance_scale": POSITIVE, "force_cost": NONNEGATIVE,
+        "rate_spread": NONNEGATIVE, "distance_scale": POSITIVE, "approach_scale": POSITIVE, "force_cost": NONNEGATIVE,
         "success_distance": POSITIVE, "success_amplitude": Bound(0.0, 1.0), "success_period": Bound(0.0, 1.0),
     }
     #: the subclass's fields of the fall limit (rad) and the workspace's half-size (m)
+    _choices: ClassVar[Mapping[str, tuple]] = {"reward": ORBIT_REWARDS}
     _fall_limit: ClassVar[str]
     _workspace: ClassVar[str]
     #: the subclass's field of the largest departure (rad) from the orbit's shape under
@@ -615,6 +630,8 @@ class OrbitTask(ModelTask):
         self._require(self._fall_limit, Bound(self.amplitude, math.pi / 2))
         self._require("angle_spread", Bound(0.0, getattr(self, self._fall_limit), low_open=False))
         self._require(self._workspace, POSITIVE)
+        if self.reward == "approach":  # the effort factor 1 − force_cost · mean((u/force_limit)²) stays ≥ 0
+            self._require("force_cost", Bound(0.0, 1.0, low_open=False, high_open=False))
         self._require("position_spread", Bound(0.0, getattr(self, self._workspace), low_open=False))
 
     def target_orbit(self, params: Any) -> "VHCOrbit":
