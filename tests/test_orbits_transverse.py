@@ -173,10 +173,35 @@ def test_amplitudes_of_pendulums_equal_the_reference_computation_to_round_off(or
     theta_dot[:50] = 0.0  # at rest: at, inside and outside the table's turning points
     theta[:10] = np.linspace(-1e-3, 1e-3, 10)  # at rest by the centre: amplitude ~ 0
     for orbit in (orbit3, curved_orbit):
-        expected = [_amplitude_as_computed_before(orbit, a, b) for a, b in zip(theta, theta_dot)]
-        assert min(expected) < 1e-3 and max(expected) > 0.5  # the sample reaches both ends
-        np.testing.assert_allclose(orbit.amplitudes_of(theta, theta_dot), expected, rtol=0, atol=1e-15)
-        np.testing.assert_allclose([orbit.amplitude_of(a, b) for a, b in zip(theta, theta_dot)], expected, rtol=0, atol=1e-15)
+        expected = np.array([_amplitude_as_computed_before(orbit, a, b) for a, b in zip(theta, theta_dot)])
+        # where that computation was sound: inside the table and not across the centre (both
+        # since fixed: tests below)
+        sound = (expected >= 0.0) & (expected < 0.5 * (orbit._inverse[0][-1] - orbit._inverse[1][-1]))
+        assert sound.sum() > 100 and min(expected[sound]) < 0.05 and max(expected[sound]) > 0.5  # both ends
+        np.testing.assert_allclose(np.array(orbit.amplitudes_of(theta, theta_dot))[sound], expected[sound], rtol=0, atol=1e-15)
+        np.testing.assert_allclose([orbit.amplitude_of(a, b) for a, b in zip(theta[sound], theta_dot[sound])],
+                                   expected[sound], rtol=0, atol=1e-15)
+
+
+def test_an_amplitude_is_never_negative_nor_beyond_the_table(orbit3, curved_orbit):
+    """Over random states the amplitude lies in [0, the table's edge]: a state at rest is its
+    own turning point (amplitude |θ − centre|, 1e-9 rad inside the table), and a swing whose
+    reduced orbit leaves the table (fast through the centre, or at rest beyond it) gets the
+    edge. Before: beyond the table the Newton steps ran off the interpolant (an amplitude of
+    7.7 rad, or −5), and near the centre, where F is flat, a step could leap out (−0.009 rad, or
+    2.7)."""
+    rng = np.random.default_rng(5)
+    for orbit in (orbit3, curved_orbit):
+        edge = 0.5 * (orbit._inverse[0][-1] - orbit._inverse[1][-1])
+        low, high = orbit.theta_range
+        theta, theta_dot = rng.uniform(low, high, 20000), rng.uniform(-3.0, 3.0, 20000)
+        theta[:5000], theta_dot[:5000] = rng.uniform(-0.01, 0.01, 5000), rng.uniform(-0.01, 0.01, 5000)  # by the centre
+        amplitudes = np.array(orbit.amplitudes_of(theta, theta_dot))
+        assert amplitudes.min() >= 0.0 and amplitudes.max() <= edge
+        assert np.sum(amplitudes == edge) > 1000  # the sample does leave the table
+        assert orbit.amplitude_of(0.0, 50.0) == edge
+    rest = np.linspace(0.05, 0.75, 15)
+    np.testing.assert_allclose(orbit3.amplitudes_of(rest, np.zeros_like(rest)), rest, rtol=0, atol=1e-9)
 
 
 def test_I_rate_identity_holds_off_the_orbit(curved_orbit):

@@ -170,6 +170,15 @@ class CartPendulumSyncEnv(OrbitTaskEnv, PymunkEnv):
       of steps by 1 ulp of the exponential (at most 2 ulp of the term, the reward by at most
       1 ulp): within NumPy's own spread across CPUs, so no new version. Observations, actions,
       states, metrics and episode ends are unchanged bit for bit.
+    * v0 and v1, revised: the ``amplitude`` metric is never negative nor beyond the table of
+      reduced orbits (±max_angle = 0.8 rad): a state whose reduced orbit leaves the table (fast through
+      the centre) gets the table's edge, where it got e.g. 7.7 or −5 rad, and one within
+      0.01 of rest no longer gets a Newton step that leapt out of its bracket (−0.009 or
+      2.7 rad; tests/test_orbits_transverse.py). Only that metric changes, and only in such
+      states: the reference controller's rollouts are bit for bit the same, random actions'
+      differ in ``metrics.amplitude`` alone. Observations, rewards, success and episode ends
+      are unchanged. ``reward="approach"`` added (a task field; the default reward is
+      unchanged): see Rewards.
     """
 
     params_cls = model.Params

@@ -450,17 +450,29 @@ class VHCOrbit:
         if x <= 0.0:
             return 0.0
         last = self.n_table - 1
+        if x >= last:  # the orbit through the state leaves the table (beyond the fall limit): its edge
+            right, left = self._inverse
+            return 0.5 * (right[last] - left[last])
         i = min(int(x), last - 1)
         f = min(x - i, 1.0)
         F = self._F
         ends = []
         for branch in self._inverse:
-            theta_a = (1.0 - f) * branch[i] + f * branch[i + 1]
+            a, b = branch[i], branch[i + 1]
+            # F is monotone on a branch: the turning point lies between the table's θ for the
+            # levels either side (up to the linear table's error, well inside one spacing)
+            # and on its own side of the centre (branch[0], where both branches start)
+            width, centre = abs(b - a), branch[0]
+            low, high = (max(a - width, centre), b + width) if a <= b else (b - width, min(a + width, centre))
+            theta_a = (1.0 - f) * a + f * b
             for _ in range(_NEWTON_STEPS):  # refine the linear inverse on the Hermite interpolant
                 value, slope = F.value_and_slope(theta_a)
                 if slope == 0.0:
                     break
-                theta_a -= (value - level) / slope
+                step = theta_a - (value - level) / slope
+                if not low <= step <= high:  # near the centre F is flat and a step can leap out: kept in
+                    break
+                theta_a = step
             ends.append(theta_a)
         return 0.5 * (ends[0] - ends[1])
 
