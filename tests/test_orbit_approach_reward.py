@@ -1,5 +1,6 @@
-"""The orbit tasks' ``reward="approach"``: a signal from the start on, never below 0, and the
-reference controller's orbit earns nearly the most per step."""
+"""The orbit tasks' ``reward="approach"`` and ``reward="swing"``: a signal from the start on
+(approach) or nothing for a pendulum at rest (swing), never below 0, and the reference
+controller's orbit earns nearly the most per step under both."""
 
 import gymnasium as gym
 import numpy as np
@@ -9,6 +10,7 @@ import uact_gym  # noqa: F401  (registers the envs)
 from uact_gym.evaluation.policies import load_policy
 
 ORBIT_IDS = ("UAct/CartPendulumSync-v1", "UAct/SphericalPendulum-v1")
+REWARDS = {"approach": {"approach", "orbit", "force"}, "swing": {"swing", "orbit", "force"}}
 
 
 def _episode(env, policy, seed):
@@ -41,23 +43,25 @@ def test_the_start_spread_gets_a_signal_the_default_orbit_term_does_not_give(env
     assert min(approach_terms) > 0.03  # 0.3 e^(-d): d < 2.3 over the start spread
 
 
+@pytest.mark.parametrize("reward", REWARDS)
 @pytest.mark.parametrize("env_id", ORBIT_IDS)
-def test_every_reward_lies_in_0_1_and_is_its_terms_sum_so_ending_early_never_pays(env_id):
-    env = gym.make(env_id, reward="approach")
+def test_every_reward_lies_in_0_1_and_is_its_terms_sum_so_ending_early_never_pays(env_id, reward):
+    env = gym.make(env_id, reward=reward)
     env.action_space.seed(3)
     for seed in range(3):  # random bang-bang-ish forces: the pendulums fall within a second
         rewards, terms, info = _episode(env, None, seed)
         assert info.get("failure") == "pendulum fell"
         assert np.all(rewards >= 0.0) and np.all(rewards <= 1.0)
-        for reward, step_terms in zip(rewards, terms):
-            assert set(step_terms) == {"approach", "orbit", "force"}
+        for value, step_terms in zip(rewards, terms):
+            assert set(step_terms) == REWARDS[reward]
             assert step_terms["force"] <= 0.0
-            assert reward == pytest.approx(sum(step_terms.values()), abs=1e-12)
+            assert value == pytest.approx(sum(step_terms.values()), abs=1e-12)
 
 
+@pytest.mark.parametrize("reward", REWARDS)
 @pytest.mark.parametrize("env_id", ORBIT_IDS)
-def test_the_reference_controller_earns_nearly_the_most_once_on_the_orbit(env_id):
-    env = gym.make(env_id, reward="approach")
+def test_the_reference_controller_earns_nearly_the_most_once_on_the_orbit(env_id, reward):
+    env = gym.make(env_id, reward=reward)
     rewards, _, info = _episode(env, load_policy("analytic", env), seed=0)
     assert info["is_success"] and len(rewards) == env.unwrapped.max_episode_steps
     last_period = env.unwrapped.steps_for(env.unwrapped.task.period)
@@ -65,7 +69,31 @@ def test_the_reference_controller_earns_nearly_the_most_once_on_the_orbit(env_id
     assert rewards[:10].mean() < 0.15  # and far from it at the start: the reward ranks the approach
 
 
-def test_an_effort_weight_that_could_make_the_reward_negative_is_refused():
+@pytest.mark.parametrize("env_id", ORBIT_IDS)
+def test_holding_the_pendulum_upright_and_still_earns_nearly_nothing_only_under_swing(env_id):
+    """The upright equilibrium at rest, with every cart or the puck at the origin: in the
+    transverse metric it lies (2π A / T)² from the orbit (the reduced dynamics' invariant
+    I ≈ ω²(a² − A²) at a = 0), so the distance-based rewards pay it most of a step's worth;
+    the swing gate, whose error is 1 at rest, pays e^(−1/0.2) of it."""
+    probe = gym.make(env_id).unwrapped
+    probe.reset(seed=0)
+    rest = np.zeros(len(probe.state_names))
+    task = probe.task
+    assert probe.orbit.orbit_distance(rest) == pytest.approx((2 * np.pi * task.amplitude / task.period) ** 2, rel=0.01)
+    zero = np.zeros(probe.action_space.shape, np.float32)
+    earned = {}
+    for reward in ("upright_orbit", "approach", "swing"):
+        env = gym.make(env_id, reward=reward).unwrapped
+        env.reset(seed=0)
+        earned[reward] = env._reward(rest, zero)[0]
+    assert earned["upright_orbit"] > 0.6 and earned["approach"] > 0.6
+    distance = probe.orbit.orbit_distance(rest)
+    assert earned["swing"] == pytest.approx(np.exp(-1 / 0.2) * (0.3 + 0.7 * np.exp(-distance / 0.1)), rel=1e-9)
+    assert earned["swing"] < 0.01
+
+
+@pytest.mark.parametrize("reward", REWARDS)
+def test_an_effort_weight_that_could_make_the_reward_negative_is_refused(reward):
     with pytest.raises(ValueError, match="force_cost"):
-        gym.make("UAct/CartPendulumSync-v1", reward="approach", force_cost=1.5)
+        gym.make("UAct/CartPendulumSync-v1", reward=reward, force_cost=1.5)
     gym.make("UAct/CartPendulumSync-v1", force_cost=1.5)  # the default reward subtracts it: allowed

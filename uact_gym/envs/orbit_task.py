@@ -151,7 +151,9 @@ class OrbitTaskEnv:
     mean((u/force_limit)²)``, d the distance of the state to the target orbit, in
     ``[−force_cost, 1]`` (``reward="upright_orbit"``, the default); with ``reward="approach"``
     ``(0.3 exp(−d/approach_scale) + 0.7 exp(−d/distance_scale)) (1 − force_cost ·
-    mean((u/force_limit)²))``, in ``[0, 1]`` (:meth:`_approach_reward`); success while d < ``success_distance`` (``success="step"``), or the
+    mean((u/force_limit)²))``, in ``[0, 1]`` (:meth:`_approach_reward`); with ``reward="swing"``
+    the same factor times ``exp(−e/swing_scale) (0.3 + 0.7 exp(−d/distance_scale))``, ``e`` the
+    swing's relative amplitude error (:meth:`_swing_reward`); success while d < ``success_distance`` (``success="step"``), or the
     requested swing held for one period (``success="held"``: :meth:`_task_held`); the
     settings are ``self.task``'s."""
 
@@ -172,6 +174,8 @@ class OrbitTaskEnv:
         task = self.task
         if task.reward == "approach":
             return self._approach_reward(state, action)
+        if task.reward == "swing":
+            return self._swing_reward(state, action)
         tilt = self._tilt_fraction(state)
         upright = UPRIGHT_WEIGHT * (1.0 - (tilt if tilt < 1.0 else 1.0))  # min(1.0, tilt)'s choice, without its call
         # math.exp, NumPy's exp but for its AVX-512 kernel, which differs by 1 ulp in ≈ 5 % of
@@ -192,6 +196,26 @@ class OrbitTaskEnv:
         orbit = (1.0 - UPRIGHT_WEIGHT) * math.exp(-distance / task.distance_scale)
         force = -(approach + orbit) * task.force_cost * mean_square(action, task.force_limit)
         return approach + orbit + force, {"approach": approach, "orbit": orbit, "force": force}
+
+    def _swing_reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
+        """``reward="swing"``: ``g (0.3 + 0.7 e^(−d/distance_scale)) (1 − force_cost ·
+        mean((u/force_limit)²))``, the gate ``g = exp(−e/swing_scale)`` of the mean relative
+        amplitude error ``e`` of :meth:`_swing_amplitudes` (1 at rest, 0 on the orbit); as the
+        summands ``swing`` (0.3 g), ``orbit`` and ``force`` (≤ 0, what the effort factor
+        takes off them)."""
+        task = self.task
+        amplitudes = self._swing_amplitudes(state)
+        error = sum([abs(a - task.amplitude) for a in amplitudes]) / (len(amplitudes) * task.amplitude)
+        gate = math.exp(-error / task.swing_scale)
+        swing = UPRIGHT_WEIGHT * gate
+        orbit = (1.0 - UPRIGHT_WEIGHT) * gate * math.exp(-self._orbit_distance(state) / task.distance_scale)
+        force = -(swing + orbit) * task.force_cost * mean_square(action, task.force_limit)
+        return swing + orbit + force, {"swing": swing, "orbit": orbit, "force": force}
+
+    def _swing_amplitudes(self, state: np.ndarray) -> list[float]:
+        """The amplitude (rad) of the reduced orbit through each swing angle and its rate,
+        ``orbit.amplitude_of`` (as the ``amplitude`` metric)."""
+        raise NotImplementedError
 
     def _orbit_metrics(self, state: np.ndarray) -> dict[str, float]:
         """Distance to the orbit and phase on it (fraction of a period; computed when the

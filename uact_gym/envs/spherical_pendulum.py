@@ -75,6 +75,14 @@ class SphericalPendulumEnv(OrbitTaskEnv, MujocoSimEnv):
     three starts in four, so a learner sees mostly the uprightness term there, which is largest for a pendulum held upright and still; PPO and
     residual PPO both settled there (docs/learning.md). The broad term grows all the way
     from the start to the orbit, and no step earns less than 0 (ending early never pays).
+    Measured (PPO, docs/learning.md): it moves the hover in to the upright at rest, which in
+    the transverse metric lies only (2π·amplitude/period)² ≈ 0.063 from the orbit.
+
+    With ``reward="swing"``: ``exp(−e / swing_scale) (0.3 + 0.7 exp(−d / distance_scale)) (1 −
+    force_cost · mean((u / force_limit)²))``, in ``[0, 1]``, terms ``swing``, ``orbit`` and
+    ``force``; ``e`` = mean over the swing angles of |a − amplitude| / amplitude, a the
+    amplitude of the reduced orbit through the angle and its rate (the ``amplitude`` metric):
+    1 at rest, so a pendulum held still earns e⁻⁵ of the orbit's reward instead of 0.65.
     ``info["metrics"]``: ``orbit_distance`` (d), ``amplitude`` (of ε₁ on the reduced
     orbit through (ε₁, ε̇₁), rad), ``out_of_plane`` (|ε₂|, rad), ``phase`` (orbit time of
     the state's Poincaré section over the period, in [0, 1)).
@@ -103,8 +111,9 @@ class SphericalPendulumEnv(OrbitTaskEnv, MujocoSimEnv):
     | ``max_tilt`` | 0.8 | rad |
     | ``arena_half_size`` | 4.0 | m |
     | ``distance_scale`` | 0.1 | orbit distance giving reward e⁻¹ |
-    | ``reward`` | ``"upright_orbit"`` | the per-step reward: ``"upright_orbit"`` (above) or ``"approach"`` (below) |
+    | ``reward`` | ``"upright_orbit"`` | the per-step reward: ``"upright_orbit"`` (above), ``"approach"`` or ``"swing"`` (below) |
     | ``approach_scale`` | 1.0 | under ``reward="approach"``: orbit distance giving the approach term e⁻¹ |
+    | ``swing_scale`` | 0.2 | under ``reward="swing"``: mean relative amplitude error giving the swing gate e⁻¹ |
     | ``force_cost`` | 0.05 | |
     | ``success_distance`` | 0.02 | orbit distance counted as success (v0) |
     | ``success_amplitude``, ``success_period`` | 0.2, 0.15 | relative errors of the swing's measured amplitude and period counted as on task (v1) |
@@ -216,6 +225,9 @@ class SphericalPendulumEnv(OrbitTaskEnv, MujocoSimEnv):
 
     def _shape_error(self, state: np.ndarray, angles: list[float]) -> float:
         return abs(float(state[3]))
+
+    def _swing_amplitudes(self, state: np.ndarray) -> list[float]:
+        return [self.orbit.amplitude_of(state[2], state[6])]  # ε₁, ε̇₁
 
     def _tilt_fraction(self, state: np.ndarray) -> float:
         eps1, eps2 = state.tolist()[2:4]

@@ -573,8 +573,10 @@ class VHCOrbit:
 #: the per-step rewards (:class:`OrbitTask`'s ``reward``; the envs' ``OrbitTaskEnv``):
 #: ``"upright_orbit"`` adds an uprightness term to the orbit term; ``"approach"`` replaces it
 #: by a broad orbit term (scale ``approach_scale``), so the reward grows all the way from the
-#: start to the orbit, and multiplies both by the effort factor, so it lies in [0, 1]
-ORBIT_REWARDS = ("upright_orbit", "approach")
+#: start to the orbit, and multiplies both by the effort factor, so it lies in [0, 1];
+#: ``"swing"`` gates a constant and the orbit term by the swing's amplitude error (scale
+#: ``swing_scale``), so a pendulum at rest earns almost nothing, also in [0, 1]
+ORBIT_REWARDS = ("upright_orbit", "approach", "swing")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -584,7 +586,9 @@ class OrbitTask(ModelTask):
     start near the upright. The env's reward is ``0.3 (1 − tilt fraction) + 0.7
     exp(−d/distance_scale) − force_cost · mean((u/force_limit)²)``, ``d`` the orbit distance
     (``reward="upright_orbit"``), or ``(0.3 exp(−d/approach_scale) + 0.7 exp(−d/distance_scale))
-    (1 − force_cost · mean((u/force_limit)²))`` (``reward="approach"``);
+    (1 − force_cost · mean((u/force_limit)²))`` (``reward="approach"``), or ``exp(−e/swing_scale)
+    (0.3 + 0.7 exp(−d/distance_scale)) (1 − force_cost · mean((u/force_limit)²))``, ``e`` the
+    mean relative amplitude error of the swing (``reward="swing"``);
     a step succeeds while ``d < success_distance`` (``success="step"``). Under
     ``success="held"`` the task is measured from the trajectory instead (the envs'
     ``OrbitTaskEnv``): the swing's amplitude and period within ``success_amplitude`` and
@@ -616,6 +620,10 @@ class OrbitTask(ModelTask):
     #: under ``reward="approach"``: orbit distance giving the approach term e⁻¹ (the start
     #: spread's states lie at d ≈ 0.3–1.8, where exp(−d/distance_scale) is mostly below 10⁻³)
     approach_scale: float = 1.0
+    #: under ``reward="swing"``: the mean relative error |a − amplitude| / amplitude of the
+    #: swing's amplitude (of the reduced orbit through each swing angle and rate) giving the
+    #: swing gate e⁻¹; at rest the error is 1
+    swing_scale: float = 0.2
     #: orbit distance below which a step counts as a success (``success="step"``, the ``-v0`` ids)
     success_distance: float = 0.02
     #: under ``success="held"``: the largest relative error of the measured swing amplitude
@@ -627,7 +635,8 @@ class OrbitTask(ModelTask):
 
     _bounds: ClassVar[Mapping[str, Bound]] = {
         "amplitude": Bound(0.0, math.pi / 2), "period": POSITIVE, "force_limit": POSITIVE,
-        "rate_spread": NONNEGATIVE, "distance_scale": POSITIVE, "approach_scale": POSITIVE, "force_cost": NONNEGATIVE,
+        "rate_spread": NONNEGATIVE, "distance_scale": POSITIVE, "approach_scale": POSITIVE, "swing_scale": POSITIVE,
+        "force_cost": NONNEGATIVE,
         "success_distance": POSITIVE, "success_amplitude": Bound(0.0, 1.0), "success_period": Bound(0.0, 1.0),
     }
     #: the subclass's fields of the fall limit (rad) and the workspace's half-size (m)
@@ -642,7 +651,7 @@ class OrbitTask(ModelTask):
         self._require(self._fall_limit, Bound(self.amplitude, math.pi / 2))
         self._require("angle_spread", Bound(0.0, getattr(self, self._fall_limit), low_open=False))
         self._require(self._workspace, POSITIVE)
-        if self.reward == "approach":  # the effort factor 1 − force_cost · mean((u/force_limit)²) stays ≥ 0
+        if self.reward != "upright_orbit":  # the effort factor 1 − force_cost · mean((u/force_limit)²) stays ≥ 0
             self._require("force_cost", Bound(0.0, 1.0, low_open=False, high_open=False))
         self._require("position_spread", Bound(0.0, getattr(self, self._workspace), low_open=False))
 
