@@ -15,6 +15,21 @@ for one period. Why not the orbit distance: the paper's controller stabilizes th
 its own (nominal) model; under a model error the true model's orbit (the one the distance
 is measured from) is another one, which no controller built on the nominal model aims
 at, so the distance stays large however well the requested oscillation is kept.
+
+Rewards (``task.reward``). The default, ``"upright_orbit"``, is ``0.3 (1 − tilt fraction) +
+0.7 exp(−d/distance_scale) − force_cost · mean((u/force_limit)²)``, d the orbit distance.
+Its orbit term is below 10⁻³ for three starts in four (the start spread lies at d ≈
+0.3–1.8, 5–95 %), so a learner far away sees mostly the uprightness term, largest for a
+pendulum held upright and still: PPO and residual PPO settled there (docs/learning.md).
+``"approach"`` (:meth:`OrbitTaskEnv._approach_reward`) replaces the uprightness term by a
+broad one, ``0.3 exp(−d/approach_scale)``, and multiplies by the effort factor ``1 −
+force_cost · mean((u/force_limit)²)``, so the reward grows from the start to the orbit and
+never falls below 0. Measured: PPO's hover moves in to the upright at rest — which the
+transverse metric puts only (2π·amplitude/period)² ≈ 0.063 from the orbit (its invariant
+I ≈ ω²(a² − A²) of a swing of amplitude a), so rest still earns 0.65 of a step. ``"swing"``
+(:meth:`OrbitTaskEnv._swing_reward`) gates ``0.3 + 0.7 exp(−d/distance_scale)`` by
+``exp(−e/swing_scale)``, e the mean relative error of the swing's amplitude (the
+``amplitude`` metric; 1 at rest), times the effort factor: rest earns e⁻⁵ of it.
 """
 
 from __future__ import annotations

@@ -68,21 +68,9 @@ class SphericalPendulumEnv(OrbitTaskEnv, MujocoSimEnv):
     the first term rewards staying up at all, the second being on the orbit), ``d = ‖x⊥‖₂`` the orbit distance of the transverse coordinates
     ``x⊥ = [I, x₁ − c ε₁, x₂, ε₂, their rates]`` (zero exactly on the target orbit).
 
-    With ``reward="approach"``: ``(0.3 exp(−d / approach_scale) + 0.7 exp(−d / distance_scale))
-    (1 − force_cost · mean((u / force_limit)²))``, in ``[0, 1]``, terms ``approach``, ``orbit``
-    and ``force`` (≤ 0, what the effort factor takes off). Why: the start spread's states
-    lie at d ≈ 0.3–1.8 (5–95 %, median 1.0), where the default's orbit term is below 10⁻³ for
-    three starts in four, so a learner sees mostly the uprightness term there, which is largest for a pendulum held upright and still; PPO and
-    residual PPO both settled there (docs/learning.md). The broad term grows all the way
-    from the start to the orbit, and no step earns less than 0 (ending early never pays).
-    Measured (PPO, docs/learning.md): it moves the hover in to the upright at rest, which in
-    the transverse metric lies only (2π·amplitude/period)² ≈ 0.063 from the orbit.
-
-    With ``reward="swing"``: ``exp(−e / swing_scale) (0.3 + 0.7 exp(−d / distance_scale)) (1 −
-    force_cost · mean((u / force_limit)²))``, in ``[0, 1]``, terms ``swing``, ``orbit`` and
-    ``force``; ``e`` = mean over the swing angles of |a − amplitude| / amplitude, a the
-    amplitude of the reduced orbit through the angle and its rate (the ``amplitude`` metric):
-    1 at rest, so a pendulum held still earns e⁻⁵ of the orbit's reward instead of 0.65.
+    ``reward="approach"`` and ``reward="swing"`` are the orbit tasks' alternatives, both in
+    ``[0, 1]``: a broad distance term in place of the uprightness, or the terms gated by the
+    swing's amplitude error (formulas, why, and what PPO made of them: ``uact_gym.envs.orbit_task``).
     ``info["metrics"]``: ``orbit_distance`` (d), ``amplitude`` (of ε₁ on the reduced
     orbit through (ε₁, ε̇₁), rad), ``out_of_plane`` (|ε₂|, rad), ``phase`` (orbit time of
     the state's Poincaré section over the period, in [0, 1)).
@@ -166,15 +154,12 @@ class SphericalPendulumEnv(OrbitTaskEnv, MujocoSimEnv):
       of steps by 1 ulp of the exponential (at most 2 ulp of the term, the reward by at most
       1 ulp): within NumPy's own spread across CPUs, so no new version. Observations, actions,
       states, metrics and episode ends are unchanged bit for bit.
-    * v0 and v1, revised: the ``amplitude`` metric is never negative nor beyond the table of
-      reduced orbits (±max_tilt = 0.8 rad): a state whose reduced orbit leaves the table (fast through
-      the centre) gets the table's edge, where it got e.g. 7.7 or −5 rad, and one within
-      0.01 of rest no longer gets a Newton step that leapt out of its bracket (−0.009 or
-      2.7 rad; tests/test_orbits_transverse.py). Only that metric changes, and only in such
-      states: the reference controller's rollouts are bit for bit the same, random actions'
-      differ in ``metrics.amplitude`` alone. Observations, rewards, success and episode ends
-      are unchanged. ``reward="approach"`` added (a task field; the default reward is
-      unchanged): see Rewards.
+    * v0 and v1, revised: the ``amplitude`` metric (of ε₁) lies in [0, 0.8] rad — the edge of
+      the reduced-orbit table (|ε₁| up to ``max_tilt``) once the orbit through (ε₁, ε̇₁)
+      leaves it, where it could be 7.7 or −5 rad, and near rest no longer −0.009 or 2.7 rad
+      (tests/test_orbits_transverse.py); nothing else changes, and the controller's rollouts
+      are bit for bit the same. New task fields ``reward="approach"`` / ``"swing"``, the
+      default reward unchanged.
     """
 
     params_cls = model.Params
