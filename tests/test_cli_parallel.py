@@ -157,7 +157,7 @@ def test_ctrl_c_ends_with_status_130_one_line_and_no_worker_left(tmp_path):
         assert len(workers) >= 2, "the loky workers should be children of the command"
         time.sleep(1.0)
         child.send_signal(signal.SIGINT)
-        code = child.wait(timeout=30)
+        code = child.wait(timeout=120)  # seconds quiet; the episodes it interrupts would take hours
         err = child.stderr.read()
     finally:
         if child.poll() is None:

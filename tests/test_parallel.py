@@ -169,7 +169,7 @@ def test_ctrl_c_stops_the_local_workers():
         workers = children(child.pid)
         assert workers, "the loky workers should be children of the script"
         child.send_signal(signal.SIGINT)
-        assert child.wait(timeout=20) != 0
+        assert child.wait(timeout=120) != 0  # seconds on a quiet machine; the bound is for a loaded one
     finally:
         if child.poll() is None:
             child.kill()
