@@ -31,7 +31,7 @@ I ≈ ω²(a² − A²) of a swing of amplitude a), so rest still earns 0.65 of 
 ``exp(−e/swing_scale)``, e the mean relative error of the swing's amplitude (the
 ``amplitude`` metric; 1 at rest), times the effort factor: rest earns e⁻⁵ of it.
 Measured: PPO learns the requested amplitude under it, and drives the carts off their
-tracks within 2.7 s (its γ = 0.995 sees 2 s ahead).
+tracks within 2.7 s (with γ = 0.995 and 0.999 alike).
 """
 
 from __future__ import annotations
