@@ -46,7 +46,7 @@ from uact_gym.models.orbits import VHCOrbit
 
 #: share of the per-step reward that rewards staying up, whatever the orbit distance: far
 #: from the orbit exp(−d/scale) is ~0 everywhere and gives a learner no signal at all
-UPRIGHT_WEIGHT = 0.3
+UPRIGHT_WEIGHT = 0.3  # also the weight of the other rewards' broad term (approach, swing)
 #: a turning point of a swing angle counts once the angle has come back from it by this
 #: share of the requested amplitude (wiggles of a noisy swing near its peak are no turns)
 TURN_HYSTERESIS = 0.25
@@ -170,8 +170,8 @@ class OrbitTaskEnv:
     ``(0.3 exp(−d/approach_scale) + 0.7 exp(−d/distance_scale)) (1 − force_cost ·
     mean((u/force_limit)²))``, in ``[0, 1]`` (:meth:`_approach_reward`); with ``reward="swing"``
     the same factor times ``exp(−e/swing_scale) (0.3 + 0.7 exp(−d/distance_scale))``, ``e`` the
-    swing's relative amplitude error (:meth:`_swing_reward`); success while d < ``success_distance`` (``success="step"``), or the
-    requested swing held for one period (``success="held"``: :meth:`_task_held`); the
+    swing's relative amplitude error (:meth:`_swing_reward`); success while d <
+    ``success_distance`` (``success="step"``), or the requested swing held for one period (``success="held"``: :meth:`_task_held`); the
     settings are ``self.task``'s."""
 
     #: the target orbit of the current task and params (set by :meth:`_configure`)
@@ -189,10 +189,9 @@ class OrbitTaskEnv:
 
     def _reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
         task = self.task
-        if task.reward == "approach":
-            return self._approach_reward(state, action)
-        if task.reward == "swing":
-            return self._swing_reward(state, action)
+        if task.reward != "upright_orbit":  # one comparison on the default's path
+            alternative = self._approach_reward if task.reward == "approach" else self._swing_reward
+            return alternative(state, action)
         tilt = self._tilt_fraction(state)
         upright = UPRIGHT_WEIGHT * (1.0 - (tilt if tilt < 1.0 else 1.0))  # min(1.0, tilt)'s choice, without its call
         # math.exp, NumPy's exp but for its AVX-512 kernel, which differs by 1 ulp in ≈ 5 % of

@@ -403,6 +403,8 @@ class VHCOrbit:
         left = np.interp(levels, self._F.values[bottom::-1], grid[bottom::-1])
         self._level_lo, self._level_step = float(levels[0]), float(levels[1] - levels[0])
         self._inverse = (right.tolist(), left.tolist())
+        #: the largest tabulated amplitude: what a level beyond the table gets
+        self._edge_amplitude = 0.5 * (float(right[-1]) - float(left[-1]))
         self._last_state: bytes | None = None
 
     @property
@@ -449,12 +451,10 @@ class VHCOrbit:
         x = (level - self._level_lo) / self._level_step
         if x <= 0.0:
             return 0.0
-        last = self.n_table - 1
-        if x >= last:  # the orbit through the state leaves the table (beyond the fall limit): its edge
-            right, left = self._inverse
-            return 0.5 * (right[last] - left[last])
-        i = min(int(x), last - 1)
-        f = min(x - i, 1.0)
+        if x >= self.n_table - 1:  # the orbit through the state leaves the table (beyond the fall limit)
+            return self._edge_amplitude
+        i = int(x)  # below the last level: i ≤ n_table − 2 and f < 1
+        f = x - i
         F = self._F
         ends = []
         for branch in self._inverse:
@@ -639,8 +639,8 @@ class OrbitTask(ModelTask):
         "force_cost": NONNEGATIVE,
         "success_distance": POSITIVE, "success_amplitude": Bound(0.0, 1.0), "success_period": Bound(0.0, 1.0),
     }
-    #: the subclass's fields of the fall limit (rad) and the workspace's half-size (m)
     _choices: ClassVar[Mapping[str, tuple]] = {"reward": ORBIT_REWARDS}
+    #: the subclass's fields of the fall limit (rad) and the workspace's half-size (m)
     _fall_limit: ClassVar[str]
     _workspace: ClassVar[str]
     #: the subclass's field of the largest departure (rad) from the orbit's shape under
