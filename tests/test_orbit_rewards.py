@@ -1,6 +1,6 @@
-"""The orbit tasks' ``reward="approach"`` and ``reward="swing"``: a signal from the start on
-(approach) or nothing for a pendulum at rest (swing), never below 0, and the reference
-controller's orbit earns nearly the most per step under both."""
+"""The orbit tasks' ``reward="approach"``, ``"swing"`` and ``"swing_approach"``: a signal from
+the start on (approach) or nothing for a pendulum at rest (swing, swing_approach), never
+below 0, and the reference controller's orbit earns nearly the most per step under each."""
 
 import gymnasium as gym
 import numpy as np
@@ -10,7 +10,8 @@ import uact_gym  # noqa: F401  (registers the envs)
 from uact_gym.evaluation.policies import load_policy
 
 ORBIT_IDS = ("UAct/CartPendulumSync-v1", "UAct/SphericalPendulum-v1")
-REWARDS = {"approach": {"approach", "orbit", "force"}, "swing": {"swing", "orbit", "force"}}
+REWARDS = {"approach": {"approach", "orbit", "force"}, "swing": {"swing", "orbit", "force"},
+           "swing_approach": {"approach", "orbit", "force"}}
 
 
 def _episode(env, policy, seed):
@@ -82,7 +83,7 @@ def test_holding_the_pendulum_upright_and_still_earns_nearly_nothing_only_under_
     assert probe.orbit.orbit_distance(rest) == pytest.approx((2 * np.pi * task.amplitude / task.period) ** 2, rel=0.01)
     zero = np.zeros(probe.action_space.shape, np.float32)
     earned = {}
-    for reward in ("upright_orbit", "approach", "swing"):
+    for reward in ("upright_orbit", "approach", "swing", "swing_approach"):
         env = gym.make(env_id, reward=reward).unwrapped
         env.reset(seed=0)
         earned[reward] = env._reward(rest, zero)[0]
@@ -90,6 +91,32 @@ def test_holding_the_pendulum_upright_and_still_earns_nearly_nothing_only_under_
     distance = probe.orbit.orbit_distance(rest)
     assert earned["swing"] == pytest.approx(np.exp(-1 / 0.2) * (0.3 + 0.7 * np.exp(-distance / 0.1)), rel=1e-9)
     assert earned["swing"] < 0.01
+    gate = np.exp(-1 / 0.2)  # swing_approach: the approach reward's worth of rest, gated
+    assert earned["swing_approach"] == pytest.approx(gate * earned["approach"], rel=1e-9)
+
+
+@pytest.mark.parametrize("env_id", ORBIT_IDS)
+def test_under_swing_approach_a_swing_far_from_the_orbit_shape_earns_less(env_id):
+    """The requested swing with the carts (the puck) moved 1.5 m off the constraint: the
+    gate is the same (the swing angles and rates are), so ``"swing"`` pays it as much as at
+    the orbit's shape bar its narrow orbit term, while ``"swing_approach"``'s broad term
+    takes e^(−Δd/approach_scale) off it."""
+    probe = gym.make(env_id).unwrapped
+    probe.reset(seed=0)
+    on_orbit = probe.orbit.state(0.0)
+    shifted = on_orbit.copy()
+    shifted[0] += 1.5  # the first cart's (the puck's x₁) position, m: not the swing angle
+    zero = np.zeros(probe.action_space.shape, np.float32)
+    paid = {}
+    for reward in ("swing", "swing_approach"):
+        env = gym.make(env_id, reward=reward).unwrapped
+        env.reset(seed=0)
+        paid[reward] = (env._reward(on_orbit, zero)[1], env._reward(shifted, zero)[1])
+    swing_on, swing_off = paid["swing"]
+    assert swing_off["swing"] == pytest.approx(swing_on["swing"], rel=1e-9) and swing_on["swing"] > 0.29
+    approach_on, approach_off = paid["swing_approach"]
+    assert approach_on["approach"] > 0.29
+    assert approach_off["approach"] < 0.3 * approach_on["approach"]  # d ≥ 1.5 there: e^(−1.5) ≈ 0.22
 
 
 @pytest.mark.parametrize("reward", REWARDS)

@@ -21,13 +21,13 @@ Rewards (``task.reward``). The default, ``"upright_orbit"``, is ``0.3 (1 − til
 Its orbit term is below 10⁻³ for three starts in four (the start spread lies at d ≈
 0.3–1.8, 5–95 %), so a learner far away sees mostly the uprightness term, largest for a
 pendulum held upright and still: PPO and residual PPO settled there (docs/learning.md).
-``"approach"`` (:meth:`OrbitTaskEnv._approach_reward`) replaces the uprightness term by a
+``"approach"`` (:meth:`OrbitTaskEnv._shaped_reward`, as the two below) replaces the uprightness term by a
 broad one, ``0.3 exp(−d/approach_scale)``, and multiplies by the effort factor ``1 −
 force_cost · mean((u/force_limit)²)``, so the reward grows from the start to the orbit and
 never falls below 0. Measured: PPO's hover moves in to the upright at rest — which the
 transverse metric puts only (2π·amplitude/period)² ≈ 0.063 from the orbit (its invariant
 I ≈ ω²(a² − A²) of a swing of amplitude a), so rest still earns 0.65 of a step. ``"swing"``
-(:meth:`OrbitTaskEnv._swing_reward`) gates ``0.3 + 0.7 exp(−d/distance_scale)`` by
+gates ``0.3 + 0.7 exp(−d/distance_scale)`` by
 ``exp(−e/swing_scale)``, e the mean relative error of the swing's amplitude (the
 ``amplitude`` metric; 1 at rest), times the effort factor: rest earns e⁻⁵ of it.
 Measured: PPO learns the requested amplitude under it, and drives the carts off their
@@ -168,9 +168,10 @@ class OrbitTaskEnv:
     mean((u/force_limit)²)``, d the distance of the state to the target orbit, in
     ``[−force_cost, 1]`` (``reward="upright_orbit"``, the default); with ``reward="approach"``
     ``(0.3 exp(−d/approach_scale) + 0.7 exp(−d/distance_scale)) (1 − force_cost ·
-    mean((u/force_limit)²))``, in ``[0, 1]`` (:meth:`_approach_reward`); with ``reward="swing"``
+    mean((u/force_limit)²))``, in ``[0, 1]``; with ``reward="swing"``
     the same factor times ``exp(−e/swing_scale) (0.3 + 0.7 exp(−d/distance_scale))``, ``e`` the
-    swing's relative amplitude error (:meth:`_swing_reward`); success while d <
+    swing's relative amplitude error; with ``reward="swing_approach"`` the approach reward
+    times that gate (all three: :meth:`_shaped_reward`); success while d <
     ``success_distance`` (``success="step"``), or the requested swing held for one period (``success="held"``: :meth:`_task_held`); the
     settings are ``self.task``'s."""
 
@@ -190,8 +191,7 @@ class OrbitTaskEnv:
     def _reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
         task = self.task
         if task.reward != "upright_orbit":  # one comparison on the default's path
-            alternative = self._approach_reward if task.reward == "approach" else self._swing_reward
-            return alternative(state, action)
+            return self._shaped_reward(state, action)
         tilt = self._tilt_fraction(state)
         upright = UPRIGHT_WEIGHT * (1.0 - (tilt if tilt < 1.0 else 1.0))  # min(1.0, tilt)'s choice, without its call
         # math.exp, NumPy's exp but for its AVX-512 kernel, which differs by 1 ulp in ≈ 5 % of
@@ -202,31 +202,31 @@ class OrbitTaskEnv:
         # without the 0 (tests/test_fast_paths.py)
         return upright + orbit + force, {"upright": upright, "orbit": orbit, "force": force}
 
-    def _approach_reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
-        """``reward="approach"``: ``(0.3 e^(−d/approach_scale) + 0.7 e^(−d/distance_scale)) (1 −
-        force_cost · mean((u/force_limit)²))``, as the summands ``approach`` and ``orbit`` (the
-        two exponential terms) and ``force`` (≤ 0: what the effort factor takes off them)."""
+    def _shaped_reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
+        """The rewards in [0, 1]: ``g (0.3 b + 0.7 e^(−d/distance_scale)) (1 − force_cost ·
+        mean((u/force_limit)²))``, d the orbit distance, with
+
+        - ``reward="approach"``: the broad term ``b = e^(−d/approach_scale)``, no gate (g = 1);
+        - ``reward="swing"``: b = 1 and the gate ``g = exp(−e/swing_scale)`` of the mean
+          relative amplitude error ``e`` of :meth:`_swing_amplitudes` (1 at rest, 0 on the
+          orbit);
+        - ``reward="swing_approach"``: both, the broad term and the gate.
+
+        As the summands ``swing`` (``0.3 g`` under ``"swing"``) or ``approach`` (``0.3 g b``),
+        ``orbit`` (``0.7 g e^(−d/distance_scale)``) and ``force`` (≤ 0, what the effort
+        factor takes off them)."""
         task = self.task
         distance = self._orbit_distance(state)
-        approach = UPRIGHT_WEIGHT * math.exp(-distance / task.approach_scale)
-        orbit = (1.0 - UPRIGHT_WEIGHT) * math.exp(-distance / task.distance_scale)
-        force = -(approach + orbit) * task.force_cost * mean_square(action, task.force_limit)
-        return approach + orbit + force, {"approach": approach, "orbit": orbit, "force": force}
-
-    def _swing_reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
-        """``reward="swing"``: ``g (0.3 + 0.7 e^(−d/distance_scale)) (1 − force_cost ·
-        mean((u/force_limit)²))``, the gate ``g = exp(−e/swing_scale)`` of the mean relative
-        amplitude error ``e`` of :meth:`_swing_amplitudes` (1 at rest, 0 on the orbit); as the
-        summands ``swing`` (0.3 g), ``orbit`` and ``force`` (≤ 0, what the effort factor
-        takes off them)."""
-        task = self.task
-        amplitudes = self._swing_amplitudes(state)
-        error = sum([abs(a - task.amplitude) for a in amplitudes]) / (len(amplitudes) * task.amplitude)
-        gate = math.exp(-error / task.swing_scale)
-        swing = UPRIGHT_WEIGHT * gate
-        orbit = (1.0 - UPRIGHT_WEIGHT) * gate * math.exp(-self._orbit_distance(state) / task.distance_scale)
-        force = -(swing + orbit) * task.force_cost * mean_square(action, task.force_limit)
-        return swing + orbit + force, {"swing": swing, "orbit": orbit, "force": force}
+        gate = 1.0
+        if task.reward != "approach":
+            amplitudes = self._swing_amplitudes(state)
+            error = sum([abs(a - task.amplitude) for a in amplitudes]) / (len(amplitudes) * task.amplitude)
+            gate = math.exp(-error / task.swing_scale)
+        constant = task.reward == "swing"
+        broad = UPRIGHT_WEIGHT * (1.0 if constant else math.exp(-distance / task.approach_scale)) * gate
+        orbit = (1.0 - UPRIGHT_WEIGHT) * gate * math.exp(-distance / task.distance_scale)
+        force = -(broad + orbit) * task.force_cost * mean_square(action, task.force_limit)
+        return broad + orbit + force, {"swing" if constant else "approach": broad, "orbit": orbit, "force": force}
 
     def _swing_amplitudes(self, state: np.ndarray) -> list[float]:
         """The amplitude (rad) of the reduced orbit through each swing angle and its rate,

@@ -575,8 +575,10 @@ class VHCOrbit:
 #: by a broad orbit term (scale ``approach_scale``), so the reward grows all the way from the
 #: start to the orbit, and multiplies both by the effort factor, so it lies in [0, 1];
 #: ``"swing"`` gates a constant and the orbit term by the swing's amplitude error (scale
-#: ``swing_scale``), so a pendulum at rest earns almost nothing, also in [0, 1]
-ORBIT_REWARDS = ("upright_orbit", "approach", "swing")
+#: ``swing_scale``), so a pendulum at rest earns almost nothing, also in [0, 1];
+#: ``"swing_approach"`` gates the approach reward so (its broad term pulls the carts or the
+#: puck back to the orbit's shape, which the constant of ``"swing"`` does not), in [0, 1]
+ORBIT_REWARDS = ("upright_orbit", "approach", "swing", "swing_approach")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -588,8 +590,8 @@ class OrbitTask(ModelTask):
     (``reward="upright_orbit"``), or ``(0.3 exp(−d/approach_scale) + 0.7 exp(−d/distance_scale))
     (1 − force_cost · mean((u/force_limit)²))`` (``reward="approach"``), or ``exp(−e/swing_scale)
     (0.3 + 0.7 exp(−d/distance_scale)) (1 − force_cost · mean((u/force_limit)²))``, ``e`` the
-    mean relative amplitude error of the swing (``reward="swing"``);
-    a step succeeds while ``d < success_distance`` (``success="step"``). Under
+    mean relative amplitude error of the swing (``reward="swing"``), or the approach reward
+    times that gate (``reward="swing_approach"``); a step succeeds while ``d < success_distance`` (``success="step"``). Under
     ``success="held"`` the task is measured from the trajectory instead (the envs'
     ``OrbitTaskEnv``): the swing's amplitude and period within ``success_amplitude`` and
     ``success_period`` of the requested ones and the orbit's shape within the subclass's
