@@ -11,7 +11,7 @@ from uact_gym.evaluation.policies import load_policy
 
 ORBIT_IDS = ("UAct/CartPendulumSync-v1", "UAct/SphericalPendulum-v1")
 REWARDS = {"approach": {"approach", "orbit", "force"}, "swing": {"swing", "orbit", "force"},
-           "swing_approach": {"approach", "orbit", "force"}}
+           "swing_approach": {"approach", "orbit", "force"}, "upright_swing": {"upright", "swing", "force"}}
 
 
 def _episode(env, policy, seed):
@@ -67,7 +67,9 @@ def test_the_reference_controller_earns_nearly_the_most_once_on_the_orbit(env_id
     assert info["is_success"] and len(rewards) == env.unwrapped.max_episode_steps
     last_period = env.unwrapped.steps_for(env.unwrapped.task.period)
     assert rewards[-last_period:].mean() > 0.9  # the most any step can earn is 1
-    assert rewards[:10].mean() < 0.15  # and far from it at the start: the reward ranks the approach
+    # and far from it at the start: the reward ranks the approach (upright_swing pays its
+    # uprightness term, ≈ 0.3, at any upright state)
+    assert rewards[:10].mean() < (0.45 if reward == "upright_swing" else 0.15)
 
 
 @pytest.mark.parametrize("env_id", ORBIT_IDS)
@@ -83,7 +85,7 @@ def test_holding_the_pendulum_upright_and_still_earns_nearly_nothing_only_under_
     assert probe.orbit.orbit_distance(rest) == pytest.approx((2 * np.pi * task.amplitude / task.period) ** 2, rel=0.01)
     zero = np.zeros(probe.action_space.shape, np.float32)
     earned = {}
-    for reward in ("upright_orbit", "approach", "swing", "swing_approach"):
+    for reward in ("upright_orbit", *REWARDS):
         env = gym.make(env_id, reward=reward).unwrapped
         env.reset(seed=0)
         earned[reward] = env._reward(rest, zero)[0]
@@ -93,6 +95,9 @@ def test_holding_the_pendulum_upright_and_still_earns_nearly_nothing_only_under_
     assert earned["swing"] < 0.01
     gate = np.exp(-1 / 0.2)  # swing_approach: the approach reward's worth of rest, gated
     assert earned["swing_approach"] == pytest.approx(gate * earned["approach"], rel=1e-9)
+    # upright_swing: staying up pays its 0.3 (as the default's upright term), the swing term
+    # almost nothing: the hover earns less than a third of what the orbit does
+    assert 0.3 < earned["upright_swing"] < 0.31
 
 
 @pytest.mark.parametrize("env_id", ORBIT_IDS)

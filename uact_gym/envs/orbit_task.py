@@ -171,7 +171,8 @@ class OrbitTaskEnv:
     mean((u/force_limit)²))``, in ``[0, 1]``; with ``reward="swing"``
     the same factor times ``exp(−e/swing_scale) (0.3 + 0.7 exp(−d/distance_scale))``, ``e`` the
     swing's relative amplitude error; with ``reward="swing_approach"`` the approach reward
-    times that gate (all three: :meth:`_shaped_reward`); success while d <
+    times that gate; with ``reward="upright_swing"`` the default's uprightness term and the
+    gated broad term (all four: :meth:`_shaped_reward`); success while d <
     ``success_distance`` (``success="step"``), or the requested swing held for one period (``success="held"``: :meth:`_task_held`); the
     settings are ``self.task``'s."""
 
@@ -203,18 +204,20 @@ class OrbitTaskEnv:
         return upright + orbit + force, {"upright": upright, "orbit": orbit, "force": force}
 
     def _shaped_reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
-        """The rewards in [0, 1]: ``g (0.3 b + 0.7 e^(−d/distance_scale)) (1 − force_cost ·
-        mean((u/force_limit)²))``, d the orbit distance, with
+        """The rewards in [0, 1], each times the effort factor ``1 − force_cost ·
+        mean((u/force_limit)²)``; d the orbit distance, ``g = exp(−e/swing_scale)`` the gate
+        of the mean relative amplitude error ``e`` of :meth:`_swing_amplitudes` (1 at rest, 0
+        on the orbit):
 
-        - ``reward="approach"``: the broad term ``b = e^(−d/approach_scale)``, no gate (g = 1);
-        - ``reward="swing"``: b = 1 and the gate ``g = exp(−e/swing_scale)`` of the mean
-          relative amplitude error ``e`` of :meth:`_swing_amplitudes` (1 at rest, 0 on the
-          orbit);
-        - ``reward="swing_approach"``: both, the broad term and the gate.
+        - ``reward="approach"``: ``0.3 e^(−d/approach_scale) + 0.7 e^(−d/distance_scale)``;
+        - ``reward="swing"``: ``g (0.3 + 0.7 e^(−d/distance_scale))``;
+        - ``reward="swing_approach"``: ``g (0.3 e^(−d/approach_scale) + 0.7 e^(−d/distance_scale))``;
+        - ``reward="upright_swing"``: ``0.3 (1 − tilt fraction) + 0.7 g e^(−d/approach_scale)``.
 
-        As the summands ``swing`` (``0.3 g`` under ``"swing"``) or ``approach`` (``0.3 g b``),
-        ``orbit`` (``0.7 g e^(−d/distance_scale)``) and ``force`` (≤ 0, what the effort
-        factor takes off them)."""
+        As the summands ``approach`` (the broad term, gated or not), ``swing`` (the gated
+        constant ``0.3 g``; under ``"upright_swing"`` the gated broad term) or ``upright``,
+        ``orbit`` (the narrow term) and ``force`` (≤ 0, what the effort factor takes off the
+        others)."""
         task = self.task
         distance = self._orbit_distance(state)
         gate = 1.0
@@ -222,6 +225,12 @@ class OrbitTaskEnv:
             amplitudes = self._swing_amplitudes(state)
             error = sum([abs(a - task.amplitude) for a in amplitudes]) / (len(amplitudes) * task.amplitude)
             gate = math.exp(-error / task.swing_scale)
+        if task.reward == "upright_swing":
+            tilt = self._tilt_fraction(state)
+            upright = UPRIGHT_WEIGHT * (1.0 - (tilt if tilt < 1.0 else 1.0))
+            swing = (1.0 - UPRIGHT_WEIGHT) * gate * math.exp(-distance / task.approach_scale)
+            force = -(upright + swing) * task.force_cost * mean_square(action, task.force_limit)
+            return upright + swing + force, {"upright": upright, "swing": swing, "force": force}
         constant = task.reward == "swing"
         broad = UPRIGHT_WEIGHT * (1.0 if constant else math.exp(-distance / task.approach_scale)) * gate
         orbit = (1.0 - UPRIGHT_WEIGHT) * gate * math.exp(-distance / task.distance_scale)

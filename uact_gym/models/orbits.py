@@ -577,8 +577,10 @@ class VHCOrbit:
 #: ``"swing"`` gates a constant and the orbit term by the swing's amplitude error (scale
 #: ``swing_scale``), so a pendulum at rest earns almost nothing, also in [0, 1];
 #: ``"swing_approach"`` gates the approach reward so (its broad term pulls the carts or the
-#: puck back to the orbit's shape, which the constant of ``"swing"`` does not), in [0, 1]
-ORBIT_REWARDS = ("upright_orbit", "approach", "swing", "swing_approach")
+#: puck back to the orbit's shape, which the constant of ``"swing"`` does not), in [0, 1];
+#: ``"upright_swing"`` keeps the default's uprightness term (staying up pays, as under the
+#: default) and replaces its orbit term by the gated broad one, in [0, 1]
+ORBIT_REWARDS = ("upright_orbit", "approach", "swing", "swing_approach", "upright_swing")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -591,7 +593,9 @@ class OrbitTask(ModelTask):
     (1 − force_cost · mean((u/force_limit)²))`` (``reward="approach"``), or ``exp(−e/swing_scale)
     (0.3 + 0.7 exp(−d/distance_scale)) (1 − force_cost · mean((u/force_limit)²))``, ``e`` the
     mean relative amplitude error of the swing (``reward="swing"``), or the approach reward
-    times that gate (``reward="swing_approach"``); a step succeeds while ``d < success_distance`` (``success="step"``). Under
+    times that gate (``reward="swing_approach"``), or ``(0.3 (1 − tilt fraction) + 0.7
+    exp(−e/swing_scale) exp(−d/approach_scale)) (1 − force_cost · mean((u/force_limit)²))``
+    (``reward="upright_swing"``); a step succeeds while ``d < success_distance`` (``success="step"``). Under
     ``success="held"`` the task is measured from the trajectory instead (the envs'
     ``OrbitTaskEnv``): the swing's amplitude and period within ``success_amplitude`` and
     ``success_period`` of the requested ones and the orbit's shape within the subclass's
