@@ -668,7 +668,7 @@ def test_two_k_pi_state_kinematics_are_cardan_kinematics_and_arm_forward_bit_for
             float(v).hex() for v in (*clear_u, *clear_u_dot, *model.arm_forward(state[0:3], p))]
     env = gym.make("UAct/2kPi-v0", **params)
     base = env.unwrapped
-    for state in states[:200]:
+    for state in states:
         assert base._kinematics(state).s_distance.hex() == float(np.linalg.norm(model.arm_forward(state[0:3], p))).hex()
     env.close()
 
