@@ -31,7 +31,12 @@ gates ``0.3 + 0.7 exp(−d/distance_scale)`` by
 ``exp(−e/swing_scale)``, e the mean relative error of the swing's amplitude (the
 ``amplitude`` metric; 1 at rest), times the effort factor: rest earns e⁻⁵ of it.
 Measured: PPO learns the requested amplitude under it, and drives the carts off their
-tracks within 2.7 s (with γ = 0.995 and 0.999 alike).
+tracks within 2.7 s (with γ = 0.995 and 0.999 alike). ``"swing_approach"`` gates the
+approach reward, whose broad term falls as the carts leave the orbit's shape: the same end
+(the reward is ≈ 0 until the swing is right, so ending the episode costs nothing).
+``"upright_swing"`` keeps the default's uprightness term (staying up pays 0.3 per step) and
+gates only the broad orbit term, so rest earns 0.3 and the orbit ≈ 1: PPO swings and stays
+on the track (docs/learning.md).
 """
 
 from __future__ import annotations
