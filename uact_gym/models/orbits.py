@@ -624,12 +624,12 @@ class OrbitTask(ModelTask):
     #: the per-step reward, one of :data:`ORBIT_REWARDS`
     reward: str = "upright_orbit"
     #: under ``reward="approach"`` (and the gated ``"swing_approach"``, ``"upright_swing"``):
-    #: orbit distance giving the broad term e⁻¹ (the start
-    #: spread's states lie at d ≈ 0.3–1.8, where exp(−d/distance_scale) is mostly below 10⁻³)
+    #: orbit distance giving the broad term e⁻¹ (the start spread's states lie at d ≈
+    #: 0.3–1.8, where exp(−d/distance_scale) is mostly below 10⁻³)
     approach_scale: float = 1.0
-    #: under ``reward="swing"``, ``"swing_approach"``, ``"upright_swing"``: the mean relative error |a − amplitude| / amplitude of the
-    #: swing's amplitude (of the reduced orbit through each swing angle and rate) giving the
-    #: swing gate e⁻¹; at rest the error is 1
+    #: under ``reward="swing"``, ``"swing_approach"``, ``"upright_swing"``: the mean relative
+    #: error |a − amplitude| / amplitude of the swing's amplitude (of the reduced orbit
+    #: through each swing angle and rate) giving the swing gate e⁻¹; at rest the error is 1
     swing_scale: float = 0.2
     #: orbit distance below which a step counts as a success (``success="step"``, the ``-v0`` ids)
     success_distance: float = 0.02
