@@ -30,13 +30,16 @@ I ≈ ω²(a² − A²) of a swing of amplitude a), so rest still earns 0.65 of 
 gates ``0.3 + 0.7 exp(−d/distance_scale)`` by
 ``exp(−e/swing_scale)``, e the mean relative error of the swing's amplitude (the
 ``amplitude`` metric; 1 at rest), times the effort factor: rest earns e⁻⁵ of it.
-Measured: PPO learns the requested amplitude under it, and drives the carts off their
-tracks within 2.7 s (with γ = 0.995 and 0.999 alike). ``"swing_approach"`` gates the
-approach reward, whose broad term falls as the carts leave the orbit's shape: the same end
-(the reward is ≈ 0 until the swing is right, so ending the episode costs nothing).
-``"upright_swing"`` keeps the default's uprightness term (staying up pays 0.3 per step) and
-gates only the broad orbit term, so rest earns 0.3 and the orbit ≈ 1: PPO swings and stays
-on the track (docs/learning.md).
+Measured: PPO drives the carts off their tracks within 2.7 s under it (with γ = 0.995 and
+0.999 alike). ``"swing_approach"`` gates the approach reward, whose broad term falls as the
+carts leave the orbit's shape: the same end (the reward is ≈ 0 until the gate opens, so
+ending the episode costs nothing). ``"upright_swing"`` keeps the default's uprightness term
+(staying up pays 0.3 per step) and gates only the broad orbit term, so rest earns 0.3 and
+the orbit ≈ 1: PPO stays up and on the track, and games the gate. The gate's amplitude is
+the reduced orbit's through (θ, θ̇), exact on the virtual constraint only; off it a fast
+small swing (0.03–0.15 rad at 0.8–2.7 s periods, for 0.2 rad at 5 s) reads as 0.11–0.19 rad
+(docs/learning.md). A gate that cannot be gamed would read the measured swing
+(:class:`SwingMeter`) or the constraint's offsets too.
 """
 
 from __future__ import annotations
