@@ -366,11 +366,9 @@ class TwoKPiEnv(MujocoSimEnv):
         u, u_dot, S = model.state_kinematics(x, self.params)  # cardan_kinematics' u, u̇ and arm_forward's S
         uz = u[2]  # in [-1, 1] as a product of a cosine and a cosine; clamped where it is not
         tilt = math.acos(uz if -1.0 <= uz <= 1.0 else max(-1.0, min(1.0, uz)))
-        s0, s1, s2 = S
-        # |S| as np.linalg.norm(S), sqrt(S·S), with S·S summed in its order on floats: the same
-        # bits (tests/test_fast_paths.py) without two arrays; the tuple made by tuple.__new__
-        # (C) without NamedTuple's Python __new__
-        return _new_kinematics((x, u, u_dot, S, math.sqrt(s0 * s0 + s1 * s1 + s2 * s2), tilt))
+        S_array = np.array(S)
+        # S·S: as np.linalg.norm; the tuple made by tuple.__new__ (C) without NamedTuple's Python __new__
+        return _new_kinematics((x, u, u_dot, S, math.sqrt(S_array.dot(S_array)), tilt))
 
     def _observation(self, state: np.ndarray) -> np.ndarray:
         kin = self._kinematics(state)
