@@ -53,3 +53,19 @@ def test_the_checkpoint_curve_scores_every_checkpoint_and_the_final_model(untrai
     shutil.copy(run / "model.zip", run / "checkpoints" / "model_0_steps.zip")  # saved at step 0, as the final one
     curve = behaviour.checkpoint_curve(run, "tilt", np.pi / 2, seeds=[5])
     assert curve == {"label": "ppo (the env's defaults)", "steps": [0], "fraction_below": [0.0]}
+
+
+def test_on_an_orbit_env_each_episode_reports_the_swing_measured_from_its_turning_points(tmp_path):
+    """An untrained PPO on CartPendulumSync-v1 lets the pendulums fall within a second: one
+    entry per pendulum, none measured (a swing needs two turning points)."""
+    import gymnasium as gym
+    from gymnasium.wrappers import RescaleAction
+    from stable_baselines3 import PPO
+
+    import uact_gym  # noqa: F401
+
+    PPO("MlpPolicy", RescaleAction(gym.make("UAct/CartPendulumSync-v1"), -1.0, 1.0), seed=0, device="cpu").save(tmp_path / "model.zip")
+    (tmp_path / "meta.json").write_text(json.dumps({"env_id": "UAct/CartPendulumSync-v1", "algo": "ppo", "seed": 0, "timesteps": 0}))
+    (episode,) = behaviour.run_behaviour(tmp_path, "amplitude", 0.1, seeds=[5])["episodes"]
+    assert episode["steps"] < 200  # fell (2 s at 0.01 s per step)
+    assert episode["measured_swing"] == {"amplitude": [None] * 3, "period": [None] * 3}

@@ -129,3 +129,23 @@ def test_an_effort_weight_that_could_make_the_reward_negative_is_refused(reward)
     with pytest.raises(ValueError, match="force_cost"):
         gym.make("UAct/CartPendulumSync-v1", reward=reward, force_cost=1.5)
     gym.make("UAct/CartPendulumSync-v1", force_cost=1.5)  # the default reward subtracts it: allowed
+
+
+@pytest.mark.parametrize("env_id", ORBIT_IDS)
+def test_the_measured_swing_of_the_controller_is_the_requested_one_and_a_fall_measures_none(env_id):
+    """``measured_swing()`` (the held success's turning-point meter): on the controller's
+    orbit every pendulum's amplitude and period lie within the task's success tolerances of
+    the requested ones; a pendulum that falls within a second makes no full cycle, so no
+    period is measured."""
+    env = gym.make(env_id)
+    _episode(env, load_policy("analytic", env), seed=0)
+    task, swing = env.unwrapped.task, env.unwrapped.measured_swing()
+    for amplitude, period in zip(swing["amplitude"], swing["period"]):
+        assert abs(amplitude - task.amplitude) < task.success_amplitude * task.amplitude
+        assert abs(period - task.period) < task.success_period * task.period
+    env.action_space.seed(3)
+    _, _, info = _episode(env, None, seed=1)
+    assert info.get("failure") == "pendulum fell"
+    assert set(env.unwrapped.measured_swing()["period"]) == {None}
+    with pytest.raises(ValueError, match="success=\"held\""):
+        gym.make(env_id.replace("-v1", "-v0")).unwrapped.measured_swing()

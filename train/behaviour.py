@@ -8,7 +8,10 @@ and per episode the mean, the minimum and the fraction of steps below a threshol
 
 This is the comparable measure when two runs were trained on different rewards (their
 returns are not): e.g. 2kπ's ``tilt`` (rad from upright; π hanging) says how high each
-learner brought the pendulum, whatever reward it was paid.
+learner brought the pendulum, whatever reward it was paid. On the orbit envs each episode
+also reports the swing measured from its turning points at the episode's end
+(``measured_swing()``: amplitude and period per pendulum), which is what the held success
+tests, where the ``amplitude`` metric reads the reduced orbit through (θ, θ̇).
 """
 
 from __future__ import annotations
@@ -42,12 +45,15 @@ def run_behaviour(folder: Path, metric: str, below: float, seeds: list[int], mod
     meta = json.loads((folder / "meta.json").read_text())
     env = gym.make(meta["env_id"], **(meta.get("env_kwargs") or {}))
     agent = load_sb3(model or folder / "model.zip", env, meta["algo"])
+    swing = getattr(env.unwrapped, "measured_swing", None)
     episodes = []
     for seed in seeds:
         episode = run_episode(env, agent, seed=seed)
         if metric not in episode.metrics:
             raise ValueError(f"{meta['env_id']} has no metric {metric!r}; it has {', '.join(episode.metrics)}")
         episodes.append(episode_stats(episode.metrics[metric][1:], below))  # the steps', not the reset's
+        if swing is not None:  # the orbit envs: the swing as measured from its turning points, at the end
+            episodes[-1]["measured_swing"] = swing()
     env.close()
     return {"run": str(folder), "env_id": meta["env_id"], "env_kwargs": meta.get("env_kwargs") or {},
             "algo": meta["algo"], "seed": meta["seed"], "timesteps": meta["timesteps"], "episodes": episodes}
@@ -95,6 +101,11 @@ def plot_curves(curves: list[dict[str, Any]], path: Path, title: str, ylabel: st
     return path
 
 
+def _floats(values: list[float | None], digits: int) -> str:
+    """``[0.031, -, 0.093]``: rounded, ``-`` where not measured."""
+    return "[" + ", ".join("-" if v is None else f"{v:.{digits}f}" for v in values) + "]"
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("runs", nargs="+", help="run folders (with meta.json and model.zip)")
@@ -123,6 +134,10 @@ def main(argv=None) -> int:
         print(f"{r['run']}: {args.metric} mean {np.mean([e['mean'] for e in eps]):.3f}, min "
               f"{min(e['min'] for e in eps):.3f}, below {args.below:g}: {100 * np.mean([e['fraction_below'] for e in eps]):.0f} % "
               f"of steps, episode length {np.mean([e['steps'] for e in eps]):.0f} (over {len(eps)} episodes)")
+        for seed, e in zip(args.seeds, eps):
+            if "measured_swing" in e:
+                print(f"  seed {seed}: measured swing amplitude {_floats(e['measured_swing']['amplitude'], 3)} rad, "
+                      f"period {_floats(e['measured_swing']['period'], 2)} s")
     if args.json:
         from uact_gym.agents import files
 

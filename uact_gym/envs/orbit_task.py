@@ -281,6 +281,20 @@ class OrbitTaskEnv:
         if self._held_success:
             self._swings = SwingMeter(TURN_HYSTERESIS * self.task.amplitude)
 
+    def measured_swing(self) -> dict[str, list[float | None]]:
+        """The episode's swing so far, measured from its turning points as the held success
+        measures it (:class:`SwingMeter`): per swing angle the last ``amplitude`` (rad) and
+        ``period`` (s), ``None`` where not measured yet. What the pendulums do, whatever the
+        reward read (the swing gate's amplitude assumes the virtual constraint holds).
+        ``ValueError`` under ``success="step"``, which keeps no meter."""
+        if not self._held_success:
+            raise ValueError('measured_swing needs success="held" (the -v1 ids): success="step" keeps no swing meter')
+        swings = self._swings
+        count = len(self._swing_angles(self.get_state()))
+        if swings is None or not swings.amplitude:  # before the first step
+            return {"amplitude": [None] * count, "period": [None] * count}
+        return {"amplitude": list(swings.amplitude), "period": list(swings.period)}
+
     def _task_held(self, state: np.ndarray) -> bool:
         """The requested oscillation, measured from the trajectory: every swing's last
         amplitude within ``success_amplitude`` and its last period within ``success_period``
