@@ -45,14 +45,15 @@ def run_behaviour(folder: Path, metric: str, below: float, seeds: list[int], mod
     meta = json.loads((folder / "meta.json").read_text())
     env = gym.make(meta["env_id"], **(meta.get("env_kwargs") or {}))
     agent = load_sb3(model or folder / "model.zip", env, meta["algo"])
-    swing = getattr(env.unwrapped, "measured_swing", None)
+    base = env.unwrapped  # the orbit envs under held success (the -v1 ids) measure their swing
+    swing = base.measured_swing if hasattr(base, "measured_swing") and base.task.success == "held" else None
     episodes = []
     for seed in seeds:
         episode = run_episode(env, agent, seed=seed)
         if metric not in episode.metrics:
             raise ValueError(f"{meta['env_id']} has no metric {metric!r}; it has {', '.join(episode.metrics)}")
         episodes.append(episode_stats(episode.metrics[metric][1:], below))  # the steps', not the reset's
-        if swing is not None:  # the orbit envs: the swing as measured from its turning points, at the end
+        if swing is not None:  # the swing as measured from its turning points, at the episode's end
             episodes[-1]["measured_swing"] = swing()
     env.close()
     return {"run": str(folder), "env_id": meta["env_id"], "env_kwargs": meta.get("env_kwargs") or {},

@@ -201,8 +201,7 @@ class OrbitTaskEnv:
         task = self.task
         if task.reward != "upright_orbit":  # one comparison on the default's path
             return self._shaped_reward(state, action)
-        tilt = self._tilt_fraction(state)
-        upright = UPRIGHT_WEIGHT * (1.0 - (tilt if tilt < 1.0 else 1.0))  # min(1.0, tilt)'s choice, without its call
+        upright = self._upright_term(state)
         # math.exp, NumPy's exp but for its AVX-512 kernel, which differs by 1 ulp in ≈ 5 % of
         # arguments and slows the next MuJoCo step (tests/test_fast_paths.py)
         orbit = (1.0 - UPRIGHT_WEIGHT) * math.exp(-self._orbit_distance(state) / task.distance_scale)
@@ -210,6 +209,12 @@ class OrbitTaskEnv:
         # sum(terms.values()) is 0 + upright + orbit + force: upright ≥ +0.0, so the same bits
         # without the 0 (tests/test_fast_paths.py)
         return upright + orbit + force, {"upright": upright, "orbit": orbit, "force": force}
+
+    def _upright_term(self, state: np.ndarray) -> float:
+        """``0.3 (1 − tilt fraction)``, the fraction capped at 1 (the default reward's and
+        ``"upright_swing"``'s term for staying up)."""
+        tilt = self._tilt_fraction(state)
+        return UPRIGHT_WEIGHT * (1.0 - (tilt if tilt < 1.0 else 1.0))  # min(1.0, tilt)'s choice, without its call
 
     def _shaped_reward(self, state: np.ndarray, action: np.ndarray) -> tuple[float, dict[str, float]]:
         """The rewards in [0, 1], each times the effort factor ``1 − force_cost ·
@@ -234,8 +239,7 @@ class OrbitTaskEnv:
             error = sum([abs(a - task.amplitude) for a in amplitudes]) / (len(amplitudes) * task.amplitude)
             gate = math.exp(-error / task.swing_scale)
         if task.reward == "upright_swing":
-            tilt = self._tilt_fraction(state)
-            upright = UPRIGHT_WEIGHT * (1.0 - (tilt if tilt < 1.0 else 1.0))
+            upright = self._upright_term(state)
             swing = (1.0 - UPRIGHT_WEIGHT) * gate * math.exp(-distance / task.approach_scale)
             force = -(upright + swing) * task.force_cost * mean_square(action, task.force_limit)
             return upright + swing + force, {"upright": upright, "swing": swing, "force": force}
@@ -286,14 +290,14 @@ class OrbitTaskEnv:
         measures it (:class:`SwingMeter`): per swing angle the last ``amplitude`` (rad) and
         ``period`` (s), ``None`` where not measured yet. What the pendulums do, whatever the
         reward read (the swing gate's amplitude assumes the virtual constraint holds).
-        ``ValueError`` under ``success="step"``, which keeps no meter."""
+        ``ValueError`` under ``success="step"``, which keeps no meter, and before the first
+        reset."""
         if not self._held_success:
             raise ValueError('measured_swing needs success="held" (the -v1 ids): success="step" keeps no swing meter')
         swings = self._swings
-        count = len(self._swing_angles(self.get_state()))
-        if swings is None or not swings.amplitude:  # before the first step
-            return {"amplitude": [None] * count, "period": [None] * count}
-        return {"amplitude": list(swings.amplitude), "period": list(swings.period)}
+        if swings is None:
+            raise ValueError("measured_swing before the first reset: no episode has started")
+        return {"amplitude": list(swings.amplitude), "period": list(swings.period)}  # the reset's sample made the lists
 
     def _task_held(self, state: np.ndarray) -> bool:
         """The requested oscillation, measured from the trajectory: every swing's last
