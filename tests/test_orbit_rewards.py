@@ -11,7 +11,8 @@ from uact_gym.evaluation.policies import load_policy
 
 ORBIT_IDS = ("UAct/CartPendulumSync-v1", "UAct/SphericalPendulum-v1")
 REWARDS = {"approach": {"approach", "orbit", "force"}, "swing": {"swing", "orbit", "force"},
-           "swing_approach": {"approach", "orbit", "force"}, "upright_swing": {"upright", "swing", "force"}}
+           "swing_approach": {"approach", "orbit", "force"}, "upright_swing": {"upright", "swing", "force"},
+           "upright_measured": {"upright", "swing", "force"}}
 
 
 def _episode(env, policy, seed):
@@ -69,7 +70,7 @@ def test_the_reference_controller_earns_nearly_the_most_once_on_the_orbit(env_id
     assert rewards[-last_period:].mean() > 0.9  # the most any step can earn is 1
     # and far from it at the start: the reward ranks the approach (upright_swing pays its
     # uprightness term, ≈ 0.3, at any upright state)
-    assert rewards[:10].mean() < (0.45 if reward == "upright_swing" else 0.15)
+    assert rewards[:10].mean() < (0.45 if reward.startswith("upright") else 0.15)
 
 
 @pytest.mark.parametrize("env_id", ORBIT_IDS)
@@ -98,6 +99,7 @@ def test_holding_the_pendulum_upright_and_still_earns_nearly_nothing_only_under_
     # upright_swing: staying up pays its 0.3 (as the default's upright term), the swing term
     # almost nothing: the hover earns less than a third of what the orbit does
     assert 0.3 < earned["upright_swing"] < 0.31
+    assert 0.3 < earned["upright_measured"] < 0.31  # no swing measured: its error is 1
 
 
 @pytest.mark.parametrize("env_id", ORBIT_IDS)

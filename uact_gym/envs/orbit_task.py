@@ -38,8 +38,12 @@ ending the episode costs nothing). ``"upright_swing"`` keeps the default's uprig
 the orbit ≈ 1: PPO stays up and on the track, and games the gate. The gate's amplitude is
 the reduced orbit's through (θ, θ̇), exact on the virtual constraint only; off it a fast
 small swing (0.03–0.15 rad at 0.8–2.7 s periods, for 0.2 rad at 5 s) reads as 0.11–0.19 rad
-(docs/learning.md). A gate that cannot be gamed would read the measured swing
-(:class:`SwingMeter`) or the constraint's offsets too.
+(docs/learning.md). ``"upright_measured"`` (needs ``success="held"``) has the same
+structure and a gate that reads the swing the held success measures: the amplitude and
+period of the last turning points (:meth:`OrbitTaskEnv._measured_swing_error`), which no
+motion but the requested swing opens. It lags the swing (a turn counts once the angle has
+come back by :data:`TURN_HYSTERESIS` of the amplitude) and depends on the episode's past,
+not on the observed state alone.
 """
 
 from __future__ import annotations
@@ -225,20 +229,25 @@ class OrbitTaskEnv:
         - ``reward="approach"``: ``0.3 e^(−d/approach_scale) + 0.7 e^(−d/distance_scale)``;
         - ``reward="swing"``: ``g (0.3 + 0.7 e^(−d/distance_scale))``;
         - ``reward="swing_approach"``: ``g (0.3 e^(−d/approach_scale) + 0.7 e^(−d/distance_scale))``;
-        - ``reward="upright_swing"``: ``0.3 (1 − tilt fraction) + 0.7 g e^(−d/approach_scale)``.
+        - ``reward="upright_swing"``: ``0.3 (1 − tilt fraction) + 0.7 g e^(−d/approach_scale)``;
+        - ``reward="upright_measured"``: the same with the gate of the measured swing,
+          ``g = exp(−e/swing_scale)``, ``e`` of :meth:`_measured_swing_error` (amplitude and
+          period from the turning points, 1 at rest, 0 on the requested swing).
 
         As the summands ``approach`` (the broad term, gated or not), ``swing`` (the gated
-        constant ``0.3 g``; under ``"upright_swing"`` the gated broad term) or ``upright``,
+        constant ``0.3 g``; under ``"upright_swing"`` and ``"upright_measured"`` the gated broad term) or ``upright``,
         ``orbit`` (the narrow term) and ``force`` (≤ 0, what the effort factor takes off the
         others)."""
         task = self.task
         distance = self._orbit_distance(state)
         gate = 1.0
-        if task.reward != "approach":
+        if task.reward == "upright_measured":
+            gate = math.exp(-self._measured_swing_error() / task.swing_scale)
+        elif task.reward != "approach":
             amplitudes = self._swing_amplitudes(state)
             error = sum([abs(a - task.amplitude) for a in amplitudes]) / (len(amplitudes) * task.amplitude)
             gate = math.exp(-error / task.swing_scale)
-        if task.reward == "upright_swing":
+        if task.reward in ("upright_swing", "upright_measured"):
             upright = self._upright_term(state)
             swing = (1.0 - UPRIGHT_WEIGHT) * gate * math.exp(-distance / task.approach_scale)
             force = -(upright + swing) * task.force_cost * mean_square(action, task.force_limit)
@@ -248,6 +257,28 @@ class OrbitTaskEnv:
         orbit = (1.0 - UPRIGHT_WEIGHT) * gate * math.exp(-distance / task.distance_scale)
         force = -(broad + orbit) * task.force_cost * mean_square(action, task.force_limit)
         return broad + orbit + force, {"swing" if constant else "approach": broad, "orbit": orbit, "force": force}
+
+    def _measured_swing_error(self) -> float:
+        """The mean over swing angles of ``(e_a + e_T) / 2``, ``e_a = |a − amplitude| /
+        amplitude`` and ``e_T = |T − period| / period`` of the swing measured so far
+        (:class:`SwingMeter`, as the held success reads it; the meter takes this step's sample
+        after the reward, so the error is the last step's). Either error is 1 while not
+        measured, and both while the measurement is stale (the last turn more than
+        :data:`STALE_AFTER` periods ago): a pendulum at rest, or one that swung once and
+        stopped, reads 1, as the requested swing reads 0."""
+        task, swings = self.task, self._swings
+        amplitude, period = task.amplitude, task.period
+        if not swings.amplitude:  # no sample yet (the reset's reward, before the reset's sample)
+            return 1.0
+        total = 0.0
+        for measured, cycle, last in zip(swings.amplitude, swings.period, swings.last_turn):
+            if last is None or self.time - last > STALE_AFTER * period:
+                total += 1.0
+                continue
+            amplitude_error = 1.0 if measured is None else abs(measured - amplitude) / amplitude
+            period_error = 1.0 if cycle is None else abs(cycle - period) / period
+            total += 0.5 * (amplitude_error + period_error)
+        return total / len(swings.amplitude)
 
     def _swing_amplitudes(self, state: np.ndarray) -> list[float]:
         """The amplitude (rad) of the reduced orbit through each swing angle and its rate,

@@ -579,8 +579,10 @@ class VHCOrbit:
 #: ``"swing_approach"`` gates the approach reward so (its broad term pulls the carts or the
 #: puck back to the orbit's shape, which the constant of ``"swing"`` does not), in [0, 1];
 #: ``"upright_swing"`` keeps the default's uprightness term (staying up pays, as under the
-#: default) and replaces its orbit term by the gated broad one, in [0, 1]
-ORBIT_REWARDS = ("upright_orbit", "approach", "swing", "swing_approach", "upright_swing")
+#: default) and replaces its orbit term by the gated broad one, in [0, 1];
+#: ``"upright_measured"`` is ``"upright_swing"`` gated by the measured swing's amplitude and
+#: period error instead (``success="held"`` only: the held success's meter measures it)
+ORBIT_REWARDS = ("upright_orbit", "approach", "swing", "swing_approach", "upright_swing", "upright_measured")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -595,7 +597,9 @@ class OrbitTask(ModelTask):
     mean relative amplitude error of the swing (``reward="swing"``), or the approach reward
     times that gate (``reward="swing_approach"``), or ``(0.3 (1 − tilt fraction) + 0.7
     exp(−e/swing_scale) exp(−d/approach_scale)) (1 − force_cost · mean((u/force_limit)²))``
-    (``reward="upright_swing"``); a step succeeds while ``d < success_distance`` (``success="step"``). Under
+    (``reward="upright_swing"``), or the same with the gate's ``e`` the mean relative error of
+    the measured swing's amplitude and period (``reward="upright_measured"``, under
+    ``success="held"`` only); a step succeeds while ``d < success_distance`` (``success="step"``). Under
     ``success="held"`` the task is measured from the trajectory instead (the envs'
     ``OrbitTaskEnv``): the swing's amplitude and period within ``success_amplitude`` and
     ``success_period`` of the requested ones and the orbit's shape within the subclass's
@@ -629,7 +633,8 @@ class OrbitTask(ModelTask):
     approach_scale: float = 1.0
     #: under ``reward="swing"``, ``"swing_approach"``, ``"upright_swing"``: the mean relative
     #: error |a − amplitude| / amplitude of the swing's amplitude (of the reduced orbit
-    #: through each swing angle and rate) giving the swing gate e⁻¹; at rest the error is 1
+    #: through each swing angle and rate) giving the swing gate e⁻¹; at rest the error is 1;
+    #: under ``"upright_measured"`` the mean of the measured amplitude's and period's errors
     swing_scale: float = 0.2
     #: orbit distance below which a step counts as a success (``success="step"``, the ``-v0`` ids)
     success_distance: float = 0.02
@@ -658,6 +663,9 @@ class OrbitTask(ModelTask):
         self._require(self._fall_limit, Bound(self.amplitude, math.pi / 2))
         self._require("angle_spread", Bound(0.0, getattr(self, self._fall_limit), low_open=False))
         self._require(self._workspace, POSITIVE)
+        if self.reward == "upright_measured" and self.success != "held":
+            raise ValueError(f"parameter 'reward' = 'upright_measured' needs success='held' (its gate reads the "
+                             f"held success's swing meter), not success={self.success!r}")
         if self.reward != "upright_orbit":  # the effort factor 1 − force_cost · mean((u/force_limit)²) stays ≥ 0
             self._require("force_cost", Bound(0.0, 1.0, low_open=False, high_open=False))
         self._require("position_spread", Bound(0.0, getattr(self, self._workspace), low_open=False))
