@@ -1,6 +1,8 @@
-"""The orbit tasks' ``reward="approach"``, ``"swing"`` and ``"swing_approach"``: a signal from
-the start on (approach) or nothing for a pendulum at rest (swing, swing_approach), never
-below 0, and the reference controller's orbit earns nearly the most per step under each."""
+"""The orbit tasks' shaped rewards (``"approach"``, ``"swing"``, ``"swing_approach"``,
+``"upright_swing"``, ``"upright_measured"``): a signal from the start on (approach), nothing
+for a pendulum at rest (swing, swing_approach) or only the uprightness term (upright_*),
+never below 0, and the reference controller's orbit earns nearly the most per step under
+each; the measured gate opens for the requested swing only."""
 
 import gymnasium as gym
 import numpy as np
@@ -151,3 +153,39 @@ def test_the_measured_swing_of_the_controller_is_the_requested_one_and_a_fall_me
     assert set(env.unwrapped.measured_swing()["period"]) == {None}
     with pytest.raises(ValueError, match="success=\"held\""):
         gym.make(env_id.replace("-v1", "-v0")).unwrapped.measured_swing()
+
+
+def _fed_meter_error(env_id, amplitude, period, seconds):
+    """``_measured_swing_error`` of an env whose meter was fed θᵢ(t) = amplitude · sin(2πt/period)
+    (rad, every swing angle alike) at the control period for ``seconds``, then that many
+    seconds of rest at θ = 0 when ``seconds`` is a pair ``(swinging, resting)``."""
+    env = gym.make(env_id, reward="upright_measured").unwrapped
+    env.reset(seed=0)
+    swinging, resting = seconds if isinstance(seconds, tuple) else (seconds, 0.0)
+    count = len(env.measured_swing()["amplitude"])
+    dt = env.control_period
+    steps = env.steps_for(swinging)
+    for k in range(1, steps + env.steps_for(resting) + 1):
+        env.time = k * dt
+        angle = amplitude * np.sin(2 * np.pi * env.time / period) if k <= steps else 0.0
+        env._swings.update(env.time, [angle] * count)
+    return env._measured_swing_error()
+
+
+@pytest.mark.parametrize("env_id", ORBIT_IDS)
+def test_the_measured_gate_opens_for_the_requested_swing_only(env_id):
+    """The gate of ``"upright_measured"`` reads the turning points: the requested sinusoid
+    (0.2 rad at 5 s) reads an error of the sampling's order; the gate-gaming motion measured
+    under ``"upright_swing"`` (0.1 rad at 1.6 s, which the reduced-orbit gate read as ≈ 0.15
+    rad) reads its true errors, (0.5 + 0.68)/2; the requested swing stopped for a period
+    reads 1, as rest does."""
+    task = gym.make(env_id).unwrapped.task
+    assert (task.amplitude, task.period) == (0.2, 5.0)
+    assert _fed_meter_error(env_id, 0.2, 5.0, 12.0) < 0.01  # 10 ms samples: peaks within 0.02 %, turns within 10 ms
+    assert _fed_meter_error(env_id, 0.1, 1.6, 12.0) == pytest.approx(0.5 * (0.5 + 3.4 / 5.0), abs=0.01)
+    assert _fed_meter_error(env_id, 0.2, 5.0, (12.0, 5.0)) == 1.0
+
+
+def test_the_measured_gate_needs_the_held_success():
+    with pytest.raises(ValueError, match="upright_measured.*success='held'"):
+        gym.make("UAct/CartPendulumSync-v0", reward="upright_measured")

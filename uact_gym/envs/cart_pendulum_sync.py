@@ -75,10 +75,11 @@ class CartPendulumSyncEnv(OrbitTaskEnv, PymunkEnv):
     reduced dynamics, rad²/s²; ``y = [x_i − c θ₁, θ_j − θ₁]``, m and rad; ``ẏ``): zero
     exactly on the synchronous orbit. Terms in ``info["reward_terms"]``.
 
-    ``reward="approach"``, ``"swing"``, ``"swing_approach"`` and ``"upright_swing"`` are the
-    orbit tasks' alternatives, all in ``[0, 1]``: a broad distance term in place of the
-    uprightness, the terms gated by the swing's amplitude error, both, or the uprightness
-    term kept beside a gated broad one (formulas, why, and what PPO made of them:
+    ``reward="approach"``, ``"swing"``, ``"swing_approach"``, ``"upright_swing"`` and
+    ``"upright_measured"`` are the orbit tasks' alternatives, all in ``[0, 1]``: a broad
+    distance term in place of the uprightness, the terms gated by the swing's amplitude
+    error, both, or the uprightness term kept beside a gated broad one, the gate read from
+    the orbit through (θ, θ̇) or from the measured swing's turning points (formulas, why, and what PPO made of them:
     ``uact_gym.envs.orbit_task``).
 
     ``info["metrics"]``: ``orbit_distance`` (d), ``sync_error`` (max_i θ_i − min_i θ_i,
@@ -111,9 +112,9 @@ class CartPendulumSyncEnv(OrbitTaskEnv, PymunkEnv):
     | ``max_angle`` | 0.8 | |θ_i| beyond which a pendulum has fallen, rad |
     | ``track_half_length`` | 4.0 | m |
     | ``distance_scale`` | 0.1 | orbit distance giving reward e⁻¹ |
-    | ``reward`` | ``"upright_orbit"`` | the per-step reward: ``"upright_orbit"`` (above), ``"approach"``, ``"swing"``, ``"swing_approach"`` or ``"upright_swing"`` (below) |
-    | ``approach_scale`` | 1.0 | under ``reward="approach"``, ``"swing_approach"``, ``"upright_swing"``: orbit distance giving the broad term e⁻¹ |
-    | ``swing_scale`` | 0.2 | under ``reward="swing"``, ``"swing_approach"``, ``"upright_swing"``: mean relative amplitude error giving the swing gate e⁻¹ |
+    | ``reward`` | ``"upright_orbit"`` | the per-step reward: ``"upright_orbit"`` (above), ``"approach"``, ``"swing"``, ``"swing_approach"``, ``"upright_swing"`` or ``"upright_measured"`` (below; the last needs ``success="held"``) |
+    | ``approach_scale`` | 1.0 | under ``reward="approach"``, ``"swing_approach"``, ``"upright_swing"``, ``"upright_measured"``: orbit distance giving the broad term e⁻¹ |
+    | ``swing_scale`` | 0.2 | under ``reward="swing"``, ``"swing_approach"``, ``"upright_swing"``: mean relative amplitude error giving the swing gate e⁻¹; under ``"upright_measured"`` the mean of the measured amplitude's and period's relative errors |
     | ``force_cost`` | 0.05 | weight of the force term |
     | ``success_distance`` | 0.02 | orbit distance counted as success (v0) |
     | ``success_amplitude``, ``success_period`` | 0.2, 0.15 | relative errors of each swing's measured amplitude and period counted as on task (v1) |
@@ -176,7 +177,8 @@ class CartPendulumSyncEnv(OrbitTaskEnv, PymunkEnv):
       leaving its bracket; tests/test_orbits_transverse.py). Only ``metrics.amplitude`` of
       such states changes (the reference controller's rollouts are bit for bit the same).
       Added: ``reward="approach"`` and ``reward="swing"`` (task fields; the default reward is
-      unchanged), then ``reward="swing_approach"`` and ``reward="upright_swing"``.
+      unchanged), then ``reward="swing_approach"`` and ``reward="upright_swing"``, then
+      ``reward="upright_measured"`` (v1 only: its gate reads the held success's swing meter).
     """
 
     params_cls = model.Params

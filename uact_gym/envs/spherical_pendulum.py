@@ -68,10 +68,11 @@ class SphericalPendulumEnv(OrbitTaskEnv, MujocoSimEnv):
     the first term rewards staying up at all, the second being on the orbit), ``d = ‖x⊥‖₂`` the orbit distance of the transverse coordinates
     ``x⊥ = [I, x₁ − c ε₁, x₂, ε₂, their rates]`` (zero exactly on the target orbit).
 
-    ``reward="approach"``, ``"swing"``, ``"swing_approach"`` and ``"upright_swing"`` are the
-    orbit tasks' alternatives, all in ``[0, 1]``: a broad distance term in place of the
-    uprightness, the terms gated by the swing's amplitude error, both, or the uprightness
-    term kept beside a gated broad one (formulas, why, and what PPO made of them:
+    ``reward="approach"``, ``"swing"``, ``"swing_approach"``, ``"upright_swing"`` and
+    ``"upright_measured"`` are the orbit tasks' alternatives, all in ``[0, 1]``: a broad
+    distance term in place of the uprightness, the terms gated by the swing's amplitude
+    error, both, or the uprightness term kept beside a gated broad one, the gate read from
+    the orbit through (θ, θ̇) or from the measured swing's turning points (formulas, why, and what PPO made of them:
     ``uact_gym.envs.orbit_task``).
     ``info["metrics"]``: ``orbit_distance`` (d), ``amplitude`` (of ε₁ on the reduced
     orbit through (ε₁, ε̇₁), rad), ``out_of_plane`` (|ε₂|, rad), ``phase`` (orbit time of
@@ -101,9 +102,9 @@ class SphericalPendulumEnv(OrbitTaskEnv, MujocoSimEnv):
     | ``max_tilt`` | 0.8 | rad |
     | ``arena_half_size`` | 4.0 | m |
     | ``distance_scale`` | 0.1 | orbit distance giving reward e⁻¹ |
-    | ``reward`` | ``"upright_orbit"`` | the per-step reward: ``"upright_orbit"`` (above), ``"approach"``, ``"swing"``, ``"swing_approach"`` or ``"upright_swing"`` (below) |
-    | ``approach_scale`` | 1.0 | under ``reward="approach"``, ``"swing_approach"``, ``"upright_swing"``: orbit distance giving the broad term e⁻¹ |
-    | ``swing_scale`` | 0.2 | under ``reward="swing"``, ``"swing_approach"``, ``"upright_swing"``: mean relative amplitude error giving the swing gate e⁻¹ |
+    | ``reward`` | ``"upright_orbit"`` | the per-step reward: ``"upright_orbit"`` (above), ``"approach"``, ``"swing"``, ``"swing_approach"``, ``"upright_swing"`` or ``"upright_measured"`` (below; the last needs ``success="held"``) |
+    | ``approach_scale`` | 1.0 | under ``reward="approach"``, ``"swing_approach"``, ``"upright_swing"``, ``"upright_measured"``: orbit distance giving the broad term e⁻¹ |
+    | ``swing_scale`` | 0.2 | under ``reward="swing"``, ``"swing_approach"``, ``"upright_swing"``: mean relative amplitude error giving the swing gate e⁻¹; under ``"upright_measured"`` the mean of the measured amplitude's and period's relative errors |
     | ``force_cost`` | 0.05 | |
     | ``success_distance`` | 0.02 | orbit distance counted as success (v0) |
     | ``success_amplitude``, ``success_period`` | 0.2, 0.15 | relative errors of the swing's measured amplitude and period counted as on task (v1) |
@@ -161,7 +162,8 @@ class SphericalPendulumEnv(OrbitTaskEnv, MujocoSimEnv):
       leaves it, where it could be 7.7 or −5 rad, and near rest no longer −0.009 or 2.7 rad
       (tests/test_orbits_transverse.py); nothing else changes, and the controller's rollouts
       are bit for bit the same. New task fields ``reward="approach"`` / ``"swing"``, the
-      default reward unchanged; then ``"swing_approach"`` / ``"upright_swing"``.
+      default reward unchanged; then ``"swing_approach"`` / ``"upright_swing"``, then
+      ``"upright_measured"`` (v1 only: its gate reads the held success's swing meter).
     """
 
     params_cls = model.Params
