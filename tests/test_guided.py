@@ -247,3 +247,38 @@ def test_the_teacher_term_holds_fine_tuning_near_the_teacher_and_leaves_a_held_a
     with pytest.raises(ValueError, match="alpha"):
         finetune.regularize_actor_callback(tmp_path / "data.npz", alpha=0.0)
     assert len(plan.plan("dagger", ENV, {"critic_warmup": 5, "bc_weight": 2.5}).callbacks(None, tmp_path)) == 2
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac", "td3"])
+def test_a_residual_started_at_zero_acts_as_the_controller_alone(algo):
+    """``start_at_zero``: the actor's mean-action layer zeroed before RL, so the deterministic
+    residual is exactly 0 on any observation and the residual policy's first episode is the
+    controller's own, action for action."""
+    from stable_baselines3 import PPO, SAC, TD3
+
+    from uact_gym.wrappers.analytic import ResidualControl, ResidualPolicy
+
+    Algo = {"ppo": PPO, "sac": SAC, "td3": TD3}[algo]
+    residual_plan = plan.plan("residual", ENV, {"scale": 0.05, "start_at_zero": True})
+    env = residual_plan.train_wrap(lambda e: gym.wrappers.RescaleAction(e, -1.0, 1.0))(gym.make(ENV))
+    model = Algo("MlpPolicy", env, seed=0, device="cpu", policy_kwargs={"net_arch": [16]})
+    obs = np.random.default_rng(0).normal(size=(20, *env.observation_space.shape)).astype(np.float32)
+    assert np.abs(model.predict(obs, deterministic=True)[0]).max() > 1e-4  # a fresh actor's mean is not 0
+    assert residual_plan.before_rl(model, Path("unused"), resumed=False, make_env=None) is None
+    np.testing.assert_array_equal(model.predict(obs, deterministic=True)[0], 0.0)
+    # its zero is zero in [-1, 1] and in the symmetric residual bounds alike
+    controller, alone = baselines.make(gym.make(ENV)), gym.make(ENV)
+    combined = ResidualPolicy(model, baselines.make(gym.make(ENV)), ResidualControl(gym.make(ENV), 0.05).action_space)
+    observation, _ = alone.reset(seed=4)
+    controller.reset(), combined.reset()
+    for _ in range(50):
+        expected = controller.predict(observation)[0]
+        np.testing.assert_array_equal(combined.predict(observation)[0], np.asarray(expected, np.float32))
+        observation, *_ = alone.step(expected)
+
+
+def test_a_residual_run_records_its_training_settings_but_acts_with_its_scale_only(tmp_path):
+    from uact_gym.evaluation.policies import residual_run_kwargs
+
+    (tmp_path / "meta.json").write_text('{"guide": "residual", "guide_kwargs": {"scale": 0.05, "start_at_zero": true}}')
+    assert residual_run_kwargs(tmp_path / "model.zip") == {"scale": 0.05}

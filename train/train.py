@@ -539,7 +539,7 @@ def score_agent(path: Path, env_id: str, env_kwargs: dict, algo: str, seeds, gui
     if guide == "residual":
         from uact_gym.wrappers.analytic import ResidualControl
 
-        env = ResidualControl(env, **(guide_kwargs or {}))
+        env = ResidualControl(env, **{k: v for k, v in (guide_kwargs or {}).items() if k == "scale"})
     agent = load_sb3(path, env, algo)
     episodes = [run_episode(env, agent, seed=seed) for seed in seeds]
     return {

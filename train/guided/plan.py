@@ -42,7 +42,8 @@ class Plan:
         if self.method == "residual":
             from uact_gym.wrappers.analytic import ResidualControl
 
-            return lambda env: ResidualControl(env, **self.kwargs)
+            scale = self.kwargs["scale"]
+            return lambda env: ResidualControl(env, scale=scale)
         return None
 
     def train_wrap(self, wrap: Callable[[gym.Env], gym.Env]) -> Callable[[gym.Env], gym.Env]:
@@ -85,9 +86,17 @@ class Plan:
                                     state_path=out / "jsrl.json")]
 
     def before_rl(self, model: Any, out: Path, resumed: bool, make_env: Callable[[], gym.Env]) -> dict | None:
-        """BC/DAgger on ``model.policy`` (resumable, in ``out/imitation``), unless the RL phase
-        already started (``resumed``: the checkpoint holds the imitated and fine-tuned weights)."""
-        if self.method not in ("bc", "dagger") or resumed:
+        """BC/DAgger on ``model.policy`` (resumable, in ``out/imitation``), or the residual's
+        mean action zeroed (``start_at_zero``), unless the RL phase already started
+        (``resumed``: the checkpoint holds the weights trained since)."""
+        if resumed:
+            return None
+        if self.method == "residual" and self.kwargs.get("start_at_zero"):
+            from guided.residual import start_at_zero
+
+            start_at_zero(model)
+            return None
+        if self.method not in ("bc", "dagger"):
             return None
         from guided.imitation import ImitationConfig, imitate
 

@@ -68,9 +68,11 @@ def run_method(path: Path) -> str | None:
 
 
 def residual_run_kwargs(path: Path) -> dict[str, Any] | None:
-    """``ResidualControl``'s settings if ``path`` is the agent of a residual training run
-    (``meta.json`` beside it with ``"guide": "residual"``), else ``None``."""
+    """``ResidualControl``'s settings (``scale``) if ``path`` is the agent of a residual
+    training run (``meta.json`` beside it with ``"guide": "residual"``), else ``None``; the
+    run's other guide settings (``start_at_zero``) concern its training only."""
     meta = training_record(path)
     if meta is None or meta.get("guide") != "residual":
         return None
-    return dict(meta.get("guide_kwargs") or {})
+    kwargs = meta.get("guide_kwargs") or {}
+    return {"scale": kwargs["scale"]} if "scale" in kwargs else {}
