@@ -185,6 +185,9 @@ def test_guide_settings_merge_and_refuse_unknown_keys():
         plan.settings("bc", ENV, {"roundz": 2})
     with pytest.raises(ValueError, match="unknown guide"):
         plan.settings("magic", ENV)
+    with pytest.raises(ValueError, match="start_at_zero='false'.*True or False"):
+        plan.settings("residual", ENV, {"start_at_zero": "false"})  # a string would be truthy
+    assert plan.settings("residual", ENV, {"start_at_zero": True})["start_at_zero"] is True
 
 
 def test_jsrl_guides_only_training_and_residual_wraps_training_evaluation_and_score():

@@ -26,6 +26,9 @@ def settings(method: str, env_id: str, overrides: dict[str, Any] | None = None,
     unknown = set(overrides or {}) - set(merged)
     if unknown:
         raise ValueError(f"--guide-kwarg {sorted(unknown)} is not a setting of {method}; settings: {sorted(merged)}")
+    for key, value in (overrides or {}).items():
+        if isinstance(merged[key], bool) and not isinstance(value, bool):  # "true" would be truthy, "false" too
+            raise ValueError(f"--guide-kwarg {key}={value!r}: {method}'s {key} is True or False")
     return {**merged, **(overrides or {})}
 
 
