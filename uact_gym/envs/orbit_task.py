@@ -43,7 +43,8 @@ structure and a gate that reads the swing the held success measures: the amplitu
 period of the last turning points (:meth:`OrbitTaskEnv._measured_swing_error`), which no
 motion but the requested swing opens. It lags the swing (a turn counts once the angle has
 come back by :data:`TURN_HYSTERESIS` of the amplitude) and depends on the episode's past,
-not on the observed state alone.
+not on the observed state alone. Measured: PPO hovers under it (with ``swing_scale`` 0.2
+and 0.5), never making one measured swing of the requested kind (docs/learning.md).
 """
 
 from __future__ import annotations
