@@ -532,14 +532,14 @@ def score_agent(path: Path, env_id: str, env_kwargs: dict, algo: str, seeds, gui
     """Mean return and success rate of the saved agent on the given seeds, with the same
     recorder ``uact-eval`` uses, so the shipped claim can be re-checked exactly. The agent acts
     alone, except a residual one (``guide="residual"``), which acts inside ``ResidualControl``."""
-    from uact_gym.evaluation.policies import load_sb3
+    from uact_gym.evaluation.policies import load_sb3, residual_control_kwargs
     from uact_gym.evaluation.rollout import run_episode
 
     env = gym.make(env_id, **env_kwargs)
     if guide == "residual":
         from uact_gym.wrappers.analytic import ResidualControl
 
-        env = ResidualControl(env, **{k: v for k, v in (guide_kwargs or {}).items() if k == "scale"})
+        env = ResidualControl(env, **residual_control_kwargs(guide_kwargs))
     agent = load_sb3(path, env, algo)
     episodes = [run_episode(env, agent, seed=seed) for seed in seeds]
     return {

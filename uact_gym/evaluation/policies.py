@@ -74,5 +74,11 @@ def residual_run_kwargs(path: Path) -> dict[str, Any] | None:
     meta = training_record(path)
     if meta is None or meta.get("guide") != "residual":
         return None
-    kwargs = meta.get("guide_kwargs") or {}
-    return {"scale": kwargs["scale"]} if "scale" in kwargs else {}
+    return residual_control_kwargs(meta.get("guide_kwargs"))
+
+
+def residual_control_kwargs(guide_kwargs: dict[str, Any] | None) -> dict[str, Any]:
+    """``ResidualControl``'s arguments among a residual run's guide settings: its ``scale``
+    (``{}`` where none was recorded: the wrapper's default)."""
+    guide_kwargs = guide_kwargs or {}
+    return {"scale": guide_kwargs["scale"]} if "scale" in guide_kwargs else {}
