@@ -69,3 +69,29 @@ def test_on_an_orbit_env_each_episode_reports_the_swing_measured_from_its_turnin
     (episode,) = behaviour.run_behaviour(tmp_path, "amplitude", 0.1, seeds=[5])["episodes"]
     assert episode["steps"] < 200  # fell (2 s at 0.01 s per step)
     assert episode["measured_swing"] == {"amplitude": [None] * 3, "period": [None] * 3}
+
+
+def test_a_residual_run_acts_on_top_of_its_controller(tmp_path):
+    """A residual PPO started at zero (its mean action 0) on CartPendulumSync-v1: run with its
+    controller, as it was trained, it keeps the requested swing for the whole episode (the
+    controller's own); run alone, as a plain run is, it would let the pendulums fall."""
+    import gymnasium as gym
+    from gymnasium.wrappers import RescaleAction
+    from stable_baselines3 import PPO
+
+    import uact_gym  # noqa: F401
+    from uact_gym.wrappers.analytic import ResidualControl
+    from guided.residual import start_at_zero
+
+    env_id = "UAct/CartPendulumSync-v1"
+    model = PPO("MlpPolicy", RescaleAction(ResidualControl(gym.make(env_id), 0.05), -1.0, 1.0), seed=0, device="cpu")
+    start_at_zero(model)
+    model.save(tmp_path / "model.zip")
+    (tmp_path / "meta.json").write_text(json.dumps({"env_id": env_id, "algo": "ppo", "seed": 0, "timesteps": 0,
+                                                    "guide": "residual", "guide_kwargs": {"scale": 0.05, "start_at_zero": True}}))
+    (episode,) = behaviour.run_behaviour(tmp_path, "amplitude", 0.1, seeds=[5])["episodes"]
+    task = gym.make(env_id).unwrapped.task
+    assert episode["steps"] == 2000
+    for amplitude, period in zip(episode["measured_swing"]["amplitude"], episode["measured_swing"]["period"]):
+        assert abs(amplitude - task.amplitude) < task.success_amplitude * task.amplitude
+        assert abs(period - task.period) < task.success_period * task.period

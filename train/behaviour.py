@@ -1,5 +1,7 @@
 """What trained policies do, in one of the env's own metrics: per run folder, the final
-model acting alone (deterministic) on a few seeded episodes of the env it was trained on,
+model acting alone (deterministic; a residual run's on top of its controller, as it was
+trained and scored) on a few seeded episodes of the env it was trained on (nominal: without
+a training wrapper such as a parameter randomization),
 and per episode the mean, the minimum and the fraction of steps below a threshold of
 ``info["metrics"][metric]``, with the episode's length.
 
@@ -39,12 +41,18 @@ def run_behaviour(folder: Path, metric: str, below: float, seeds: list[int], mod
     import gymnasium as gym
 
     import uact_gym  # noqa: F401  (registers the ids)
-    from uact_gym.evaluation.policies import load_sb3
+    from uact_gym.evaluation.policies import load_sb3, residual_control_kwargs
     from uact_gym.evaluation.rollout import run_episode
+    from uact_gym.wrappers.analytic import ResidualPolicy
 
     meta = json.loads((folder / "meta.json").read_text())
     env = gym.make(meta["env_id"], **(meta.get("env_kwargs") or {}))
-    agent = load_sb3(model or folder / "model.zip", env, meta["algo"])
+    path = model or folder / "model.zip"
+    if meta.get("guide") == "residual":  # the residual acts only on top of its controller
+        agent = ResidualPolicy.for_env(lambda residual_env: load_sb3(path, residual_env, meta["algo"]), env,
+                                       **residual_control_kwargs(meta.get("guide_kwargs")))
+    else:
+        agent = load_sb3(path, env, meta["algo"])
     base = env.unwrapped  # the orbit envs under held success (the -v1 ids) measure their swing
     swing = base.measured_swing if hasattr(base, "measured_swing") and base.task.success == "held" else None
     episodes = []
