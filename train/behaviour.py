@@ -41,18 +41,14 @@ def run_behaviour(folder: Path, metric: str, below: float, seeds: list[int], mod
     import gymnasium as gym
 
     import uact_gym  # noqa: F401  (registers the ids)
-    from uact_gym.evaluation.policies import load_sb3, residual_control_kwargs
+    from uact_gym.evaluation.policies import load_agent, residual_control_kwargs
     from uact_gym.evaluation.rollout import run_episode
-    from uact_gym.wrappers.analytic import ResidualPolicy
 
     meta = json.loads((folder / "meta.json").read_text())
     env = gym.make(meta["env_id"], **(meta.get("env_kwargs") or {}))
-    path = model or folder / "model.zip"
-    if meta.get("guide") == "residual":  # the residual acts only on top of its controller
-        agent = ResidualPolicy.for_env(lambda residual_env: load_sb3(path, residual_env, meta["algo"]), env,
-                                       **residual_control_kwargs(meta.get("guide_kwargs")))
-    else:
-        agent = load_sb3(path, env, meta["algo"])
+    # a residual acts only on top of its controller (a checkpoint has no meta.json beside it)
+    residual = residual_control_kwargs(meta.get("guide_kwargs")) if meta.get("guide") == "residual" else None
+    agent = load_agent(model or folder / "model.zip", env, meta["algo"], residual=residual)
     base = env.unwrapped  # the orbit envs under held success (the -v1 ids) measure their swing
     swing = base.measured_swing if hasattr(base, "measured_swing") and base.task.success == "held" else None
     episodes = []

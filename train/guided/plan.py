@@ -43,10 +43,11 @@ class Plan:
 
     def _inner(self) -> Callable[[gym.Env], gym.Env] | None:
         if self.method == "residual":
+            from uact_gym.evaluation.policies import residual_control_kwargs
             from uact_gym.wrappers.analytic import ResidualControl
 
-            scale = self.kwargs["scale"]
-            return lambda env: ResidualControl(env, scale=scale)
+            residual = residual_control_kwargs(self.kwargs)  # start_at_zero is for before_rl
+            return lambda env: ResidualControl(env, **residual)
         return None
 
     def train_wrap(self, wrap: Callable[[gym.Env], gym.Env]) -> Callable[[gym.Env], gym.Env]:

@@ -164,11 +164,35 @@ class SwingMeter:
         if not self.period:
             return False
         for measured, last, cycle in zip(self.amplitude, self.last_turn, self.period):
-            if cycle is None or measured is None or time - last > STALE_AFTER * period:
+            if cycle is None or measured is None or _stale(last, time, period):
                 return False
             if abs(measured - amplitude) > amplitude_tolerance * amplitude or abs(cycle - period) > period_tolerance * period:
                 return False
         return True
+
+    def error(self, time: float, amplitude: float, period: float) -> float:
+        """The mean over the angles of ``(e_a + e_T) / 2``, the relative errors ``|a −
+        amplitude| / amplitude`` and ``|T − period| / period`` of the measured swing at
+        ``time``: either is 1 while not measured, both while the measurement is stale (as in
+        :meth:`within`), so rest, or a swing that stopped, reads 1 and the requested swing 0;
+        1 before any sample."""
+        if not self.amplitude:
+            return 1.0
+        total = 0.0
+        for measured, cycle, last in zip(self.amplitude, self.period, self.last_turn):
+            if _stale(last, time, period):
+                total += 1.0
+                continue
+            amplitude_error = 1.0 if measured is None else abs(measured - amplitude) / amplitude
+            period_error = 1.0 if cycle is None else abs(cycle - period) / period
+            total += 0.5 * (amplitude_error + period_error)
+        return total / len(self.amplitude)
+
+
+def _stale(last_turn: float | None, time: float, period: float) -> bool:
+    """Whether a swing whose last turn was at ``last_turn`` (s; ``None``: none yet) has no
+    fresh measurement at ``time``: more than :data:`STALE_AFTER` periods ago."""
+    return last_turn is None or time - last_turn > STALE_AFTER * period
 
 
 def orbit_phase(orbit: VHCOrbit, state: np.ndarray) -> dict[str, float]:
@@ -260,26 +284,11 @@ class OrbitTaskEnv:
         return broad + orbit + force, {"swing" if constant else "approach": broad, "orbit": orbit, "force": force}
 
     def _measured_swing_error(self) -> float:
-        """The mean over swing angles of ``(e_a + e_T) / 2``, ``e_a = |a − amplitude| /
-        amplitude`` and ``e_T = |T − period| / period`` of the swing measured so far
-        (:class:`SwingMeter`, as the held success reads it; the meter takes this step's sample
-        after the reward, so the error is the last step's). Either error is 1 while not
-        measured, and both while the measurement is stale (the last turn more than
-        :data:`STALE_AFTER` periods ago): a pendulum at rest, or one that swung once and
-        stopped, reads 1, as the requested swing reads 0."""
-        task, swings = self.task, self._swings
-        amplitude, period = task.amplitude, task.period
-        if not swings.amplitude:  # no sample yet (the reset's reward, before the reset's sample)
-            return 1.0
-        total = 0.0
-        for measured, cycle, last in zip(swings.amplitude, swings.period, swings.last_turn):
-            if last is None or self.time - last > STALE_AFTER * period:
-                total += 1.0
-                continue
-            amplitude_error = 1.0 if measured is None else abs(measured - amplitude) / amplitude
-            period_error = 1.0 if cycle is None else abs(cycle - period) / period
-            total += 0.5 * (amplitude_error + period_error)
-        return total / len(swings.amplitude)
+        """:meth:`SwingMeter.error` of the episode's swing against the task's amplitude and
+        period (the meter takes this step's sample after the reward, so it is the last
+        step's)."""
+        task = self.task
+        return self._swings.error(self.time, task.amplitude, task.period)
 
     def _swing_amplitudes(self, state: np.ndarray) -> list[float]:
         """The amplitude (rad) of the reduced orbit through each swing angle and its rate,

@@ -19,7 +19,7 @@ from uact_gym import baselines
 from uact_gym.agents import zoo
 from uact_gym.agents.sb3 import ALGORITHMS, PolicyLoadError, RescaledAgent, algo_from_zip, load_sb3
 
-__all__ = ["PolicyLoadError", "RescaledAgent", "algo_from_zip", "load_policy", "load_sb3", "shipped_agent_path"]
+__all__ = ["PolicyLoadError", "RescaledAgent", "algo_from_zip", "load_agent", "load_policy", "load_sb3", "shipped_agent_path"]
 
 
 def shipped_agent_path(env_id: str, algo: str) -> Path:
@@ -37,16 +37,22 @@ def load_policy(name: str, env: Any, algo: str | None = None, **controller_overr
         zoo.check_layout(zoo.meta(env_id, name), env)  # a changed layout: refused, naming the change
         return load_sb3(path, env, name)
     if name.endswith(".zip") or Path(name).exists():
-        residual = residual_run_kwargs(Path(name))
-        if residual is not None:
-            from uact_gym.wrappers.analytic import ResidualPolicy
-
-            return ResidualPolicy.for_env(lambda residual_env: load_sb3(name, residual_env, algo), env, **residual)
-        return load_sb3(name, env, algo)
+        return load_agent(name, env, algo, residual=residual_run_kwargs(Path(name)))
     raise PolicyLoadError(
         f"unknown policy {name!r}: use 'analytic', a shipped agent's algorithm ({', '.join(a.lower() for a in ALGORITHMS)}) "
         "or a path to an SB3 .zip file"
     )
+
+
+def load_agent(path: str | Path, env: Any, algo: str | None = None, residual: dict[str, Any] | None = None) -> Any:
+    """The SB3 agent saved at ``path`` acting on ``env``; with ``residual`` (``ResidualControl``'s
+    arguments, e.g. :func:`residual_control_kwargs` of its run's guide settings) the agent is
+    a residual and acts on top of the env's reference controller (``ResidualPolicy``)."""
+    if residual is None:
+        return load_sb3(path, env, algo)
+    from uact_gym.wrappers.analytic import ResidualPolicy
+
+    return ResidualPolicy.for_env(lambda residual_env: load_sb3(path, residual_env, algo), env, **residual)
 
 
 def training_record(path: Path) -> dict[str, Any] | None:
