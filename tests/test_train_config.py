@@ -131,3 +131,15 @@ def test_every_named_entry_builds_its_agent_on_its_wrapped_env(path):
         model = algorithm_class(algo)(run.get("policy", "MlpPolicy"), env, device="cpu", **algo_kwargs)
         assert model.action_space.shape == gym.make(env_id).action_space.shape
         env.close()
+
+
+@pytest.mark.parametrize("parse", ["train", "campaign"])
+@pytest.mark.parametrize("flag", ["--eval-freq", "--checkpoint-freq", "--eval-episodes"])
+def test_a_schedule_below_one_is_refused_naming_the_flag(parse, flag, capsys):
+    # SB3 takes max(freq, 1): an --eval-freq of 0 evaluated at every step instead of never
+    import campaign
+
+    argv = ["--env", "UAct/2kPi-v1"] if parse == "train" else ["--name", "x", "--envs", "UAct/2kPi-v1"]
+    with pytest.raises(SystemExit):
+        (trainer if parse == "train" else campaign).parse_args(argv + [flag, "0"])
+    assert f"{flag} must be at least 1" in capsys.readouterr().err

@@ -384,6 +384,7 @@ def parse_args(argv=None) -> argparse.Namespace:
         parser.error("--workers must be at least 1")
     if args.trials < 1:
         parser.error("--trials must be at least 1")
+    trainer.check_schedule(parser, args)
     return args
 
 

@@ -586,7 +586,19 @@ def parse_args(argv=None) -> argparse.Namespace:
         parser.error("--guide-kwarg needs --guide")
     if args.timesteps is not None and args.timesteps < 0:
         parser.error("--timesteps must be >= 0")
+    check_schedule(parser, args)
     return args
+
+
+def check_schedule(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """Refuse (``parser.error``) an evaluation or checkpoint schedule below one: SB3 would
+    evaluate or checkpoint at every step."""
+    for flag, value, what in (("--eval-freq", args.eval_freq, "steps between evaluations; more steps than the run "
+                                                                "has for none"),
+                              ("--checkpoint-freq", args.checkpoint_freq, "steps between checkpoints"),
+                              ("--eval-episodes", args.eval_episodes, "episodes per evaluation")):
+        if value < 1:
+            parser.error(f"{flag} must be at least 1 ({what}), got {value}")
 
 
 def guided_setup(args: argparse.Namespace):
