@@ -651,7 +651,8 @@ def test_episode_limit_steps_its_wrapped_env_directly_and_a_copy_its_own(how):
 def test_two_k_pi_state_kinematics_are_cardan_kinematics_and_arm_forward_bit_for_bit(params):
     """model.state_kinematics (one call per step) gives cardan_direction_rate's u, u̇ and
     arm_forward's S, float for float, signed zeros included; the env's |S − O| is
-    np.linalg.norm(S)'s."""
+    np.linalg.norm(S)'s to the last bit's rounding (≤ 1 ulp: NumPy's dot runs the CPU's BLAS
+    kernel, which may fuse the multiply-adds; the env's sum of squares is IEEE's anywhere)."""
     import gymnasium as gym
 
     import uact_gym  # noqa: F401
@@ -669,7 +670,8 @@ def test_two_k_pi_state_kinematics_are_cardan_kinematics_and_arm_forward_bit_for
     env = gym.make("UAct/2kPi-v0", **params)
     base = env.unwrapped
     for state in states:
-        assert base._kinematics(state).s_distance.hex() == float(np.linalg.norm(model.arm_forward(state[0:3], p))).hex()
+        norm = float(np.linalg.norm(model.arm_forward(state[0:3], p)))
+        assert abs(base._kinematics(state).s_distance - norm) <= np.spacing(norm)
     env.close()
 
 

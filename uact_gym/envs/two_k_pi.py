@@ -366,9 +366,11 @@ class TwoKPiEnv(MujocoSimEnv):
         u, u_dot, S = model.state_kinematics(x, self.params)  # cardan_kinematics' u, u̇ and arm_forward's S
         uz = u[2]  # in [-1, 1] as a product of a cosine and a cosine; clamped where it is not
         tilt = math.acos(uz if -1.0 <= uz <= 1.0 else max(-1.0, min(1.0, uz)))
-        S_array = np.array(S)
-        # S·S: as np.linalg.norm; the tuple made by tuple.__new__ (C) without NamedTuple's Python __new__
-        return _new_kinematics((x, u, u_dot, S, math.sqrt(S_array.dot(S_array)), tilt))
+        S0, S1, S2 = S
+        # |S| in IEEE double arithmetic, the same bits on every machine (np.linalg.norm's dot runs
+        # the BLAS kernel of the CPU at hand; equal to this one here, within 1 ulp anywhere); the
+        # tuple made by tuple.__new__ (C) without NamedTuple's Python __new__
+        return _new_kinematics((x, u, u_dot, S, math.sqrt(S0 * S0 + S1 * S1 + S2 * S2), tilt))
 
     def _observation(self, state: np.ndarray) -> np.ndarray:
         kin = self._kinematics(state)
