@@ -68,6 +68,7 @@ def test_on_an_orbit_env_each_episode_reports_the_swing_measured_from_its_turnin
     (tmp_path / "meta.json").write_text(json.dumps({"env_id": "UAct/CartPendulumSync-v1", "algo": "ppo", "seed": 0, "timesteps": 0}))
     (episode,) = behaviour.run_behaviour(tmp_path, "amplitude", 0.1, seeds=[5])["episodes"]
     assert episode["steps"] < 200  # fell (2 s at 0.01 s per step)
+    assert episode["ended"] == "pendulum fell"
     assert episode["measured_swing"] == {"amplitude": [None] * 3, "period": [None] * 3}
 
 
@@ -91,7 +92,7 @@ def test_a_residual_run_acts_on_top_of_its_controller(tmp_path):
                                                     "guide": "residual", "guide_kwargs": {"scale": 0.05, "start_at_zero": True}}))
     (episode,) = behaviour.run_behaviour(tmp_path, "amplitude", 0.1, seeds=[5])["episodes"]
     task = gym.make(env_id).unwrapped.task
-    assert episode["steps"] == 2000
+    assert episode["steps"] == 2000 and episode["ended"] == "success"  # the controller's own orbit, held
     for amplitude, period in zip(episode["measured_swing"]["amplitude"], episode["measured_swing"]["period"]):
         assert abs(amplitude - task.amplitude) < task.success_amplitude * task.amplitude
         assert abs(period - task.period) < task.success_period * task.period

@@ -3,7 +3,8 @@ model acting alone (deterministic; a residual run's on top of its controller, as
 trained and scored) on a few seeded episodes of the env it was trained on (nominal: without
 a training wrapper such as a parameter randomization),
 and per episode the mean, the minimum and the fraction of steps below a threshold of
-``info["metrics"][metric]``, with the episode's length.
+``info["metrics"][metric]``, with the episode's length and how it ended (the failure that
+terminated it, ``success``, or ``time``: the horizon reached without success).
 
     python train/behaviour.py runs/campaign/reward_v0/UAct_2kPi-v1/ppo_seed* --metric tilt --below 1.5708
     python train/behaviour.py RUN... --metric tilt --below 1.5708 --curve docs/learning_curves/x.png  # every checkpoint
@@ -57,6 +58,7 @@ def run_behaviour(folder: Path, metric: str, below: float, seeds: list[int], mod
         if metric not in episode.metrics:
             raise ValueError(f"{meta['env_id']} has no metric {metric!r}; it has {', '.join(episode.metrics)}")
         episodes.append(episode_stats(episode.metrics[metric][1:], below))  # the steps', not the reset's
+        episodes[-1]["ended"] = episode.failure or ("success" if episode.success else "time")
         if swing is not None:  # the swing as measured from its turning points, at the episode's end
             episodes[-1]["measured_swing"] = swing()
     env.close()
@@ -111,6 +113,15 @@ def _floats(values: list[float | None], digits: int) -> str:
     return "[" + ", ".join("-" if v is None else f"{v:.{digits}f}" for v in values) + "]"
 
 
+def _endings(episodes: list[dict[str, Any]]) -> str:
+    """How the episodes ended, counted: ``"time 3, joint limit elbow 2"`` (a failure's name,
+    ``success`` or ``time``: the horizon without success)."""
+    counts: dict[str, int] = {}
+    for e in episodes:
+        counts[e["ended"]] = counts.get(e["ended"], 0) + 1
+    return ", ".join(f"{name} {n}" for name, n in counts.items())
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("runs", nargs="+", help="run folders (with meta.json and model.zip)")
@@ -138,7 +149,8 @@ def main(argv=None) -> int:
         eps = r["episodes"]
         print(f"{r['run']}: {args.metric} mean {np.mean([e['mean'] for e in eps]):.3f}, min "
               f"{min(e['min'] for e in eps):.3f}, below {args.below:g}: {100 * np.mean([e['fraction_below'] for e in eps]):.0f} % "
-              f"of steps, episode length {np.mean([e['steps'] for e in eps]):.0f} (over {len(eps)} episodes)")
+              f"of steps, episode length {np.mean([e['steps'] for e in eps]):.0f} (over {len(eps)} episodes); "
+              f"ended: {_endings(eps)}")
         for seed, e in zip(args.seeds, eps):
             if "measured_swing" in e:
                 print(f"  seed {seed}: measured swing amplitude {_floats(e['measured_swing']['amplitude'], 3)} rad, "
