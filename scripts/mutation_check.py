@@ -335,6 +335,20 @@ MUTATIONS: tuple[Mutation, ...] = (
       "env = cls(env, **kwargs)", "env = cls(env)",
       "an env_wrapper entry applied without its kwargs",
       "tests/test_train_config.py"),
+    m("train-schedule-zero-accepted", "train/train.py",
+      "        if value < 1:\n            parser.error(f\"{flag} must be at least 1",
+      "        if value < 0:\n            parser.error(f\"{flag} must be at least 1",
+      "an evaluation or checkpoint schedule of 0 accepted (SB3 then evaluates at every step)",
+      "tests/test_train_config.py", k="schedule_below_one"),
+    m("two-k-pi-distance-term-dropped", "uact_gym/envs/two_k_pi.py",
+      "math.sqrt(S0 * S0 + S1 * S1 + S2 * S2)", "math.sqrt(S0 * S0 + S1 * S1)",
+      "2kπ's |S − O| without its vertical component",
+      "tests/test_fast_paths.py", k="state_kinematics"),
+    m("behaviour-ending-ignores-failure", "train/behaviour.py",
+      'episodes[-1]["ended"] = episode.failure or ("success" if episode.success else "time")',
+      'episodes[-1]["ended"] = "success" if episode.success else "time"',
+      "behaviour.py reports a failed episode as one that ran out of time",
+      "tests/test_behaviour.py", k="orbit_env"),
 )
 
 
