@@ -651,8 +651,11 @@ def test_episode_limit_steps_its_wrapped_env_directly_and_a_copy_its_own(how):
 def test_two_k_pi_state_kinematics_are_cardan_kinematics_and_arm_forward_bit_for_bit(params):
     """model.state_kinematics (one call per step) gives cardan_direction_rate's u, u̇ and
     arm_forward's S, float for float, signed zeros included; the env's |S − O| is
-    np.linalg.norm(S)'s to the last bit's rounding (≤ 1 ulp: NumPy's dot runs the CPU's BLAS
-    kernel, which may fuse the multiply-adds; the env's sum of squares is IEEE's anywhere)."""
+    np.linalg.norm(S)'s to rounding: NumPy's dot runs the CPU's BLAS kernel, which may fuse
+    the multiply-adds, the env's sum of squares is IEEE's anywhere; each is within ≈ 2 units
+    of roundoff of the exact norm (three squares summed, the error halved by the root, plus
+    the root's own rounding), so the two within 4 ulp (equal on the CPU the rollouts were
+    recorded on)."""
     import gymnasium as gym
 
     import uact_gym  # noqa: F401
@@ -671,7 +674,7 @@ def test_two_k_pi_state_kinematics_are_cardan_kinematics_and_arm_forward_bit_for
     base = env.unwrapped
     for state in states:
         norm = float(np.linalg.norm(model.arm_forward(state[0:3], p)))
-        assert abs(base._kinematics(state).s_distance - norm) <= np.spacing(norm)
+        assert abs(base._kinematics(state).s_distance - norm) <= 4 * np.spacing(norm)
     env.close()
 
 

@@ -368,7 +368,7 @@ class TwoKPiEnv(MujocoSimEnv):
         tilt = math.acos(uz if -1.0 <= uz <= 1.0 else max(-1.0, min(1.0, uz)))
         S0, S1, S2 = S
         # |S| in IEEE double arithmetic, the same bits on every machine (np.linalg.norm's dot runs
-        # the BLAS kernel of the CPU at hand; equal to this one here, within 1 ulp anywhere); the
+        # the BLAS kernel of the CPU at hand: equal to this here, a few ulp from it at most); the
         # tuple made by tuple.__new__ (C) without NamedTuple's Python __new__
         return _new_kinematics((x, u, u_dot, S, math.sqrt(S0 * S0 + S1 * S1 + S2 * S2), tilt))
 
