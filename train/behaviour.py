@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from collections import Counter
 from pathlib import Path
 from typing import Any
 
@@ -42,14 +43,13 @@ def run_behaviour(folder: Path, metric: str, below: float, seeds: list[int], mod
     import gymnasium as gym
 
     import uact_gym  # noqa: F401  (registers the ids)
-    from uact_gym.evaluation.policies import load_agent, residual_control_kwargs
+    from uact_gym.evaluation.policies import load_agent, residual_record_kwargs
     from uact_gym.evaluation.rollout import run_episode
 
     meta = json.loads((folder / "meta.json").read_text())
     env = gym.make(meta["env_id"], **(meta.get("env_kwargs") or {}))
     # a residual acts only on top of its controller (a checkpoint has no meta.json beside it)
-    residual = residual_control_kwargs(meta.get("guide_kwargs")) if meta.get("guide") == "residual" else None
-    agent = load_agent(model or folder / "model.zip", env, meta["algo"], residual=residual)
+    agent = load_agent(model or folder / "model.zip", env, meta["algo"], residual=residual_record_kwargs(meta))
     base = env.unwrapped  # the orbit envs under held success (the -v1 ids) measure their swing
     swing = base.measured_swing if hasattr(base, "measured_swing") and base.task.success == "held" else None
     episodes = []
@@ -116,10 +116,7 @@ def _floats(values: list[float | None], digits: int) -> str:
 def _endings(episodes: list[dict[str, Any]]) -> str:
     """How the episodes ended, counted: ``"time 3, joint limit elbow 2"`` (a failure's name,
     ``success`` or ``time``: the horizon without success)."""
-    counts: dict[str, int] = {}
-    for e in episodes:
-        counts[e["ended"]] = counts.get(e["ended"], 0) + 1
-    return ", ".join(f"{name} {n}" for name, n in counts.items())
+    return ", ".join(f"{name} {n}" for name, n in Counter(e["ended"] for e in episodes).items())
 
 
 def main(argv=None) -> int:

@@ -77,7 +77,12 @@ def residual_run_kwargs(path: Path) -> dict[str, Any] | None:
     """``ResidualControl``'s settings (``scale``) if ``path`` is the agent of a residual
     training run (``meta.json`` beside it with ``"guide": "residual"``), else ``None``; the
     run's other guide settings (``start_at_zero``) concern its training only."""
-    meta = training_record(path)
+    return residual_record_kwargs(training_record(path))
+
+
+def residual_record_kwargs(meta: dict[str, Any] | None) -> dict[str, Any] | None:
+    """:func:`residual_run_kwargs` from a run's record (``meta.json``'s contents; ``None``:
+    none): ``ResidualControl``'s settings if the run is residual, else ``None``."""
     if meta is None or meta.get("guide") != "residual":
         return None
     return residual_control_kwargs(meta.get("guide_kwargs"))
