@@ -22,7 +22,9 @@ design is cached from a previous N).
 
 ``--trainer`` adds what a trainer sees: steps/s of ``gymnasium.make_vec`` (sync) and SB3's
 ``SubprocVecEnv`` with 2 workers under random actions, and PPO's training steps/s (one torch
-thread, 2048 steps) on one pymunk and one MuJoCo env.
+thread, 2048 steps) on one pymunk and one MuJoCo env, with the share of PPO's time that
+stepping the env takes (PPO's steps/s over the env's own, both from this run): under 50 %
+the learner is the bottleneck.
 
 Speed is reported, never asserted: the machine is shared, only ratios within one run mean
 something.
@@ -193,7 +195,8 @@ def time_trainer_view(env_id: str, steps: int) -> dict[str, float]:
         vec.step(action)
     out["make_vec sync x2 steps/s"] = 2 * len(batch) / (time.perf_counter() - tic)
     vec.close()
-    sub = make_vec_env(env_id, n_envs=2, seed=0, vec_env_cls=SubprocVecEnv)
+    # "module:id" makes each worker import uact_gym (registering the ids) whatever its start method
+    sub = make_vec_env(f"uact_gym:{env_id}", n_envs=2, seed=0, vec_env_cls=SubprocVecEnv)
     sub.reset()
     tic = time.perf_counter()
     for action in batch:
@@ -280,6 +283,8 @@ def main() -> None:
     trainer = {}
     if args.trainer:
         trainer = {env_id: time_trainer_view(env_id, args.steps) for env_id in TRAINER_ENVS}
+        for env_id, r in trainer.items():  # seconds stepping the env per second of PPO training
+            r["env share of PPO time %"] = 100.0 * r["PPO training steps/s"] / results[env_id]["env_steps_per_s"]
         view = Table(title="what a trainer sees (steps/s)")
         view.add_column("env")
         columns = list(next(iter(trainer.values())))
