@@ -349,6 +349,14 @@ MUTATIONS: tuple[Mutation, ...] = (
       'episodes[-1]["ended"] = "success" if episode.success else "time"',
       "behaviour.py reports a failed episode as one that ran out of time",
       "tests/test_behaviour.py", k="orbit_env"),
+    m("variant-entropy-target-dropped", "train/hyperparams/entropy_zero/sac.yml",
+      "  target_entropy: 0.0\n", "",
+      "the entropy-target SAC entry loses its target and silently trains SB3's -dim(A)",
+      "tests/test_training.py", k="variant or entropy_zero"),
+    m("bench-subproc-unregistered", "benchmarks/bench_envs.py",
+      'make_vec_env(f"uact_gym:{env_id}"', "make_vec_env(env_id",
+      "the benchmark's SubprocVecEnv workers make an id nobody registered in them",
+      "tests/test_bench_envs.py", k="trainer_view"),
 )
 
 

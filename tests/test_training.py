@@ -138,6 +138,21 @@ def test_every_variant_entry_builds_its_algorithm_with_its_settings(path):
         env.close()
 
 
+def test_the_entropy_zero_sac_entries_do_not_charge_for_staying_alive():
+    """The file's reason to exist (its header): an entropy target of at least 0 nats, so
+    SAC's entropy bonus is not a per-step cost that makes ending the episode optimal."""
+    import gymnasium as gym
+    from stable_baselines3 import SAC
+
+    path = ROOT / "train" / "hyperparams" / "entropy_zero" / "sac.yml"
+    for env_id in ("UAct/2kPi-v1", "UAct/CartPendulumSync-v1", "UAct/SphericalPendulum-v1"):
+        run, algo_kwargs = trainer.split_hyperparams(trainer.load_hyperparams(env_id, "sac", path))
+        env = trainer.wrapper_factory(run.get("env_wrapper"))(gym.make(env_id))
+        model = SAC(run["policy"], env, device="cpu", **algo_kwargs)
+        assert model.target_entropy >= 0.0 and model.ent_coef == "auto", env_id
+        env.close()
+
+
 def test_rl_zoo3_reads_our_hyperparameter_files(tmp_path):
     pytest.importorskip("rl_zoo3")
     from rl_zoo3.exp_manager import ExperimentManager
