@@ -11,6 +11,9 @@
 # at 0 the entropy bonus is zero on average whatever alpha is, so staying alive costs
 # nothing: the soft optimum is again the task's. A tanh-squashed Gaussian reaches 0 nats
 # (a uniform action on [-1, 1] per component has log 2 each), so the target is attainable.
+# Measured (3 seeds x 500k on 2kPi-v1, docs/learning.md "SAC with the entropy target at 0
+# nats"): 0/5 per seed; the critics still diverged (at 74k-345k steps) and every seed again
+# learned to leave the workspace, so the entropy cost was not the first cause.
 #   python train/campaign.py --name sac_h0_2kpi --envs UAct/2kPi-v1 --algos sac --seeds 0 1 2 \
 #       --timesteps 500000 --hyperparams-dir train/hyperparams/entropy_zero --eval-freq 25000
 _base: &base
