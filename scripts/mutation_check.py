@@ -352,7 +352,7 @@ MUTATIONS: tuple[Mutation, ...] = (
     m("variant-entropy-target-dropped", "train/hyperparams/entropy_zero/sac.yml",
       "  target_entropy: 0.0\n", "",
       "the entropy-target SAC entry loses its target and silently trains SB3's -dim(A)",
-      "tests/test_training.py", k="variant or entropy_zero"),
+      "tests/test_training.py tests/test_train_config.py", k="named_entry or entropy_zero"),
     m("bench-subproc-unregistered", "benchmarks/bench_envs.py",
       'make_vec_env(f"uact_gym:{env_id}"', "make_vec_env(env_id",
       "the benchmark's SubprocVecEnv workers make an id nobody registered in them",

@@ -115,8 +115,9 @@ def test_campaign_plans_one_run_per_guide_with_its_folder_and_arguments(tmp_path
 
 @pytest.mark.parametrize("path", sorted((ROOT / "train" / "hyperparams").glob("*/*.yml")), ids=lambda p: p.parent.name)
 def test_every_named_entry_builds_its_agent_on_its_wrapped_env(path):
-    """The entries beside the defaults (tuned, randomized, finetune) are read, wrapped and
-    built as train.py builds a run: a broken entry fails here, not after a campaign started."""
+    """The entries beside the defaults (tuned, randomized, finetune, entropy_zero, ...) are
+    read, wrapped and built as train.py builds a run: a broken entry (a key its algorithm
+    does not take) fails here, not after a campaign started, and the model holds its values."""
     import yaml
     from stable_baselines3.common.env_util import make_vec_env
 
@@ -130,6 +131,9 @@ def test_every_named_entry_builds_its_agent_on_its_wrapped_env(path):
         algo_kwargs = trainer.with_action_noise(algo_kwargs, env.action_space.shape[0])
         model = algorithm_class(algo)(run.get("policy", "MlpPolicy"), env, device="cpu", **algo_kwargs)
         assert model.action_space.shape == gym.make(env_id).action_space.shape
+        for key in ("gamma", "tau", "target_entropy", "batch_size", "n_steps"):  # the entry's values, held
+            if key in algo_kwargs:
+                assert getattr(model, key) == pytest.approx(algo_kwargs[key]), (env_id, key)
         env.close()
 
 

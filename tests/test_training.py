@@ -114,30 +114,6 @@ def test_every_registered_env_has_hyperparameters(algo):
         assert run["n_timesteps"] > 0 and "policy" in run
 
 
-VARIANT_FILES = sorted((ROOT / "train" / "hyperparams").glob("*/*.yml"))
-
-
-@pytest.mark.parametrize("path", VARIANT_FILES, ids=[f"{p.parent.name}/{p.stem}" for p in VARIANT_FILES])
-def test_every_variant_entry_builds_its_algorithm_with_its_settings(path):
-    """A key an algorithm does not take (a misspelt ``target_entropy``) fails here, not an
-    hour into a campaign; and the built model holds the entry's values."""
-    import gymnasium as gym
-    from uact_gym.agents.sb3 import algorithm_class
-
-    table = yaml.safe_load(path.read_text())
-    env_ids = [key for key in table if key.startswith("UAct/")]
-    assert env_ids, f"{path} has no env entry"
-    for env_id in env_ids:
-        run, algo_kwargs = trainer.split_hyperparams(trainer.load_hyperparams(env_id, path.stem, path))
-        env = trainer.wrapper_factory(run.get("env_wrapper"))(gym.make(env_id))
-        algo_kwargs = trainer.with_action_noise(algo_kwargs, env.action_space.shape[0])
-        model = algorithm_class(path.stem)(run.get("policy", "MlpPolicy"), env, device="cpu", **algo_kwargs)
-        for key in ("gamma", "tau", "target_entropy", "batch_size", "n_steps"):
-            if key in algo_kwargs:
-                assert getattr(model, key) == pytest.approx(algo_kwargs[key]), (env_id, key)
-        env.close()
-
-
 def test_the_entropy_zero_sac_entries_do_not_charge_for_staying_alive():
     """The file's reason to exist (its header): an entropy target of at least 0 nats, so
     SAC's entropy bonus is not a per-step cost that makes ending the episode optimal."""

@@ -16,13 +16,15 @@
 # learned to leave the workspace, so the entropy cost was not the first cause.
 #   python train/campaign.py --name sac_h0_2kpi --envs UAct/2kPi-v1 --algos sac --seeds 0 1 2 \
 #       --timesteps 500000 --hyperparams-dir train/hyperparams/entropy_zero --eval-freq 25000
-_base: &base
+UAct/2kPi-v1: &base
+  n_timesteps: !!float 5e5
   policy: 'MlpPolicy'
   learning_rate: !!float 3e-4
   buffer_size: 300000
   batch_size: 256
   ent_coef: 'auto'
   target_entropy: 0.0
+  gamma: 0.997
   tau: 0.005
   train_freq: 8
   gradient_steps: 8
@@ -33,17 +35,10 @@ _base: &base
         min_action: -1.0
         max_action: 1.0
 
-UAct/2kPi-v1:
-  <<: *base
-  n_timesteps: !!float 5e5
-  gamma: 0.997
-
 UAct/CartPendulumSync-v1:
   <<: *base
-  n_timesteps: !!float 5e5
   gamma: 0.995
 
 UAct/SphericalPendulum-v1:
   <<: *base
-  n_timesteps: !!float 5e5
   gamma: 0.995
