@@ -357,6 +357,10 @@ MUTATIONS: tuple[Mutation, ...] = (
       'make_vec_env(f"uact_gym:{env_id}"', "make_vec_env(env_id",
       "the benchmark's SubprocVecEnv workers make an id nobody registered in them",
       "tests/test_bench_envs.py", k="trainer_view"),
+    m("2kpi-cardan-range-reads-alpha", "uact_gym/envs/two_k_pi.py",
+      "abs(kin.x[4]) >= cardan_range", "abs(kin.x[3]) >= cardan_range",
+      "2kPi's Cardan range tests the first Cardan angle alpha instead of beta, the one at gimbal lock",
+      "tests/test_two_k_pi_cardan.py"),
 )
 
 

@@ -96,6 +96,7 @@ PER_ENV = {
         "reward": ((1, None), ("gated", "V0")),
         "success_tilt": (FLOAT, (0.0, 4.0)),
         "success_distance": (FLOAT, (0.0,)),
+        "cardan_range": (("1.0", True, 1j), (0.0, -0.1, 1.6, math.nan, math.inf)),
     },
     "UAct/CartPendulumSync-v0": {
         "n_carts": (INT, (0, -2)),

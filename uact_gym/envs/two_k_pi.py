@@ -121,8 +121,10 @@ class TwoKPiEnv(MujocoSimEnv):
     ## Episode End
 
     Terminated when a joint reaches its limit (``info["failure"] = "joint limit <name>"``), S
-    leaves the ball of radius ``workspace_radius`` about O (``"left the workspace"``) or the
-    simulation diverges; truncated after ``episode_time`` s. ``info["is_success"]``: the
+    leaves the ball of radius ``workspace_radius`` about O (``"left the workspace"``), the
+    Cardan angle |β| reaches ``cardan_range`` where one is given (``"pendulum joint at its
+    range"``; none on ``-v0`` and ``-v1``, whose simulation can reach the joint's gimbal lock
+    at ±π/2 and blow up there) or the simulation diverges; truncated after ``episode_time`` s. ``info["is_success"]``: the
     pendulum within ``success_tilt`` of its target direction and |S − O| <
     ``success_distance`` at that step; under ``success="held"`` (the ``-v1`` ids) that
     tolerance held without a break for the last ``success_window`` s (default 1 s; ``cycle``:
@@ -149,6 +151,7 @@ class TwoKPiEnv(MujocoSimEnv):
     | ``position_scale`` | 0.1 | |S − O| giving a position reward of 0.3 e⁻¹, m |
     | ``reward`` | ``"v0"`` | ``"v0"`` or ``"upright_gated"`` (see Rewards) |
     | ``success_tilt``, ``success_distance`` | 0.1, 0.05 | success thresholds, rad, m |
+    | ``cardan_range`` | ``None`` | |β| at which the episode fails, rad, in (0, π/2] (``None``: never; e.g. 1.396 = 80°, short of the gimbal lock at π/2) |
     | ``success``, ``success_window`` | ``"step"``, ``None`` | success at the step, or the tolerance held for the last window (``None``: 1 s; ``cycle`` 0.5 s) |
     | ``control_period`` | 0.004 | s (the robot's measurement period) |
     | ``timestep`` | 0.001 | MuJoCo step, s (RK4; halving it changes the swing-up's metrics by < 1e-8) |
@@ -422,6 +425,9 @@ class TwoKPiEnv(MujocoSimEnv):
                     return f"joint limit {name}"
         if kin.s_distance > self.task.workspace_radius:
             return "left the workspace"
+        cardan_range = self.task.cardan_range
+        if cardan_range is not None and abs(kin.x[4]) >= cardan_range:
+            return "pendulum joint at its range"
         return None
 
     def _on_target(self, state: np.ndarray) -> bool:

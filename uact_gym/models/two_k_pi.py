@@ -716,6 +716,13 @@ class Task(ModelTask):
         success_tilt: angle from the target direction below which a step may succeed, rad
             (under ``success="held"``: the tolerance that must hold).
         success_distance: |S − O| below which a step may succeed, m (the same).
+        cardan_range: |β| (the Cardan joint's second angle) at which the episode fails,
+            rad, in (0, π/2]; ``None`` (the ``-v0`` and ``-v1`` ids): no such failure. At
+            β = ±π/2 the rod lies along the α axis and the only inertia about it is
+            :data:`ROD_AXIAL_INERTIA` (gimbal lock: the mass matrix is singular to 1e-9
+            kg·m² and the simulation blows up within a control period), so a bound short of
+            it, e.g. 80°, ends the episode before that; the reference controller keeps
+            |β| ≤ 1.1°.
     """
 
     name: str = "swingup"
@@ -727,12 +734,14 @@ class Task(ModelTask):
     reward: str = "v0"
     success_tilt: float = 0.1
     success_distance: float = 0.05
+    cardan_range: float | None = None
 
     _choices: ClassVar[Mapping[str, tuple]] = {"name": TASKS, "actuation": ACTUATIONS, "reward": REWARDS}
     _bounds: ClassVar[Mapping[str, Bound]] = {
         "hold_time": NONNEGATIVE, "initial_tilt": Bound(0.0, 0.5, low_open=False),
         "workspace_radius": POSITIVE, "position_scale": POSITIVE,
         "success_tilt": Bound(0.0, math.pi), "success_distance": POSITIVE,
+        "cardan_range": Bound(0.0, math.pi / 2, high_open=False),
     }
 
     def schedule(self, params: Params) -> ReferenceSchedule:
