@@ -112,6 +112,7 @@ TOLERANCE = {
     "UAct/Diver-v1": diver,
     "UAct/DoublePendulum-v1": double_pendulum,
     "UAct/2kPi-v1": two_k_pi,
+    "UAct/2kPi-v2": two_k_pi,  # v1's success; v2 changes the episode end only
     "UAct/CartPendulumSync-v1": OrbitSwing(_cart_angles, lambda s: max(_cart_angles(s)) - min(_cart_angles(s)), "success_sync"),
     "UAct/SphericalPendulum-v1": OrbitSwing(lambda s: [s[2]], lambda s: abs(s[3]), "success_out_of_plane"),
     "UAct/Unicycle-v1": unicycle,

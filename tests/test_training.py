@@ -114,6 +114,14 @@ def test_every_registered_env_has_hyperparameters(algo):
         assert run["n_timesteps"] > 0 and "policy" in run
 
 
+@pytest.mark.parametrize("algo", ["ppo", "sac", "td3", "tqc", "crossq"])
+def test_a_later_version_without_its_own_entry_trains_from_the_newest_earlier_one(algo):
+    # 2kPi-v2 changes only the episode end: v1's entry (gamma for the swing-up's horizon), not v0's
+    v1 = trainer.load_hyperparams("UAct/2kPi-v1", algo)
+    assert trainer.load_hyperparams("UAct/2kPi-v2", algo) == v1
+    assert v1["gamma"] != trainer.load_hyperparams("UAct/2kPi-v0", algo)["gamma"]
+
+
 def test_the_entropy_zero_sac_entries_do_not_charge_for_staying_alive():
     """The file's reason to exist (its header): an entropy target of at least 0 nats, so
     SAC's entropy bonus is not a per-step cost that makes ending the episode optimal."""

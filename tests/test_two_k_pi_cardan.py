@@ -68,19 +68,35 @@ def test_without_a_range_the_same_step_goes_on():
     assert not terminated and "failure" not in info and abs(info["state"][4]) >= RANGE_80
 
 
-def test_the_reference_swing_up_never_comes_near_the_range():
-    env = gym.make("UAct/2kPi-v1", cardan_range=RANGE_80)
+def _reference_episode(env_id):
+    env = gym.make(env_id)
     controller = baselines.make(env)
     obs, info = env.reset(seed=0)
-    largest = 0.0
+    total, largest = 0.0, 0.0
     for _ in range(2000):
         action, _ = controller.predict(obs)
-        obs, _, terminated, truncated, info = env.step(action)
+        obs, reward, terminated, truncated, info = env.step(action)
+        total += reward
         largest = max(largest, abs(info["state"][4]))
         if terminated or truncated:
             break
+    return env, total, largest, truncated, info
+
+
+def test_v2_registers_the_range_and_the_reference_swing_up_never_comes_near_it():
+    env, total, largest, truncated, info = _reference_episode("UAct/2kPi-v2")
+    assert env.unwrapped.task.cardan_range == pytest.approx(RANGE_80)
     assert truncated and "failure" not in info and info["is_success"]
     assert largest < math.radians(5.0)  # measured: 0.53° on this seed
+    _, total_v1, _, _, _ = _reference_episode("UAct/2kPi-v1")
+    assert total == total_v1  # the same episode: v2 differs from v1 only where |β| reaches 80°
+
+
+def test_v2_ends_where_v1_goes_on():
+    env = gym.make("UAct/2kPi-v2")
+    _start_beyond(env, math.radians(79.0), 10.0)
+    _, _, terminated, _, info = env.step(np.zeros(3, dtype=np.float32))
+    assert terminated and info["failure"] == "pendulum joint at its range"
 
 
 @pytest.mark.parametrize("bad", [0.0, -0.1, 1.6, float("nan"), "80"])

@@ -75,25 +75,30 @@ OFF_POLICY = ("sac", "td3", "ddpg", "tqc", "crossq")
 
 def load_hyperparams(env_id: str, algo: str, path: str | Path | None = None) -> dict[str, Any]:
     """The rl-zoo3-format entry for ``env_id`` in ``path`` (default ``hyperparams/<algo>.yml``);
-    a later version of a system without its own entry gets the system's (``hyperparams_key``)."""
+    a later version of a system without its own entry gets the newest earlier version's that
+    has one (``2kPi-v2`` the ``-v1`` entry, whose γ matches its horizon), else the system's
+    (``hyperparams_key``)."""
     path = Path(path) if path else HYPERPARAMS_DIR / f"{algo}.yml"
     if not path.is_file():
         raise FileNotFoundError(f"no hyperparameter file {path}")
     table = yaml.safe_load(path.read_text())
-    key = env_id if env_id in table else _system_key(env_id)
-    if key not in table:
+    key = next((k for k in _fallback_keys(env_id) if k in table), None)
+    if key is None:
         raise KeyError(f"{path} has no entry for {env_id}; entries: {sorted(table)}")
     return dict(table[key])
 
 
-def _system_key(env_id: str) -> str | None:
-    """The system table's ``hyperparams_key`` of any version's id (``None`` off the table)."""
+def _fallback_keys(env_id: str) -> list[str]:
+    """``env_id``, then its system's earlier version ids, newest first, then the system's
+    ``hyperparams_key`` (``[env_id]`` alone off the table)."""
     from uact_gym import systems
 
     for row in systems.SYSTEMS:
-        if env_id in {version_id for version_id, _, _ in row.registered()}:
-            return row.hyperparams_key
-    return None
+        versions = [version_id for version_id, _, _ in row.registered()]
+        if env_id in versions:
+            earlier = versions[:versions.index(env_id) + 1][::-1]
+            return earlier + ([row.hyperparams_key] if row.hyperparams_key not in earlier else [])
+    return [env_id]
 
 
 def _linear_schedule(initial: float) -> Callable[[float], float]:

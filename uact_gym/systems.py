@@ -188,7 +188,12 @@ SYSTEMS: tuple[System, ...] = (
                           "success: the pendulum within 0.05 rad of its target and |S - O| below 0.05 m, held "
                           "for the last 1 s (cycle: the upright hold's last 1 s, then the last 0.5 s hanging); "
                           "reward: the position and effort terms multiplied by the uprightness factor "
-                          "(hanging earns 0)"),),
+                          "(hanging earns 0)"),
+                  Version(2, (("success", "held"), ("success_tilt", 0.05), ("success_distance", 0.05),
+                              ("reward", "upright_gated"), ("cardan_range", 1.3962634015954636)),
+                          "episode end: also when the Cardan angle |beta| reaches 80 deg (1.396 rad; failure "
+                          "'pendulum joint at its range'), short of the joint's gimbal lock at 90 deg, where "
+                          "the simulation could blow up within a control period; otherwise v1")),
     ),
     System(
         "UAct/CartPendulumSync-v0", "uact_gym.envs.cart_pendulum_sync:CartPendulumSyncEnv",

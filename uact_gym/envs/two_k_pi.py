@@ -218,6 +218,15 @@ class TwoKPiEnv(MujocoSimEnv):
       (upright, then drifts out at 3.7 s) 615 / 646; ``cycle``: 1112 / 1169 against 634 /
       946 for zero actions (which hang when the target is hanging); ``stabilize``: 999.5
       against 682 for zero actions (the pendulum falls and swings).
+    * v2: v1 with one more episode end: ``cardan_range`` = 80° (1.396 rad), i.e. terminated
+      with ``"pendulum joint at its range"`` when the Cardan angle |β| reaches it. Why: at
+      β = ±90° the rod lies along the α axis, whose only inertia is then the rod's axial
+      1e-9 kg·m² (gimbal lock; the mass matrix's smallest eigenvalue 1.0e-2 at β = 0, 3.3e-4
+      at 80°), and the RK4 step blows up within a control period. Off-policy learners on v1
+      found it: joint rates of 250–1e7 rad/s handed out as observations, each SAC or TD3
+      critic diverging after the first such sample in its replay buffer. The flatness
+      controller keeps |β| ≤ 1.1° and scores as on v1; observations, actions, rewards and
+      success are v1's.
     """
 
     params_cls = model.Params
