@@ -362,8 +362,7 @@ MUTATIONS: tuple[Mutation, ...] = (
       "2kPi's Cardan range tests the first Cardan angle alpha instead of beta, the one at gimbal lock",
       "tests/test_two_k_pi_cardan.py"),
     m("2kpi-v2-without-its-range", "uact_gym/systems.py",
-      '("reward", "upright_gated"), ("cardan_range", 1.3962634015954636)),',
-      '("reward", "upright_gated")),',
+      '_TWO_K_PI_V1 + (("cardan_range", math.radians(80.0)),)', "_TWO_K_PI_V1",
       "2kPi-v2 registered without the Cardan range it exists for (v1 again)",
       "tests/test_two_k_pi_cardan.py", k="v2"),
 )

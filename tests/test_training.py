@@ -124,17 +124,12 @@ def test_a_later_version_without_its_own_entry_trains_from_the_newest_earlier_on
 
 def test_the_entropy_zero_sac_entries_do_not_charge_for_staying_alive():
     """The file's reason to exist (its header): an entropy target of at least 0 nats, so
-    SAC's entropy bonus is not a per-step cost that makes ending the episode optimal."""
-    import gymnasium as gym
-    from stable_baselines3 import SAC
-
+    SAC's entropy bonus is not a per-step cost that makes ending the episode optimal (that
+    SAC builds with it and holds it: test_train_config's named-entry test)."""
     path = ROOT / "train" / "hyperparams" / "entropy_zero" / "sac.yml"
     for env_id in ("UAct/2kPi-v1", "UAct/CartPendulumSync-v1", "UAct/SphericalPendulum-v1"):
-        run, algo_kwargs = trainer.split_hyperparams(trainer.load_hyperparams(env_id, "sac", path))
-        env = trainer.wrapper_factory(run.get("env_wrapper"))(gym.make(env_id))
-        model = SAC(run["policy"], env, device="cpu", **algo_kwargs)
-        assert model.target_entropy >= 0.0 and model.ent_coef == "auto", env_id
-        env.close()
+        entry = trainer.load_hyperparams(env_id, "sac", path)
+        assert entry.get("target_entropy", -1.0) >= 0.0 and entry["ent_coef"] == "auto", env_id
 
 
 def test_rl_zoo3_reads_our_hyperparameter_files(tmp_path):

@@ -76,8 +76,8 @@ OFF_POLICY = ("sac", "td3", "ddpg", "tqc", "crossq")
 def load_hyperparams(env_id: str, algo: str, path: str | Path | None = None) -> dict[str, Any]:
     """The rl-zoo3-format entry for ``env_id`` in ``path`` (default ``hyperparams/<algo>.yml``);
     a later version of a system without its own entry gets the newest earlier version's that
-    has one (``2kPi-v2`` the ``-v1`` entry, whose γ matches its horizon), else the system's
-    (``hyperparams_key``)."""
+    has one (``2kPi-v2`` the ``-v1`` entry, whose γ matches its horizon; at the latest the
+    system's ``-v0`` entry, its ``hyperparams_key``)."""
     path = Path(path) if path else HYPERPARAMS_DIR / f"{algo}.yml"
     if not path.is_file():
         raise FileNotFoundError(f"no hyperparameter file {path}")
@@ -89,15 +89,14 @@ def load_hyperparams(env_id: str, algo: str, path: str | Path | None = None) -> 
 
 
 def _fallback_keys(env_id: str) -> list[str]:
-    """``env_id``, then its system's earlier version ids, newest first, then the system's
-    ``hyperparams_key`` (``[env_id]`` alone off the table)."""
+    """``env_id``, then its system's earlier version ids, newest first, down to the ``-v0``
+    id (the system's ``hyperparams_key``); ``[env_id]`` alone off the table."""
     from uact_gym import systems
 
     for row in systems.SYSTEMS:
-        versions = [version_id for version_id, _, _ in row.registered()]
+        versions = [version_id for version_id, _, _ in row.registered()]  # oldest (hyperparams_key) first
         if env_id in versions:
-            earlier = versions[:versions.index(env_id) + 1][::-1]
-            return earlier + ([row.hyperparams_key] if row.hyperparams_key not in earlier else [])
+            return versions[:versions.index(env_id) + 1][::-1]
     return [env_id]
 
 

@@ -135,6 +135,9 @@ _FIGURES = "uact_gym.evaluation.figures"
 _SPECS = "uact_gym.benchmark.specs"
 
 #: every system, in the order the README lists them
+#: 2kPi-v1's task settings; v2 is v1 with the Cardan range added
+_TWO_K_PI_V1 = (("success", "held"), ("success_tilt", 0.05), ("success_distance", 0.05), ("reward", "upright_gated"))
+
 SYSTEMS: tuple[System, ...] = (
     System(
         "UAct/Unicycle-v0", "uact_gym.envs.unicycle:UnicycleEnv",
@@ -183,14 +186,12 @@ SYSTEMS: tuple[System, ...] = (
         benchmark=f"{_SPECS}:TWO_K_PI",
         figures=(Figure("paths", f"{_FIGURES}.two_k_pi:paths"),
                  Figure("tilt_and_distance", f"{_FIGURES}.two_k_pi:tilt_and_distance")),
-        versions=(Version(1, (("success", "held"), ("success_tilt", 0.05), ("success_distance", 0.05),
-                              ("reward", "upright_gated")),
+        versions=(Version(1, _TWO_K_PI_V1,
                           "success: the pendulum within 0.05 rad of its target and |S - O| below 0.05 m, held "
                           "for the last 1 s (cycle: the upright hold's last 1 s, then the last 0.5 s hanging); "
                           "reward: the position and effort terms multiplied by the uprightness factor "
                           "(hanging earns 0)"),
-                  Version(2, (("success", "held"), ("success_tilt", 0.05), ("success_distance", 0.05),
-                              ("reward", "upright_gated"), ("cardan_range", 1.3962634015954636)),
+                  Version(2, _TWO_K_PI_V1 + (("cardan_range", math.radians(80.0)),),
                           "episode end: also when the Cardan angle |beta| reaches 80 deg (1.396 rad; failure "
                           "'pendulum joint at its range'), short of the joint's gimbal lock at 90 deg, where "
                           "the simulation could blow up within a control period; otherwise v1")),
