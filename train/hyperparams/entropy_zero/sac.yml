@@ -16,6 +16,11 @@
 # learned to leave the workspace, so the entropy cost was not the first cause.
 #   python train/campaign.py --name sac_h0_2kpi --envs UAct/2kPi-v1 --algos sac --seeds 0 1 2 \
 #       --timesteps 500000 --hyperparams-dir train/hyperparams/entropy_zero --eval-freq 25000
+# The critics' divergence was the env's (2kPi-v1 hands out blown-up states at the Cardan
+# joint's gimbal lock). On UAct/2kPi-v2, which ends the episode short of it and trains from
+# the v1 entry below, the critics stay stable (loss under 10 for 500k steps, 3 seeds) and
+# the policies pump the pendulum without catching it: 0/5 per seed, score returns 219-307
+# (docs/learning.md "SAC on 2kpi-v2").
 UAct/2kPi-v1: &base
   n_timesteps: !!float 5e5
   policy: 'MlpPolicy'
