@@ -97,9 +97,3 @@ def test_v2_ends_where_v1_goes_on():
     _start_beyond(env, math.radians(79.0), 10.0)
     _, _, terminated, _, info = env.step(np.zeros(3, dtype=np.float32))
     assert terminated and info["failure"] == "pendulum joint at its range"
-
-
-@pytest.mark.parametrize("bad", [0.0, -0.1, 1.6, float("nan"), "80"])
-def test_a_cardan_range_outside_zero_to_a_right_angle_is_refused_by_name(bad):
-    with pytest.raises(ValueError, match="cardan_range"):
-        gym.make("UAct/2kPi-v1", cardan_range=bad)

@@ -134,10 +134,10 @@ class System:
 _FIGURES = "uact_gym.evaluation.figures"
 _SPECS = "uact_gym.benchmark.specs"
 
-#: every system, in the order the README lists them
 #: 2kPi-v1's task settings; v2 is v1 with the Cardan range added
 _TWO_K_PI_V1 = (("success", "held"), ("success_tilt", 0.05), ("success_distance", 0.05), ("reward", "upright_gated"))
 
+#: every system, in the order the README lists them
 SYSTEMS: tuple[System, ...] = (
     System(
         "UAct/Unicycle-v0", "uact_gym.envs.unicycle:UnicycleEnv",

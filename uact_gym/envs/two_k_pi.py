@@ -124,9 +124,9 @@ class TwoKPiEnv(MujocoSimEnv):
     leaves the ball of radius ``workspace_radius`` about O (``"left the workspace"``), the
     Cardan angle |β| reaches ``cardan_range`` where one is given (``"pendulum joint at its
     range"``; none on ``-v0`` and ``-v1``, whose simulation can reach the joint's gimbal lock
-    at ±π/2 and blow up there) or the simulation diverges; truncated after ``episode_time`` s. ``info["is_success"]``: the
-    pendulum within ``success_tilt`` of its target direction and |S − O| <
-    ``success_distance`` at that step; under ``success="held"`` (the ``-v1`` ids) that
+    at ±π/2 and blow up there) or the simulation diverges; truncated after ``episode_time``
+    s. ``info["is_success"]``: the pendulum within ``success_tilt`` of its target direction
+    and |S − O| < ``success_distance`` at that step; under ``success="held"`` (the ``-v1`` ids) that
     tolerance held without a break for the last ``success_window`` s (default 1 s; ``cycle``:
     0.5 s back hanging after the fall, and only if it held at every step of the upright hold's
     last second, ``upright_check``). ``info["metrics"]``: ``tilt`` (angle from upright,
